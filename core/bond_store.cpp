@@ -1,0 +1,47 @@
+#include "core/bond_store.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+namespace bdem {
+
+bool BondStore::known(const PairKey& k) const { return std::binary_search(key.begin(), key.end(), k); }
+
+std::vector<PairKey> BondStore::add(std::vector<PairKey> keys) {
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  std::vector<PairKey> added;
+  for (const auto& k : keys)
+    if (!known(k)) added.push_back(k);
+  if (added.empty()) return added;
+  std::vector<PairKey> merged_key;
+  std::vector<BreakMode> merged_state;
+  merged_key.reserve(key.size() + added.size());
+  merged_state.reserve(key.size() + added.size());
+  std::size_t a = 0, b = 0;
+  while (a < key.size() || b < added.size()) {
+    if (b == added.size() || (a < key.size() && key[a] < added[b])) {
+      merged_key.push_back(key[a]);
+      merged_state.push_back(state[a++]);
+    } else {
+      merged_key.push_back(added[b++]);
+      merged_state.push_back(BreakMode::None);
+    }
+  }
+  key.swap(merged_key);
+  state.swap(merged_state);
+  return added;
+}
+
+void BondStore::mark_broken(const PairKey& k, BreakMode mode) {
+  auto it = std::lower_bound(key.begin(), key.end(), k);
+  if (it == key.end() || *it != k)
+    throw std::logic_error("BondStore::mark_broken: unknown bond " + std::to_string(k.lo) + "-" + std::to_string(k.hi));
+  auto& s = state[static_cast<std::size_t>(it - key.begin())];
+  if (s != BreakMode::None) throw std::logic_error("BondStore::mark_broken: bond already broken");
+  s = mode;
+  ++counts_[static_cast<int>(mode)];
+}
+
+}  // namespace bdem

@@ -1,0 +1,268 @@
+#include "core/engine.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace bdem {
+
+namespace {
+inline double sgn(double v) { return (v > 0.0) - (v < 0.0); }
+}  // namespace
+
+void Engine::configure(const ModelParams& m) {
+  model = m;
+  friction_ = FrictionalLaw{m.material.kn, m.material.ks, m.material.mu};
+  bond_law_ = BondLaw{m.bond, friction_};
+}
+
+double Engine::kick_drift() {
+  const double dt = model.dt, h = 0.5 * dt;
+  const double a = model.damping.local_alpha;
+  auto& p = particles;
+  const std::size_t n = p.n_owned();
+  double max_d2 = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (p.motion[k] == Motion::Free) {
+      double fx = p.fx[k], fy = p.fy[k], tq = p.tq[k];
+      if (a > 0.0) {
+        fx -= a * std::fabs(fx) * sgn(p.vx[k]);
+        fy -= a * std::fabs(fy) * sgn(p.vy[k]);
+        tq -= a * std::fabs(tq) * sgn(p.w[k]);
+      }
+      p.vx[k] += h * fx * p.inv_m[k];
+      p.vy[k] += h * fy * p.inv_m[k];
+      p.w[k] += h * tq * p.inv_I[k];
+    }
+    p.x[k] += dt * p.vx[k];
+    p.y[k] += dt * p.vy[k];
+    p.theta[k] += dt * p.w[k];
+    const double dx = p.x[k] - p.x_ref[k], dy = p.y[k] - p.y_ref[k];
+    max_d2 = std::max(max_d2, dx * dx + dy * dy);
+  }
+  for (auto& w : walls) {
+    w.px += dt * w.vx;
+    w.py += dt * w.vy;
+    w.moved += dt * std::hypot(w.vx, w.vy);
+  }
+  return max_d2;
+}
+
+void Engine::kick() {
+  const double h = 0.5 * model.dt;
+  const double a = model.damping.local_alpha;
+  auto& p = particles;
+  const std::size_t n = p.n_owned();
+  for (std::size_t k = 0; k < n; ++k) {
+    if (p.motion[k] != Motion::Free) continue;
+    double fx = p.fx[k], fy = p.fy[k], tq = p.tq[k];
+    if (a > 0.0) {
+      fx -= a * std::fabs(fx) * sgn(p.vx[k]);
+      fy -= a * std::fabs(fy) * sgn(p.vy[k]);
+      tq -= a * std::fabs(tq) * sgn(p.w[k]);
+    }
+    p.vx[k] += h * fx * p.inv_m[k];
+    p.vy[k] += h * fy * p.inv_m[k];
+    p.w[k] += h * tq * p.inv_I[k];
+  }
+}
+
+bool Engine::needs_rebuild(double max_disp2) const {
+  const double half = 0.5 * model.skin;
+  if (max_disp2 > half * half) return true;
+  for (const auto& w : walls)
+    if (w.moved > half) return true;
+  return false;
+}
+
+void Engine::rebuild() {
+  auto& p = particles;
+  cells_.find_pairs(p, model.skin, cand_);
+  std::vector<PairKey> lost;
+  contacts.rebuild(cand_, p.n_owned(), &lost);
+  // A lost bond is only an error if both its particles are still here (otherwise it lives on
+  // the rank that now holds them).
+  if (!lost.empty()) {
+    throw std::runtime_error("intact bond " + std::to_string(lost[0].lo) + "-" + std::to_string(lost[0].hi) +
+                             " left the neighbour list: its gap exceeds the skin (" + std::to_string(model.skin) +
+                             " m)");
+  }
+  const std::size_t n = p.n_owned();
+  for (std::size_t k = 0; k < n; ++k) {
+    p.x_ref[k] = p.x[k];
+    p.y_ref[k] = p.y[k];
+  }
+  for (auto& w : walls) {
+    w.candidates.clear();
+    for (std::size_t k = 0; k < n; ++k) {
+      const double gap = (p.x[k] - w.px) * w.nx + (p.y[k] - w.py) * w.ny - p.r[k];
+      if (gap < model.skin) w.candidates.push_back(static_cast<Index>(k));
+    }
+    w.moved = 0.0;
+  }
+  ++rebuilds_;
+}
+
+template <bool kBonds, bool kViscous>
+void Engine::pair_forces(double dt_shear, std::int64_t step) {
+  const auto& p = particles;
+  auto& c = contacts;
+  const std::size_t rows = c.size();
+  const std::size_t n_owned = p.n_owned();
+  const bool clip = model.damping.clip_normal;
+  const double bn = 2.0 * model.damping.normal_ratio, bs = 2.0 * model.damping.shear_ratio;
+  const double sqkn = std::sqrt(model.material.kn), sqks = std::sqrt(model.material.ks);
+  for (std::size_t k = 0; k < rows; ++k) {
+    const Index i = c.i[k], j = c.j[k];
+    const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i];
+    const double d2 = dx * dx + dy * dy;
+    const double rsum = p.r[i] + p.r[j];
+    const bool bonded = kBonds && (c.flags[k] & ContactStore::kBonded);
+    if (!bonded && d2 >= rsum * rsum) {
+      c.us[k] = 0.0;
+      c.fn[k] = c.fs[k] = c.fxj[k] = c.fyj[k] = 0.0;
+      continue;
+    }
+    const double d = std::sqrt(d2);
+    const double nx = dx / d, ny = dy / d;
+    const double un = rsum - d;
+    const double dvx = p.vx[j] - p.vx[i], dvy = p.vy[j] - p.vy[i];
+    const double vs = -dvx * ny + dvy * nx - (p.w[i] * p.r[i] + p.w[j] * p.r[j]);
+    c.us[k] += vs * dt_shear;
+    double cn = 0.0, cs = 0.0, un_rate = 0.0;
+    if constexpr (kViscous) {
+      const double im = p.inv_m[i] + p.inv_m[j];
+      const double sq_meff = im > 0.0 ? std::sqrt(1.0 / im) : 0.0;
+      cn = bn * sq_meff;
+      cs = bs * sq_meff;
+      un_rate = -(dvx * nx + dvy * ny);
+    }
+    PairForce f;
+    if (bonded) {
+      const auto res = bond_law_(un, c.us[k], un_rate, vs, cn, cs, clip);
+      f = res.force;
+      if (res.broke != BreakMode::None) {
+        c.flags[k] = static_cast<std::uint8_t>(c.flags[k] & ~ContactStore::kBonded);
+        if (i < n_owned) {
+          const double cx = p.x[i] + nx * (p.r[i] - 0.5 * un), cy = p.y[i] + ny * (p.r[i] - 0.5 * un);
+          events.push_back({step, c.key[k], res.broke, res.at_failure.fn, res.at_failure.fs, cx, cy});
+        }
+      }
+    } else {
+      f = friction_(un, c.us[k], cn * sqkn * un_rate, cs * sqks * vs, clip);
+    }
+    c.fn[k] = f.fn;
+    c.fs[k] = f.fs;
+    c.fxj[k] = f.fn * nx + f.fs * ny;
+    c.fyj[k] = f.fn * ny - f.fs * nx;
+  }
+}
+
+void Engine::gather_and_walls() {
+  auto& p = particles;
+  const auto& c = contacts;
+  const std::size_t n = p.n_owned();
+  const double gx = model.gx, gy = model.gy;
+  for (std::size_t k = 0; k < n; ++k) {
+    double fx = p.m[k] * gx, fy = p.m[k] * gy, tq = 0.0;
+    const double r = p.r[k];
+    for (std::uint32_t e = c.adj_start[k]; e < c.adj_start[k + 1]; ++e) {
+      const std::uint32_t row = c.adj[e] >> 1;
+      if (c.adj[e] & 1u) {
+        fx += c.fxj[row];
+        fy += c.fyj[row];
+      } else {
+        fx -= c.fxj[row];
+        fy -= c.fyj[row];
+      }
+      tq += c.fs[row] * r;
+    }
+    p.fx[k] = fx;
+    p.fy[k] = fy;
+    p.tq[k] = tq;
+  }
+  const double beta2 = 2.0 * model.damping.normal_ratio;
+  const bool clip = model.damping.clip_normal;
+  for (auto& w : walls) {
+    w.force_x = ExactSum{};
+    w.force_y = ExactSum{};
+    w.contacts = 0;
+    const double sqk = std::sqrt(w.kn);
+    for (const Index k : w.candidates) {
+      const double ov = p.r[k] - ((p.x[k] - w.px) * w.nx + (p.y[k] - w.py) * w.ny);
+      if (ov <= 0.0) continue;
+      double f = w.kn * ov;
+      if (beta2 > 0.0 && p.inv_m[k] > 0.0) {
+        const double rate = -((p.vx[k] - w.vx) * w.nx + (p.vy[k] - w.vy) * w.ny);
+        f += beta2 * sqk * std::sqrt(p.m[k]) * rate;
+        if (clip && f < 0.0) f = 0.0;
+      }
+      const double fx = f * w.nx, fy = f * w.ny;
+      p.fx[k] += fx;
+      p.fy[k] += fy;
+      w.force_x.add(-fx);
+      w.force_y.add(-fy);
+      ++w.contacts;
+    }
+  }
+}
+
+void Engine::compute_forces(double dt_shear, std::int64_t step) {
+  events.clear();
+  const bool has_bonds = bonds.size() > 0;
+  const bool viscous = model.damping.viscous();
+  if (has_bonds) {
+    viscous ? pair_forces<true, true>(dt_shear, step) : pair_forces<true, false>(dt_shear, step);
+  } else {
+    viscous ? pair_forces<false, true>(dt_shear, step) : pair_forces<false, false>(dt_shear, step);
+  }
+  gather_and_walls();
+  for (const auto& ev : events) {
+    bonds.mark_broken(ev.key, ev.mode);
+    ++counts.broken[static_cast<int>(ev.mode)];
+  }
+}
+
+std::int64_t Engine::form_bonds(const std::vector<PairKey>& keys) {
+  const auto added = bonds.add(keys);
+  std::int64_t owned = 0;
+  const std::size_t n_owned = particles.n_owned();
+  for (const auto& k : added) {
+    const auto row = contacts.find(k);
+    if (row < 0)
+      throw std::runtime_error("bond " + std::to_string(k.lo) + "-" + std::to_string(k.hi) +
+                               ": the two particles are not within reach of each other");
+    contacts.flags[static_cast<std::size_t>(row)] |= ContactStore::kBonded;
+    if (contacts.i[static_cast<std::size_t>(row)] < n_owned) ++owned;
+  }
+  counts.bonds_formed += owned;
+  return owned;
+}
+
+std::vector<PairKey> Engine::touching_pairs() const {
+  std::vector<PairKey> out;
+  const auto& p = particles;
+  const auto& c = contacts;
+  for (std::size_t k = 0; k < c.size(); ++k) {
+    const Index i = c.i[k], j = c.j[k];
+    if (i >= p.n_owned()) continue;
+    const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i], rs = p.r[i] + p.r[j];
+    if (dx * dx + dy * dy < rs * rs) out.push_back(c.key[k]);
+  }
+  return out;
+}
+
+void Engine::count_contacts() {
+  counts.contacts = 0;
+  counts.bonds_intact = 0;
+  const auto& c = contacts;
+  const std::size_t n_owned = particles.n_owned();
+  for (std::size_t k = 0; k < c.size(); ++k) {
+    if (c.i[k] >= n_owned) continue;
+    if (c.fn[k] != 0.0 || c.fs[k] != 0.0) ++counts.contacts;
+    if (c.flags[k] & ContactStore::kBonded) ++counts.bonds_intact;
+  }
+}
+
+}  // namespace bdem

@@ -1,0 +1,103 @@
+#pragma once
+/// \file engine.hpp
+/// The explicit DEM step of one rank's particles, without communication.
+///
+/// Velocity Verlet for translation and rotation:
+///   v(t+dt/2) = v(t) + dt/2 F(t)/m;  x(t+dt) = x(t) + dt v(t+dt/2);
+///   F(t+dt) from x(t+dt) and v(t+dt/2);  v(t+dt) = v(t+dt/2) + dt/2 F(t+dt)/m.
+/// Cundall's local damping modifies the force used in each half kick. The force on each owned
+/// disk is gravity, then its pairs in increasing partner id, then walls in wall order.
+///
+/// The step is split into phases so that a parallel driver can exchange ghosts between them;
+/// the engine itself knows no MPI, files or protocol.
+#include <cstdint>
+#include <vector>
+
+#include "core/bond_store.hpp"
+#include "core/cell_list.hpp"
+#include "core/contact_law.hpp"
+#include "core/contact_store.hpp"
+#include "core/params.hpp"
+#include "core/particle_store.hpp"
+#include "core/walls.hpp"
+
+namespace bdem {
+
+/// Model constants of a run, fixed for a stage.
+struct ModelParams {
+  MaterialParams material;
+  BondParams bond;
+  DampingParams damping;
+  double gx = 0.0, gy = 0.0;  ///< gravity, m/s^2
+  double dt = 0.0;            ///< time step, s
+  double skin = 0.0;          ///< Verlet skin, m
+};
+
+/// Counts of one rank (owned contacts and bonds); sum them over ranks as integers.
+struct LocalCounts {
+  std::int64_t contacts = 0;  ///< pairs carrying force, counted by the owner of the lower id
+  std::int64_t bonds_intact = 0;
+  std::int64_t bonds_formed = 0;
+  std::int64_t broken[4] = {0, 0, 0, 0};  ///< cumulative, indexed by BreakMode
+};
+
+class Engine {
+ public:
+  ParticleStore particles;
+  ContactStore contacts;
+  BondStore bonds;
+  std::vector<Wall> walls;
+  ModelParams model;
+
+  /// Break events of the last force evaluation, for pairs whose lower-id particle is owned.
+  std::vector<BreakEvent> events;
+  LocalCounts counts;
+
+  /// Sets the parameters; prepares the contact laws.
+  void configure(const ModelParams& m);
+
+  /// First half kick and drift: v(t) -> v(t+dt/2), x(t) -> x(t+dt), walls moved.
+  /// \return the largest squared displacement of an owned disk since the last rebuild, m^2.
+  double kick_drift();
+
+  /// Second half kick: v(t+dt/2) -> v(t+dt) with F(t+dt).
+  void kick();
+
+  /// True if a disk or a wall has moved more than half the skin since the last rebuild.
+  [[nodiscard]] bool needs_rebuild(double max_disp2) const;
+
+  /// Rebuilds the pair table and wall candidate lists from the current particles (owned and
+  /// ghosts). Throws if an intact bond would be lost (a bond longer than the skin).
+  void rebuild();
+
+  /// Evaluates all pair and wall forces and gathers them onto the owned disks.
+  /// \param dt_shear time over which this evaluation's shear increment accrues (dt in a step, 0
+  ///        for the first evaluation of a run)
+  /// \param step step number stamped on break events
+  void compute_forces(double dt_shear, std::int64_t step);
+
+  /// Bonds the given pairs (both particles local); already-known bonds are skipped.
+  /// \return number of bonds formed whose lower id is owned.
+  std::int64_t form_bonds(const std::vector<PairKey>& keys);
+
+  /// Keys of all pairs currently in contact (u_n > 0) whose lower id is owned.
+  [[nodiscard]] std::vector<PairKey> touching_pairs() const;
+
+  /// Count of owned pairs carrying force and of intact bonds.
+  void count_contacts();
+
+  [[nodiscard]] std::int64_t rebuilds() const { return rebuilds_; }
+
+ private:
+  template <bool kBonds, bool kViscous>
+  void pair_forces(double dt_shear, std::int64_t step);
+  void gather_and_walls();
+
+  CellList cells_;
+  std::vector<CandidatePair> cand_;
+  FrictionalLaw friction_{};
+  BondLaw bond_law_{};
+  std::int64_t rebuilds_ = 0;
+};
+
+}  // namespace bdem

@@ -1,0 +1,42 @@
+#pragma once
+/// \file params.hpp
+/// Material, bond and damping parameters, SI units throughout.
+///
+/// Defaults are the values of the bonded-sand study as restated in docs/physics.md §4:
+/// glued-rod stiffnesses used as the stiffness of one contact of a unit-thickness disk.
+#include <cstdint>
+
+namespace bdem {
+
+/// Disk material. Every disk is the cross-section of a cylinder of length `thickness`.
+struct MaterialParams {
+  double density = 2650.0;  ///< kg/m^3
+  double thickness = 1.0;   ///< m; forces are per cylinder of this length
+  double kn = 2.1e8;        ///< N/m, normal stiffness of an unbonded contact (compression)
+  double ks = 6.0e7;        ///< N/m, tangential stiffness of an unbonded contact
+  double mu = 0.2;          ///< inter-particle friction coefficient (unbonded and broken bonds)
+};
+
+/// Cement bond law (docs/physics.md §3). Strengths are forces for the whole thickness.
+struct BondParams {
+  double knc = 2.1e8;  ///< N/m, normal stiffness in compression (u_n >= 0)
+  double knt = 8.0e7;  ///< N/m, normal stiffness in tension (u_n < 0)
+  double ks = 6.0e7;   ///< N/m, shear stiffness while intact
+  double Rt = 0.0;     ///< N, tensile strength (> 0 for a bond to exist)
+  double Rs = 0.0;     ///< N, shear strength at zero normal force
+  double n = 0.2;      ///< exponent of R_sb = R_s (1 + F_n/R_t)^n, 0 < n <= 1
+};
+
+/// Damping. Viscous dashpots act in parallel with the contact springs and are given as
+/// fractions of critical damping of the two-body contact; local (Cundall) damping acts on each
+/// disk's net force and torque: F_i <- F_i - alpha |F_i| sign(v_i).
+struct DampingParams {
+  double local_alpha = 0.0;   ///< Cundall's coefficient, 0 <= alpha < 1
+  double normal_ratio = 0.0;  ///< critical-damping ratio of the normal dashpot, 0 <= beta < 1
+  double shear_ratio = 0.0;   ///< critical-damping ratio of the shear dashpot, 0 <= beta < 1
+  bool clip_normal = true;    ///< an unbonded contact never pulls: F_n = max(F_n, 0)
+  [[nodiscard]] bool viscous() const { return normal_ratio > 0.0 || shear_ratio > 0.0; }
+  [[nodiscard]] bool local() const { return local_alpha > 0.0; }
+};
+
+}  // namespace bdem

@@ -1,0 +1,39 @@
+#pragma once
+/// \file timestep.hpp
+/// Critical time step of the explicit scheme (docs/physics.md §7).
+///
+/// For the stiffest spring k on the lightest disk m (mass m, I = m r^2/2):
+///  - normal mode of two free disks: omega^2 = 2k/m, dt_c = sqrt(2m/k);
+///  - a disk on a wall of stiffness k_w: dt_c = 2 sqrt(m/k_w);
+///  - shear with rotation of two free disks: omega^2 = 6 k_s/m, dt_c = 2/sqrt(6 k_s/m).
+/// The estimate is the minimum over the modes present; a run uses a safety factor below it.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace bdem {
+
+struct CriticalStep {
+  double dt = std::numeric_limits<double>::infinity();  ///< s
+  std::string mode;                                     ///< which mode sets it
+  void consider(double value, const char* name) {
+    if (value < dt) {
+      dt = value;
+      mode = name;
+    }
+  }
+};
+
+/// \param m_min lightest free disk, kg
+/// \param kn_max stiffest normal spring between disks, N/m; ks_max stiffest shear spring
+/// \param kw_max stiffest wall (0 if none)
+inline CriticalStep critical_step(double m_min, double kn_max, double ks_max, double kw_max) {
+  CriticalStep c;
+  if (kn_max > 0) c.consider(std::sqrt(2.0 * m_min / kn_max), "normal, two free disks");
+  if (ks_max > 0) c.consider(2.0 / std::sqrt(6.0 * ks_max / m_min), "shear-rotation, two free disks");
+  if (kw_max > 0) c.consider(2.0 * std::sqrt(m_min / kw_max), "normal, disk on a wall");
+  return c;
+}
+
+}  // namespace bdem

@@ -1,0 +1,5 @@
+add_library(bdem_drivers STATIC simulation.cpp)
+target_link_libraries(bdem_drivers PUBLIC bdem_core bdem_io bdem_parallel PRIVATE fmt::fmt)
+
+add_executable(bdem main.cpp)
+target_link_libraries(bdem PRIVATE bdem_drivers CLI11::CLI11 fmt::fmt)

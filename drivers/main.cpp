@@ -1,0 +1,79 @@
+/// \file main.cpp
+/// bdem command line: `bdem run SCENE`, `bdem check SCENE`, `bdem --version`.
+///
+/// Exit codes: 0 success; 2 bad input (scene, options, output folder), one line on stderr;
+/// 3 the run stopped on a numerical check; 1 any other failure.
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <iostream>
+
+#include "bdem/version.hpp"
+#include "drivers/simulation.hpp"
+#include "io/scene.hpp"
+#include "parallel/comm.hpp"
+
+namespace {
+
+int fail(const bdem::Comm& comm, int code, const std::string& msg) {
+  if (comm.root()) std::fprintf(stderr, "bdem: %s\n", msg.c_str());
+  return code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  bdem::MpiSession mpi(&argc, &argv);
+  const bdem::Comm comm;
+
+  CLI::App app{"bdem: distinct element simulation of bonded, cemented sands (2D disks)", "bdem"};
+  app.set_version_flag("--version", std::string("bdem ") + bdem::kVersion);
+  app.require_subcommand(1);
+
+  std::string scene_path, out_dir = "out";
+  std::vector<std::string> sets;
+  bool overwrite = false, quiet = false;
+
+  auto* run = app.add_subcommand("run", "run a scene");
+  run->add_option("scene", scene_path, "scene file (TOML)")->required();
+  run->add_option("--out,-o", out_dir, "output folder (created if needed)")->capture_default_str();
+  run->add_option("--set", sets, "override a scene key, e.g. --set run.steps=1000 (repeatable)");
+  run->add_flag("--overwrite", overwrite, "replace the outputs of an earlier run in the output folder");
+  run->add_flag("--quiet,-q", quiet, "no summary line");
+
+  auto* check = app.add_subcommand("check", "validate a scene and print its resolved parameters");
+  check->add_option("scene", scene_path, "scene file (TOML)")->required();
+  check->add_option("--set", sets, "override a scene key (repeatable)");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    if (comm.root()) app.exit(e);
+    return 0;
+  } catch (const CLI::CallForVersion& e) {
+    if (comm.root()) app.exit(e);
+    return 0;
+  } catch (const CLI::ParseError& e) {
+    return fail(comm, 2, e.what() + std::string(" (see bdem --help)"));
+  }
+
+  try {
+    const bdem::Scene scene = bdem::load_scene(scene_path, sets);
+    if (*check) {
+      if (comm.root()) std::cout << bdem::describe(scene);
+      return 0;
+    }
+    bdem::Simulation sim(scene, comm);
+    sim.run({out_dir, overwrite, quiet});
+  } catch (const bdem::SceneError& e) {
+    return fail(comm, 2, e.what());
+  } catch (const bdem::OutputError& e) {
+    return fail(comm, 2, e.what());
+  } catch (const bdem::InstabilityError& e) {
+    return fail(comm, 3, e.what());
+  } catch (const std::exception& e) {
+    return fail(comm, 1, e.what());
+  }
+  return 0;
+}

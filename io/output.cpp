@@ -1,0 +1,71 @@
+#include "io/output.hpp"
+
+#include <fmt/format.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+namespace bdem {
+
+CsvFile::CsvFile(const std::string& path, const std::vector<std::string>& columns) : path_(path) {
+  f_ = std::fopen(path.c_str(), "w");
+  if (!f_) throw OutputError(fmt::format("cannot create {}: {}", path, std::strerror(errno)));
+  row(fmt::format("{}", fmt::join(columns, ",")));
+}
+
+CsvFile& CsvFile::operator=(CsvFile&& o) noexcept {
+  if (this != &o) {
+    if (f_) std::fclose(f_);
+    f_ = o.f_;
+    path_ = std::move(o.path_);
+    o.f_ = nullptr;
+  }
+  return *this;
+}
+
+CsvFile::~CsvFile() {
+  if (f_) std::fclose(f_);
+}
+
+void CsvFile::row(const std::string& line) {
+  if (std::fputs(line.c_str(), f_) < 0 || std::fputc('\n', f_) == EOF)
+    throw OutputError(fmt::format("cannot write {}: {}", path_, std::strerror(errno)));
+}
+
+void CsvFile::flush() {
+  if (f_ && std::fflush(f_) != 0) throw OutputError(fmt::format("cannot write {}: {}", path_, std::strerror(errno)));
+}
+
+void prepare_output_dir(const std::string& dir, bool overwrite) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw OutputError(fmt::format("--out {}: exists and is not a folder", dir));
+  if (!overwrite)
+    for (const char* f : {"history.csv", "summary.json"})
+      if (fs::exists(fs::path(dir) / f, ec))
+        throw OutputError(
+            fmt::format("--out {}: already holds the output of a run ({}); choose another folder "
+                        "or pass --overwrite",
+                        dir, f));
+  fs::create_directories(dir, ec);
+  if (ec) throw OutputError(fmt::format("--out {}: cannot create the folder: {}", dir, ec.message()));
+}
+
+void write_file_atomic(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw OutputError(fmt::format("cannot create {}", tmp));
+    out << text;
+    out.flush();
+    if (!out) throw OutputError(fmt::format("cannot write {}", tmp));
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw OutputError(fmt::format("cannot rename {} to {}: {}", tmp, path, ec.message()));
+}
+
+}  // namespace bdem

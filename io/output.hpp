@@ -1,0 +1,49 @@
+#pragma once
+/// \file output.hpp
+/// Plain-text outputs of a run (history.csv, traces, breakage.csv, summary.json).
+///
+/// Numbers are written in the shortest form that reads back to the same double, so two runs
+/// that agree bit for bit give byte-identical files. Files are written by one writer (rank 0).
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace bdem {
+
+/// Error creating or writing an output file.
+class OutputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// A CSV file with a fixed header, written line by line and flushed at every line so that a
+/// crash loses at most the line being written.
+class CsvFile {
+ public:
+  CsvFile() = default;
+  CsvFile(const std::string& path, const std::vector<std::string>& columns);
+  CsvFile(const CsvFile&) = delete;
+  CsvFile& operator=(const CsvFile&) = delete;
+  CsvFile(CsvFile&& o) noexcept : f_(o.f_), path_(std::move(o.path_)) { o.f_ = nullptr; }
+  CsvFile& operator=(CsvFile&& o) noexcept;
+  ~CsvFile();
+
+  [[nodiscard]] bool open() const { return f_ != nullptr; }
+  /// Writes one row; the fields are already formatted.
+  void row(const std::string& line);
+  void flush();
+
+ private:
+  std::FILE* f_ = nullptr;
+  std::string path_;
+};
+
+/// Prepares an output folder: creates it if needed and refuses one that already holds a run's
+/// outputs unless `overwrite` is set.
+void prepare_output_dir(const std::string& dir, bool overwrite);
+
+/// Writes text to path atomically (write to path.tmp, then rename).
+void write_file_atomic(const std::string& path, const std::string& text);
+
+}  // namespace bdem

@@ -1,0 +1,2 @@
+add_library(bdem_parallel STATIC comm.cpp)
+target_link_libraries(bdem_parallel PUBLIC bdem_core MPI::MPI_CXX METIS::METIS)
