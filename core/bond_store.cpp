@@ -34,6 +34,33 @@ std::vector<PairKey> BondStore::add(std::vector<PairKey> keys) {
   return added;
 }
 
+void BondStore::import(const std::vector<PairKey>& keys, const std::vector<BreakMode>& states) {
+  std::vector<std::size_t> order(keys.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return keys[a] < keys[b]; });
+  std::vector<PairKey> k2;
+  std::vector<BreakMode> s2;
+  k2.reserve(key.size() + keys.size());
+  s2.reserve(key.size() + keys.size());
+  std::size_t a = 0, b = 0;
+  while (a < key.size() || b < order.size()) {
+    if (b == order.size() || (a < key.size() && key[a] < keys[order[b]])) {
+      k2.push_back(key[a]);
+      s2.push_back(state[a++]);
+    } else if (a < key.size() && key[a] == keys[order[b]]) {
+      ++b;
+    } else {
+      if (k2.empty() || k2.back() != keys[order[b]]) {
+        k2.push_back(keys[order[b]]);
+        s2.push_back(states[order[b]]);
+      }
+      ++b;
+    }
+  }
+  key.swap(k2);
+  state.swap(s2);
+}
+
 void BondStore::mark_broken(const PairKey& k, BreakMode mode) {
   auto it = std::lower_bound(key.begin(), key.end(), k);
   if (it == key.end() || *it != k)

@@ -32,6 +32,7 @@ class BondStore {
   std::vector<BreakMode> state;  ///< None while intact, else how it failed
 
   [[nodiscard]] std::size_t size() const { return key.size(); }
+  // Counts below are of this rank's registry; a bond shared by two ranks is in both.
   [[nodiscard]] std::int64_t intact() const { return static_cast<std::int64_t>(key.size()) - broken_total(); }
   [[nodiscard]] std::int64_t broken(BreakMode m) const { return counts_[static_cast<int>(m)]; }
   [[nodiscard]] std::int64_t broken_total() const { return counts_[1] + counts_[2] + counts_[3]; }
@@ -42,6 +43,23 @@ class BondStore {
   /// Adds new intact bonds. Keys already known (intact or broken) are skipped: a broken bond is
   /// never formed again. \return the keys actually added, sorted.
   std::vector<PairKey> add(std::vector<PairKey> keys);
+
+  /// Merges entries received from other ranks (known keys keep their entry). Does not change the
+  /// rank-local counts of broken bonds.
+  void import(const std::vector<PairKey>& keys, const std::vector<BreakMode>& states);
+
+  /// Keeps only the entries for which keep(key) is true.
+  template <class Pred>
+  void retain(Pred keep) {
+    std::size_t w = 0;
+    for (std::size_t r = 0; r < key.size(); ++r)
+      if (keep(key[r])) {
+        key[w] = key[r];
+        state[w++] = state[r];
+      }
+    key.resize(w);
+    state.resize(w);
+  }
 
   /// Marks a bond broken. \pre the bond is known and intact.
   void mark_broken(const PairKey& k, BreakMode mode);

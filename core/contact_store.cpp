@@ -59,6 +59,38 @@ void ContactStore::rebuild(const std::vector<CandidatePair>& cand, std::size_t n
   }
 }
 
+void ContactStore::import_history(std::vector<HistoryRow> rows) {
+  if (rows.empty()) return;
+  std::sort(rows.begin(), rows.end(), [](const HistoryRow& a, const HistoryRow& b) { return a.key < b.key; });
+  std::vector<PairKey> k2;
+  std::vector<double> u2;
+  std::vector<std::uint8_t> f2;
+  const std::size_t n = key.size();
+  k2.reserve(n + rows.size());
+  u2.reserve(n + rows.size());
+  f2.reserve(n + rows.size());
+  std::size_t a = 0, b = 0;
+  while (a < n || b < rows.size()) {
+    if (b == rows.size() || (a < n && key[a] < rows[b].key)) {
+      k2.push_back(key[a]);
+      u2.push_back(us[a]);
+      f2.push_back(flags[a++]);
+    } else if (a < n && key[a] == rows[b].key) {
+      ++b;  // already here
+    } else {
+      if (k2.empty() || k2.back() != rows[b].key) {
+        k2.push_back(rows[b].key);
+        u2.push_back(rows[b].us);
+        f2.push_back(rows[b].flags);
+      }
+      ++b;
+    }
+  }
+  key.swap(k2);
+  us.swap(u2);
+  flags.swap(f2);
+}
+
 std::int64_t ContactStore::find(const PairKey& k) const {
   auto it = std::lower_bound(key.begin(), key.end(), k);
   if (it == key.end() || *it != k) return -1;

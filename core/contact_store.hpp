@@ -41,6 +41,18 @@ class ContactStore {
   ///       (with its flags), so that the caller can check that no intact bond was lost.
   void rebuild(const std::vector<CandidatePair>& cand, std::size_t n_owned, std::vector<PairKey>* dropped_bonds);
 
+  /// History of one pair, as it travels with a migrating particle.
+  struct HistoryRow {
+    PairKey key;
+    double us;
+    std::uint8_t flags;
+  };
+
+  /// Merges history rows received from other ranks into the table (a key already present keeps
+  /// its row: both copies come from the same evaluation and are identical). The neighbour-list
+  /// columns become stale. \post rebuild() must be called before the next force evaluation.
+  void import_history(std::vector<HistoryRow> rows);
+
   /// Finds the row of a key, or -1. O(log n).
   [[nodiscard]] std::int64_t find(const PairKey& k) const;
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <unordered_set>
 
 namespace bdem {
 
@@ -81,12 +82,15 @@ void Engine::rebuild() {
   cells_.find_pairs(p, model.skin, cand_);
   std::vector<PairKey> lost;
   contacts.rebuild(cand_, p.n_owned(), &lost);
-  // A lost bond is only an error if both its particles are still here (otherwise it lives on
-  // the rank that now holds them).
+  // A bond row may leave this rank with its particles; it is lost only if one of them is still
+  // owned here (its gap then exceeds the skin, which the scene check rules out).
   if (!lost.empty()) {
-    throw std::runtime_error("intact bond " + std::to_string(lost[0].lo) + "-" + std::to_string(lost[0].hi) +
-                             " left the neighbour list: its gap exceeds the skin (" + std::to_string(model.skin) +
-                             " m)");
+    std::unordered_set<Gid> owned(p.id.begin(), p.id.begin() + static_cast<std::ptrdiff_t>(p.n_owned()));
+    for (const auto& k : lost)
+      if (owned.count(k.lo) || owned.count(k.hi))
+        throw std::runtime_error("intact bond " + std::to_string(k.lo) + "-" + std::to_string(k.hi) +
+                                 " left the neighbour list: its gap exceeds the skin (" + std::to_string(model.skin) +
+                                 " m)");
   }
   const std::size_t n = p.n_owned();
   for (std::size_t k = 0; k < n; ++k) {
@@ -144,6 +148,9 @@ void Engine::pair_forces(double dt_shear, std::int64_t step) {
       f = res.force;
       if (res.broke != BreakMode::None) {
         c.flags[k] = static_cast<std::uint8_t>(c.flags[k] & ~ContactStore::kBonded);
+        // Every rank that evaluates the pair records the failure in its registry; only the
+        // owner of the lower id reports it, so that it is counted once.
+        broken_here_.push_back({c.key[k], res.broke});
         if (i < n_owned) {
           const double cx = p.x[i] + nx * (p.r[i] - 0.5 * un), cy = p.y[i] + ny * (p.r[i] - 0.5 * un);
           events.push_back({step, c.key[k], res.broke, res.at_failure.fn, res.at_failure.fs, cx, cy});
@@ -210,6 +217,7 @@ void Engine::gather_and_walls() {
 
 void Engine::compute_forces(double dt_shear, std::int64_t step) {
   events.clear();
+  broken_here_.clear();
   const bool has_bonds = bonds.size() > 0;
   const bool viscous = model.damping.viscous();
   if (has_bonds) {
@@ -218,14 +226,16 @@ void Engine::compute_forces(double dt_shear, std::int64_t step) {
     viscous ? pair_forces<false, true>(dt_shear, step) : pair_forces<false, false>(dt_shear, step);
   }
   gather_and_walls();
-  for (const auto& ev : events) {
-    bonds.mark_broken(ev.key, ev.mode);
-    ++counts.broken[static_cast<int>(ev.mode)];
-  }
+  for (const auto& [key, mode] : broken_here_) bonds.mark_broken(key, mode);
+  for (const auto& ev : events) ++counts.broken[static_cast<int>(ev.mode)];
 }
 
 std::int64_t Engine::form_bonds(const std::vector<PairKey>& keys) {
-  const auto added = bonds.add(keys);
+  std::vector<PairKey> local;
+  local.reserve(keys.size());
+  for (const auto& k : keys)
+    if (contacts.find(k) >= 0) local.push_back(k);
+  const auto added = bonds.add(std::move(local));
   std::int64_t owned = 0;
   const std::size_t n_owned = particles.n_owned();
   for (const auto& k : added) {
@@ -246,23 +256,10 @@ std::vector<PairKey> Engine::touching_pairs() const {
   const auto& c = contacts;
   for (std::size_t k = 0; k < c.size(); ++k) {
     const Index i = c.i[k], j = c.j[k];
-    if (i >= p.n_owned()) continue;
     const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i], rs = p.r[i] + p.r[j];
     if (dx * dx + dy * dy < rs * rs) out.push_back(c.key[k]);
   }
   return out;
-}
-
-void Engine::count_contacts() {
-  counts.contacts = 0;
-  counts.bonds_intact = 0;
-  const auto& c = contacts;
-  const std::size_t n_owned = particles.n_owned();
-  for (std::size_t k = 0; k < c.size(); ++k) {
-    if (c.i[k] >= n_owned) continue;
-    if (c.fn[k] != 0.0 || c.fs[k] != 0.0) ++counts.contacts;
-    if (c.flags[k] & ContactStore::kBonded) ++counts.bonds_intact;
-  }
 }
 
 }  // namespace bdem

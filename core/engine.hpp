@@ -76,15 +76,12 @@ class Engine {
   /// \param step step number stamped on break events
   void compute_forces(double dt_shear, std::int64_t step);
 
-  /// Bonds the given pairs (both particles local); already-known bonds are skipped.
+  /// Bonds those of the given pairs that are in the pair table; already-known bonds are skipped.
   /// \return number of bonds formed whose lower id is owned.
   std::int64_t form_bonds(const std::vector<PairKey>& keys);
 
-  /// Keys of all pairs currently in contact (u_n > 0) whose lower id is owned.
+  /// Keys of all pairs of the table currently in contact (u_n > 0).
   [[nodiscard]] std::vector<PairKey> touching_pairs() const;
-
-  /// Count of owned pairs carrying force and of intact bonds.
-  void count_contacts();
 
   [[nodiscard]] std::int64_t rebuilds() const { return rebuilds_; }
 
@@ -98,6 +95,7 @@ class Engine {
   FrictionalLaw friction_{};
   BondLaw bond_law_{};
   std::int64_t rebuilds_ = 0;
+  std::vector<std::pair<PairKey, BreakMode>> broken_here_;
 };
 
 }  // namespace bdem

@@ -34,6 +34,14 @@ void ParticleStore::add_owned(Gid gid, double x0, double y0, double r0, double m
   ++n_owned_;
 }
 
+void ParticleStore::add_owned(const ParticleRecord& q) {
+  add_owned(q.id, q.x, q.y, q.r, q.m, q.motion, q.vx, q.vy, q.w, q.theta);
+  const std::size_t k = n_owned_ - 1;
+  fx[k] = q.fx;
+  fy[k] = q.fy;
+  tq[k] = q.tq;
+}
+
 void ParticleStore::add_ghost(Gid gid, double x0, double y0, double r0, double mass, Motion mot, double vx0, double vy0,
                               double w0) {
   push(gid, x0, y0, r0, mass, mot, vx0, vy0, w0, 0.0);

@@ -18,6 +18,18 @@ enum class Motion : std::uint8_t {
   Prescribed = 1,  ///< velocity and spin held at their given values (0 for a fixed disk)
 };
 
+/// The full state of one disk, as it travels between ranks and into checkpoints.
+struct ParticleRecord {
+  Gid id;
+  double r, x, y, vx, vy, w, theta, m, fx, fy, tq;
+  Motion motion;
+};
+
+/// The part of a disk's state a ghost copy needs, refreshed every step.
+struct GhostKinematics {
+  double x, y, vx, vy, w;
+};
+
 /// Particle state in SI units. Angles in rad, counter-clockwise positive; torque about +z.
 class ParticleStore {
  public:
@@ -46,6 +58,13 @@ class ParticleStore {
   /// Appends an owned particle. \pre no ghosts are stored (call drop_ghosts() first).
   void add_owned(Gid gid, double x0, double y0, double r0, double mass, Motion mot, double vx0 = 0.0, double vy0 = 0.0,
                  double w0 = 0.0, double theta0 = 0.0);
+
+  /// Appends an owned particle with its full state (forces included). \pre no ghosts stored.
+  void add_owned(const ParticleRecord& rec);
+  /// Full state of particle k.
+  [[nodiscard]] ParticleRecord record(std::size_t k) const {
+    return {id[k], r[k], x[k], y[k], vx[k], vy[k], w[k], theta[k], m[k], fx[k], fy[k], tq[k], motion[k]};
+  }
 
   /// Appends a ghost copy of a particle owned elsewhere (kinematics and shape only).
   void add_ghost(Gid gid, double x0, double y0, double r0, double mass, Motion mot, double vx0, double vy0, double w0);

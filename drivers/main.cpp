@@ -16,8 +16,19 @@
 
 namespace {
 
+/// An error every rank meets in the same way (bad input): rank 0 reports it once.
 int fail(const bdem::Comm& comm, int code, const std::string& msg) {
   if (comm.root()) std::fprintf(stderr, "bdem: %s\n", msg.c_str());
+  return code;
+}
+
+/// An error that may have struck one rank only: it reports it and stops every rank, so that
+/// the others do not wait for it forever in a collective call.
+int fail_alone(const bdem::Comm& comm, int code, const std::string& msg) {
+  if (comm.size() == 1) return fail(comm, code, msg);
+  std::fprintf(stderr, "bdem: rank %d: %s\n", comm.rank(), msg.c_str());
+  std::fflush(stderr);
+  MPI_Abort(comm.raw(), code);
   return code;
 }
 
@@ -73,7 +84,7 @@ int main(int argc, char** argv) {
   } catch (const bdem::InstabilityError& e) {
     return fail(comm, 3, e.what());
   } catch (const std::exception& e) {
-    return fail(comm, 1, e.what());
+    return fail_alone(comm, 1, e.what());
   }
   return 0;
 }
