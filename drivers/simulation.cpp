@@ -46,7 +46,14 @@ void Simulation::setup() {
     xs.push_back(s.x);
     ys.push_back(s.y);
   }
-  domain_.initial_partition(xs, ys, 2.0 * rmax + scene_.model.skin);
+  // The block grid covers the particles and the walls' anchor points (a box of walls anchored
+  // at its corners is covered whole), so that particles moving inside the box stay on the grid.
+  std::vector<double> gx = xs, gy = ys;
+  for (const auto& w : scene_.walls) {
+    gx.push_back(w.px);
+    gy.push_back(w.py);
+  }
+  domain_.initial_partition(gx, gy, 2.0 * rmax + scene_.model.skin, xs.size());
   for (const auto& s : scene_.particles) {
     if (domain_.owner(s.x, s.y) != comm_.rank()) continue;
     const double mass = mat.density * M_PI * s.r * s.r * mat.thickness;

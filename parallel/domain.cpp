@@ -104,7 +104,8 @@ void Domain::partition(const std::vector<std::int64_t>& vwgt_in, const std::vect
   ++repartitions_;
 }
 
-void Domain::initial_partition(const std::vector<double>& x, const std::vector<double>& y, double halo) {
+void Domain::initial_partition(const std::vector<double>& x, const std::vector<double>& y, double halo,
+                               std::size_t n_counted) {
   halo_ = halo;
   if (x.empty()) throw std::invalid_argument("Domain: no particles");
   const auto [xmin, xmax] = std::minmax_element(x.begin(), x.end());
@@ -112,7 +113,7 @@ void Domain::initial_partition(const std::vector<double>& x, const std::vector<d
   lay_grid(*xmin, *xmax, *ymin, *ymax);
   if (comm_.size() == 1) return;
   std::vector<std::int64_t> vwgt(owner_.size(), 0), ewgt(owner_.size() * 4, 0);
-  for (std::size_t k = 0; k < x.size(); ++k) ++vwgt[block_of(x[k], y[k])];
+  for (std::size_t k = 0; k < std::min(n_counted, x.size()); ++k) ++vwgt[block_of(x[k], y[k])];
   partition(vwgt, ewgt);
   repartitions_ = 0;  // the initial partition is not a re-partition
 }

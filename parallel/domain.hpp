@@ -31,9 +31,11 @@ class Domain {
  public:
   Domain(const Comm& comm, DomainOptions opt) : comm_(comm), opt_(opt) {}
 
-  /// Lays the block grid over the given positions (every rank passes the same full set) and
-  /// partitions it by particle count. \param halo interaction range h, m. Collective.
-  void initial_partition(const std::vector<double>& x, const std::vector<double>& y, double halo);
+  /// Lays the block grid over the given points (every rank passes the same set) and partitions
+  /// it by the count of the first n_counted points (the particles; the rest only widen the grid).
+  /// \param halo interaction range h, m. Collective.
+  void initial_partition(const std::vector<double>& x, const std::vector<double>& y, double halo,
+                         std::size_t n_counted = static_cast<std::size_t>(-1));
 
   /// Rank owning the block that contains (x, y); positions outside the grid fall in edge blocks.
   [[nodiscard]] int owner(double x, double y) const { return owner_[block_of(x, y)]; }
