@@ -118,24 +118,10 @@ void Domain::initial_partition(const std::vector<double>& x, const std::vector<d
   repartitions_ = 0;  // the initial partition is not a re-partition
 }
 
-void Domain::repartition_now(const Engine& e) {
+void Domain::repartition_now(const Engine& e, const double* box) {
   const auto& p = e.particles;
   const std::size_t n = p.n_owned();
-  // Re-lay the grid if the specimen has shrunk to well inside it or spilled out of it.
-  double lo[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
-  double hi[2] = {-lo[0], -lo[1]};
-  for (std::size_t k = 0; k < n; ++k) {
-    lo[0] = std::min(lo[0], p.x[k]);
-    lo[1] = std::min(lo[1], p.y[k]);
-    hi[0] = std::max(hi[0], p.x[k]);
-    hi[1] = std::max(hi[1], p.y[k]);
-  }
-  const double xmin = -comm_.max(-lo[0]), ymin = -comm_.max(-lo[1]);
-  const double xmax = comm_.max(hi[0]), ymax = comm_.max(hi[1]);
-  const double grid_area = (gx1_ - x0_) * (gy1_ - y0_);
-  const double box_area = std::max(xmax - xmin, halo_) * std::max(ymax - ymin, halo_);
-  const bool outside = xmin < x0_ - bs_ || ymin < y0_ - bs_ || xmax > gx1_ + bs_ || ymax > gy1_ + bs_;
-  if (outside || grid_area > 1.5 * box_area) lay_grid(xmin, xmax, ymin, ymax);
+  if (grid_misfit(box)) lay_grid(box[0], box[2], box[1], box[3]);
 
   std::vector<std::int64_t> vwgt(owner_.size(), 0), ewgt(owner_.size() * 4, 0);
   std::vector<std::size_t> blk(p.size());
@@ -298,18 +284,47 @@ void Domain::prune_bonds(Engine& e) {
   e.bonds.retain([&](const PairKey& k) { return owned.count(k.lo) || owned.count(k.hi); });
 }
 
+bool Domain::grid_misfit(const double* box) const {
+  const double grid_area = (gx1_ - x0_) * (gy1_ - y0_);
+  const double box_area = std::max(box[2] - box[0], halo_) * std::max(box[3] - box[1], halo_);
+  const bool outside = box[0] < x0_ - bs_ || box[1] < y0_ - bs_ || box[2] > gx1_ + bs_ || box[3] > gy1_ + bs_;
+  return outside || grid_area > 1.5 * box_area;
+}
+
 void Domain::rebuild(Engine& e) {
   if (comm_.size() == 1) {
     e.rebuild();
     return;
   }
-  // Imbalance of the current ownership.
-  std::int64_t n = static_cast<std::int64_t>(e.particles.n_owned());
-  std::int64_t tot = n;
-  comm_.sum(&tot, 1);
-  const double mx = comm_.max(static_cast<double>(n));
-  imbalance_ = tot > 0 ? mx * comm_.size() / static_cast<double>(tot) : 1.0;
-  if (opt_.repartition && imbalance_ > opt_.imbalance) repartition_now(e);
+  // One reduction for the imbalance and the specimen's bounding box.
+  const auto& p = e.particles;
+  const std::size_t n = p.n_owned();
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  double v[5] = {static_cast<double>(n), inf, inf, -inf, -inf};  // n, xmin, ymin, xmax, ymax
+  for (std::size_t k = 0; k < n; ++k) {
+    v[1] = std::min(v[1], p.x[k]);
+    v[2] = std::min(v[2], p.y[k]);
+    v[3] = std::max(v[3], p.x[k]);
+    v[4] = std::max(v[4], p.y[k]);
+  }
+  // Wall anchors widen the box (the same on every rank), so that a box of walls is covered.
+  for (const auto& w : e.walls) {
+    v[1] = std::min(v[1], w.px);
+    v[2] = std::min(v[2], w.py);
+    v[3] = std::max(v[3], w.px);
+    v[4] = std::max(v[4], w.py);
+  }
+  v[1] = -v[1];
+  v[2] = -v[2];
+  MPI_Allreduce(MPI_IN_PLACE, v, 5, MPI_DOUBLE, MPI_MAX, comm_.raw());
+  if (total_ < 0) {
+    std::int64_t t = static_cast<std::int64_t>(n);
+    comm_.sum(&t, 1);
+    total_ = t;  // disks are never created or deleted during a run
+  }
+  imbalance_ = total_ > 0 ? v[0] * comm_.size() / static_cast<double>(total_) : 1.0;
+  const double box[4] = {-v[1], -v[2], v[3], v[4]};
+  if (opt_.repartition && (imbalance_ > opt_.imbalance || grid_misfit(box))) repartition_now(e, box);
   e.particles.drop_ghosts();
   migrate(e);
   build_ghosts(e);

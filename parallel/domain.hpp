@@ -57,7 +57,10 @@ class Domain {
   [[nodiscard]] std::size_t block_of(double x, double y) const;
   void lay_grid(double xmin, double xmax, double ymin, double ymax);
   void partition(const std::vector<std::int64_t>& vwgt, const std::vector<std::int64_t>& ewgt);
-  void repartition_now(const Engine& e);
+  /// \param box specimen bounding box {xmin, ymin, xmax, ymax}, m
+  void repartition_now(const Engine& e, const double* box);
+  /// True if the specimen has spilled out of the grid or shrunk well inside it.
+  [[nodiscard]] bool grid_misfit(const double* box) const;
   void migrate(Engine& e);
   void build_ghosts(Engine& e);
   void prune_bonds(Engine& e);
@@ -75,6 +78,7 @@ class Domain {
   std::vector<GhostKinematics> out_buf_, in_buf_;
   std::int64_t repartitions_ = 0;
   double imbalance_ = 1.0;
+  std::int64_t total_ = -1;
 };
 
 }  // namespace bdem
