@@ -3,45 +3,207 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cctype>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <optional>
 #include <set>
 #include <sstream>
 #include <toml.hpp>
+#include <tuple>
 #include <unordered_map>
 
 namespace bdem {
-namespace {
 
-std::string where(const toml::value& v) {
-  const auto loc = v.location();
-  return fmt::format("{}:{}", loc.file_name(), loc.line());
+std::string SceneError::one_line(const std::string& text) {
+  std::string o;
+  o.reserve(text.size());
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '\n')
+      o += "\\n";
+    else if (c == '\r')
+      o += "\\r";
+    else if (c == '\t')
+      o += "\\t";
+    else if (u < 0x20 || u == 0x7f)
+      o += fmt::format("\\x{:02x}", u);
+    else
+      o += c;
+  }
+  return o;
 }
 
-/// Reads one TOML table, remembering which keys were used so that unknown keys are refused.
+SceneError::SceneError(const std::string& what) : std::runtime_error(one_line(what)) {}
+SceneError::SceneError(const char* what) : SceneError(std::string(what)) {}
+
+namespace {
+
+/// Largest step count a scene may ask for: step * dt stays exact in a double.
+constexpr std::int64_t kMaxSteps = std::int64_t{1} << 53;
+
+// ---------------------------------------------------------------------------------------------
+// The keys every table accepts. The pre-pass (check_keys) refuses anything else before a single
+// value is read, so a typo is reported as a typo and not as a missing key.
+
+struct TableKeys {
+  std::string name;  ///< "" is the top level; "particles[]" an element of the particles array
+  std::vector<std::string> keys;
+};
+
+const std::vector<TableKeys>& schema() {
+  static const std::vector<TableKeys> s = {
+      {"", {"material", "bond", "damping", "particles", "packing", "box", "walls", "run", "output", "parallel"}},
+      {"material", {"stiffness_set", "density", "thickness", "kn", "ks", "mu"}},
+      {"bond", {"knc", "knt", "ks", "Rt", "Rs", "n", "all_contacts", "pairs"}},
+      {"damping", {"local", "normal", "shear", "clip_normal"}},
+      {"particles[]", {"id", "x", "y", "r", "vx", "vy", "omega", "motion"}},
+      {"packing", {"file"}},
+      {"box", {"xmin", "xmax", "ymin", "ymax", "kn"}},
+      {"walls[]", {"name", "point", "normal", "velocity", "kn", "encloses"}},
+      {"run", {"gravity", "dt", "dt_factor", "steps", "duration", "skin"}},
+      {"output", {"every", "trace_every", "trace_particles", "trace_pairs", "final_state"}},
+      {"parallel", {"repartition", "imbalance", "blocks_per_rank"}},
+  };
+  return s;
+}
+
+const std::vector<std::string>& keys_of(const std::string& table) {
+  for (const auto& t : schema())
+    if (t.name == table) return t.keys;
+  static const std::vector<std::string> none;
+  return none;
+}
+
+bool contains(const std::vector<std::string>& v, const std::string& k) {
+  return std::find(v.begin(), v.end(), k) != v.end();
+}
+
+/// How a table is written in a scene, for messages.
+std::string table_label(const std::string& name) {
+  if (name.empty()) return "the top level";
+  if (name == "particles[]") return "particles = [{...}]";
+  if (name == "walls[]") return "[[walls]]";
+  return "[" + name + "]";
+}
+
+std::string lower(std::string s) {
+  for (auto& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+/// Optimal-string-alignment distance (a transposition counts as one edit): stpes -> steps is 1.
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  const std::size_t n = a.size(), m = b.size();
+  std::vector<std::vector<std::size_t>> d(n + 1, std::vector<std::size_t>(m + 1));
+  for (std::size_t i = 0; i <= n; ++i) d[i][0] = i;
+  for (std::size_t j = 0; j <= m; ++j) d[0][j] = j;
+  for (std::size_t i = 1; i <= n; ++i)
+    for (std::size_t j = 1; j <= m; ++j) {
+      const std::size_t cost = a[i - 1] == b[j - 1] ? 0 : 1;
+      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
+        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+    }
+  return d[n][m];
+}
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r\n");
+  if (b == std::string::npos) return "";
+  const auto e = s.find_last_not_of(" \t\r\n");
+  return s.substr(b, e - b + 1);
+}
+
+/// A user string shown in a message: quoted, shortened.
+std::string show_str(const std::string& s) { return "\"" + (s.size() > 40 ? s.substr(0, 37) + "..." : s) + "\""; }
+
+std::string type_name(const toml::value& x) {
+  switch (x.type()) {
+    case toml::value_t::boolean:
+      return fmt::format("a boolean ({})", x.as_boolean());
+    case toml::value_t::integer:
+      return fmt::format("an integer ({})", x.as_integer());
+    case toml::value_t::floating:
+      return fmt::format("a float ({})", x.as_floating());
+    case toml::value_t::string:
+      return fmt::format("a string ({})", show_str(x.as_string().str));
+    case toml::value_t::array:
+      return "an array";
+    case toml::value_t::table:
+      return "a table";
+    case toml::value_t::empty:
+      return "nothing";
+    default:
+      return "a date or time";
+  }
+}
+
+/// Where the values of a scene come from: "FILE:LINE", "--set key=value", or the scene file
+/// alone. A table that only exists because a --set created it has no place of its own; it is
+/// reported where its first located value came from.
+struct Source {
+  std::string scene;
+
+  static bool has_place(const toml::value& v) {
+    const auto loc = v.location();
+    return !loc.file_name().empty() && loc.file_name() != "unknown file";
+  }
+  static const toml::value* placed(const toml::value& v) {
+    if (has_place(v)) return &v;
+    if (v.is_table())
+      for (const auto& [k, c] : v.as_table())
+        if (const auto* p = placed(c)) return p;
+    return nullptr;
+  }
+
+  [[nodiscard]] std::string at(const toml::value& v) const {
+    const auto* p = placed(v);
+    if (!p) return scene;
+    const auto loc = p->location();
+    if (loc.file_name().rfind("--set ", 0) == 0) return loc.file_name();
+    return fmt::format("{}:{}", loc.file_name(), loc.line());
+  }
+  /// Sort key that puts values in file order (--set values first).
+  [[nodiscard]] static std::tuple<int, std::uint_least32_t, std::uint_least32_t> order(const toml::value& v) {
+    const auto* p = placed(v);
+    if (!p) return {0, 0, 0};
+    const auto loc = p->location();
+    const bool from_set = loc.file_name().rfind("--set ", 0) == 0;
+    return {from_set ? 0 : 1, loc.line(), loc.column()};
+  }
+};
+
+/// Reads one TOML table with typed, range-checked getters; every failure names the value's
+/// file, line and dotted key.
 class Tab {
  public:
-  Tab(const toml::value& v, std::string path) : v_(&v), path_(std::move(path)) {}
+  Tab(const Source& src, const toml::value& v, std::string path) : src_(&src), v_(&v), path_(std::move(path)) {}
 
   [[nodiscard]] std::string key(const std::string& k) const { return path_.empty() ? k : path_ + "." + k; }
+  [[nodiscard]] const std::string& path() const { return path_; }
   [[nodiscard]] const toml::value& value() const { return *v_; }
+  [[nodiscard]] std::string at() const { return src_->at(*v_); }
+  [[nodiscard]] std::string at(const toml::value& x) const { return src_->at(x); }
 
   [[noreturn]] void fail(const toml::value& at, const std::string& k, const std::string& msg) const {
-    throw SceneError(fmt::format("{}: {}: {}", where(at), key(k), msg));
+    throw SceneError(fmt::format("{}: {}: {}", src_->at(at), key(k), msg));
   }
-  [[noreturn]] void fail_here(const std::string& msg) const {
-    throw SceneError(fmt::format("{}: {}: {}", where(*v_), path_.empty() ? "(top level)" : path_, msg));
+  /// A required key is absent: reported at the table's own line.
+  [[noreturn]] void missing(const std::string& k, const std::string& msg) const {
+    throw SceneError(fmt::format("{}: {}: missing; {}", at(), key(k), msg));
   }
 
-  const toml::value* get(const std::string& k) {
-    used_.insert(k);
+  [[nodiscard]] const toml::value* get(const std::string& k) const {
     const auto& t = v_->as_table();
     auto it = t.find(k);
     return it == t.end() ? nullptr : &it->second;
   }
-  bool has(const std::string& k) const { return v_->as_table().count(k) != 0; }
+  [[nodiscard]] bool has(const std::string& k) const { return get(k) != nullptr; }
 
   double number(const toml::value& x, const std::string& k) const {
     double d = 0;
@@ -51,52 +213,68 @@ class Tab {
       d = x.as_floating();
     else
       fail(x, k, fmt::format("expected a number, got {}", type_name(x)));
-    if (!std::isfinite(d)) fail(x, k, "expected a finite number, got " + fmt::format("{}", d));
+    if (!std::isfinite(d)) fail(x, k, fmt::format("expected a finite number, got {}", d));
     return d;
   }
-  double number(const std::string& k, double def) {
+  double number(const std::string& k, double def) const {
     const auto* x = get(k);
     return x ? number(*x, k) : def;
   }
-  double positive(const std::string& k, double def) {
+  double positive(const std::string& k, double def) const {
     const auto* x = get(k);
     if (!x) return def;
     const double d = number(*x, k);
     if (!(d > 0)) fail(*x, k, fmt::format("expected a positive number, got {}", d));
     return d;
   }
-  double in_range(const std::string& k, double def, double lo, double hi, bool hi_open) {
+  double non_negative(const std::string& k, double def) const {
     const auto* x = get(k);
     if (!x) return def;
     const double d = number(*x, k);
-    if (d < lo || d > hi || (hi_open && d == hi))
-      fail(*x, k, fmt::format("expected a number in [{}, {}{}, got {}", lo, hi, hi_open ? ")" : "]", d));
+    if (!(d >= 0)) fail(*x, k, fmt::format("expected a number >= 0, got {}", d));
     return d;
   }
-  std::int64_t integer(const std::string& k, std::int64_t def, std::int64_t min) {
+  /// A number in an interval; lo_open/hi_open exclude the bound.
+  double in_range(const std::string& k, double def, double lo, double hi, bool lo_open, bool hi_open) const {
     const auto* x = get(k);
     if (!x) return def;
+    const double d = number(*x, k);
+    if (d < lo || d > hi || (lo_open && d == lo) || (hi_open && d == hi))
+      fail(*x, k,
+           fmt::format("expected a number in {}{}, {}{}, got {}", lo_open ? "(" : "[", lo, hi, hi_open ? ")" : "]", d));
+    return d;
+  }
+  std::int64_t integer(const std::string& k, std::int64_t def, std::int64_t min, std::int64_t max) const {
+    const auto* x = get(k);
+    if (!x) return def;
+    if (x->is_floating() && std::isfinite(x->as_floating()) && x->as_floating() == std::floor(x->as_floating()) &&
+        std::fabs(x->as_floating()) < 9e18)
+      fail(*x, k,
+           fmt::format("expected an integer, got a float ({}); write it without a decimal point or exponent, "
+                       "e.g. {}",
+                       x->as_floating(), static_cast<std::int64_t>(x->as_floating())));
     if (!x->is_integer()) fail(*x, k, fmt::format("expected an integer, got {}", type_name(*x)));
     const auto i = x->as_integer();
-    if (i < min) fail(*x, k, fmt::format("expected an integer >= {}, got {}", min, i));
+    if (i < min || i > max) fail(*x, k, fmt::format("expected an integer in [{}, {}], got {}", min, max, i));
     return i;
   }
-  bool boolean(const std::string& k, bool def) {
+  bool boolean(const std::string& k, bool def) const {
     const auto* x = get(k);
     if (!x) return def;
     if (!x->is_boolean()) fail(*x, k, fmt::format("expected true or false, got {}", type_name(*x)));
     return x->as_boolean();
   }
-  std::string string(const std::string& k, const std::string& def) {
+  std::string string(const std::string& k, const std::string& def) const {
     const auto* x = get(k);
     if (!x) return def;
     if (!x->is_string()) fail(*x, k, fmt::format("expected a string, got {}", type_name(*x)));
     return x->as_string().str;
   }
-  std::pair<double, double> vec2(const std::string& k, std::pair<double, double> def) {
+  std::pair<double, double> vec2(const std::string& k, std::pair<double, double> def) const {
     const auto* x = get(k);
     if (!x) return def;
-    if (!x->is_array() || x->as_array().size() != 2) fail(*x, k, "expected an array of two numbers [x, y]");
+    if (!x->is_array() || x->as_array().size() != 2)
+      fail(*x, k, fmt::format("expected an array of two numbers [x, y], got {}", describe_array(*x)));
     return {number(x->as_array()[0], k), number(x->as_array()[1], k)};
   }
   Gid gid(const toml::value& x, const std::string& k) const {
@@ -104,192 +282,418 @@ class Tab {
     if (x.as_integer() < 0) fail(x, k, fmt::format("expected a particle id >= 0, got {}", x.as_integer()));
     return static_cast<Gid>(x.as_integer());
   }
-  /// Sub-table; an empty one if absent.
-  std::optional<Tab> table(const std::string& k) {
+  /// [a, b] with two different particle ids.
+  PairKey pair(const toml::value& x, const std::string& k, const char* example) const {
+    if (!x.is_array() || x.as_array().size() != 2)
+      fail(x, k, fmt::format("expected a pair of particle ids, e.g. {}, got {}", example, describe_array(x)));
+    const Gid a = gid(x.as_array()[0], k), b = gid(x.as_array()[1], k);
+    if (a == b) fail(x, k, fmt::format("a pair needs two different particle ids, got [{}, {}]", a, b));
+    return PairKey::of(a, b);
+  }
+  /// A sub-table (its type was checked by the pre-pass); nullopt if absent.
+  [[nodiscard]] std::optional<Tab> table(const std::string& k) const {
     const auto* x = get(k);
     if (!x) return std::nullopt;
     if (!x->is_table()) fail(*x, k, fmt::format("expected a table, got {}", type_name(*x)));
-    return Tab(*x, key(k));
+    return Tab(*src_, *x, key(k));
   }
-  const toml::array* array(const std::string& k) {
+  [[nodiscard]] const toml::array* array(const std::string& k) const {
     const auto* x = get(k);
     if (!x) return nullptr;
     if (!x->is_array()) fail(*x, k, fmt::format("expected an array, got {}", type_name(*x)));
     return &x->as_array();
   }
-  const toml::value* raw(const std::string& k) { return get(k); }
 
-  /// Refuses keys that were never asked for.
-  void finish(const std::map<std::string, std::string>& hints = {}) const {
-    for (const auto& [k, val] : v_->as_table()) {
-      if (used_.count(k)) continue;
-      auto h = hints.find(k);
-      if (h != hints.end()) fail(val, k, h->second);
-      std::vector<std::string> known(used_.begin(), used_.end());
-      fail(val, k, fmt::format("unknown key (known here: {})", fmt::join(known, ", ")));
-    }
-  }
-
-  static std::string type_name(const toml::value& x) {
-    switch (x.type()) {
-      case toml::value_t::boolean:
-        return "a boolean";
-      case toml::value_t::integer:
-        return "an integer";
-      case toml::value_t::floating:
-        return "a float";
-      case toml::value_t::string:
-        return "a string";
-      case toml::value_t::array:
-        return "an array";
-      case toml::value_t::table:
-        return "a table";
-      default:
-        return "a date or time";
-    }
+  static std::string describe_array(const toml::value& x) {
+    if (x.is_array()) return fmt::format("an array of {}", x.as_array().size());
+    return type_name(x);
   }
 
  private:
+  const Source* src_;
   const toml::value* v_;
   std::string path_;
-  std::set<std::string> used_;
 };
 
-/// "a.b.c=value" into the root table.
-void apply_override(toml::value& root, const std::string& assignment) {
-  const auto eq = assignment.find('=');
-  if (eq == std::string::npos || eq == 0)
-    throw SceneError(fmt::format("--set {}: expected key=value, e.g. --set run.steps=1000", assignment));
-  const std::string path = assignment.substr(0, eq);
-  const std::string text = assignment.substr(eq + 1);
-  toml::value parsed;
-  try {
-    std::istringstream ss("v = " + text);
-    parsed = toml::parse(ss, "--set " + path).as_table().at("v");
-  } catch (const std::exception&) {
-    std::istringstream ss("v = \"" + text + "\"");
-    parsed = toml::parse(ss, "--set " + path).as_table().at("v");
+// ---------------------------------------------------------------------------------------------
+// Pre-pass: table types and key names.
+
+struct Problem {
+  std::tuple<int, std::uint_least32_t, std::uint_least32_t> order;
+  std::string message;
+};
+
+std::string unknown_key_hint(const std::string& schema_name, const std::string& k, const toml::value& table) {
+  // The TOML gotcha: a key written below a [table] header belongs to that table.
+  const std::string header = trim(table.location().line_str());
+  if (!schema_name.empty() && contains(keys_of(""), k) && !header.empty() && header[0] == '[')
+    return fmt::format(
+        "'{}' is a top-level key, but it is written below the {} header, so TOML puts it in that table; "
+        "move it above the first [table] header of the file",
+        k, header);
+  if (schema_name.empty()) {
+    if (k == "stages") return "load stages are not available in this version of bdem";
+    if (k == "specimen") return "generated specimens are not available in this version of bdem";
   }
-  toml::value* cur = &root;
-  std::size_t start = 0;
-  while (true) {
-    const auto dot = path.find('.', start);
-    const std::string part = path.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
-    if (part.empty()) throw SceneError(fmt::format("--set {}: empty key component", path));
-    if (!cur->is_table()) throw SceneError(fmt::format("--set {}: '{}' is not a table", path, part));
-    auto& t = cur->as_table();
-    if (dot == std::string::npos) {
-      t[part] = parsed;
-      return;
-    }
-    if (!t.count(part)) t[part] = toml::table{};
-    cur = &t[part];
-    start = dot + 1;
+  const auto& known = keys_of(schema_name);
+  std::string best;
+  std::size_t best_d = 1000;
+  for (const auto& c : known) {
+    const std::size_t d = edit_distance(lower(k), lower(c));
+    if (d < best_d) best_d = d, best = c;
+  }
+  const std::size_t limit = k.size() <= 3 ? 1 : 2;
+  if (best_d <= limit && best_d < k.size()) return fmt::format("did you mean '{}'?", best);
+  std::vector<std::string> elsewhere;
+  for (const auto& t : schema())
+    if (t.name != schema_name && contains(t.keys, k)) elsewhere.push_back(table_label(t.name));
+  if (!elsewhere.empty())
+    return fmt::format("'{}' is a key of {}, not of {}", k, fmt::join(elsewhere, " and "), table_label(schema_name));
+  return fmt::format("the keys of {} are: {}", table_label(schema_name), fmt::join(known, ", "));
+}
+
+void check_table(const Source& src, const toml::value& v, const std::string& path, const std::string& schema_name,
+                 std::vector<Problem>& out) {
+  const auto& known = keys_of(schema_name);
+  for (const auto& [k, val] : v.as_table()) {
+    if (contains(known, k)) continue;
+    const std::string dotted = path.empty() ? k : path + "." + k;
+    out.push_back({Source::order(val),
+                   fmt::format("{}: {}: unknown key; {}", src.at(val), dotted, unknown_key_hint(schema_name, k, v))});
   }
 }
 
-void read_particle_csv(const std::string& file, const std::string& from, std::vector<ParticleSpec>& out) {
+/// Refuses unknown keys and tables of the wrong type, reporting the first problem in file order.
+void check_keys(const Source& src, const toml::value& root) {
+  std::vector<Problem> problems;
+  check_table(src, root, "", "", problems);
+  const auto& top = root.as_table();
+  for (const auto& [k, val] : top) {
+    if (!contains(keys_of(""), k)) continue;
+    if (k == "particles" || k == "walls") {
+      const char* example = k == "particles" ? "particles = [{id = 1, x = 0.0, y = 0.0, r = 0.004}]"
+                                             : "[[walls]] with name, point and normal";
+      if (!val.is_array()) {
+        problems.push_back({Source::order(val), fmt::format("{}: {}: expected an array of tables ({}), got {}",
+                                                            src.at(val), k, example, type_name(val))});
+        continue;
+      }
+      std::size_t i = 0;
+      for (const auto& e : val.as_array()) {
+        const std::string name = fmt::format("{}[{}]", k, i++);
+        if (!e.is_table())
+          problems.push_back({Source::order(e), fmt::format("{}: {}: expected a table ({}), got {}", src.at(e), name,
+                                                            example, type_name(e))});
+        else
+          check_table(src, e, name, k + "[]", problems);
+      }
+    } else if (!val.is_table()) {
+      problems.push_back({Source::order(val),
+                          fmt::format("{}: {}: expected a table [{}], got {}", src.at(val), k, k, type_name(val))});
+    } else {
+      check_table(src, val, k, k, problems);
+    }
+  }
+  if (problems.empty()) return;
+  const auto first = std::min_element(problems.begin(), problems.end(),
+                                      [](const Problem& a, const Problem& b) { return a.order < b.order; });
+  throw SceneError(first->message);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading the file and the --set overrides.
+
+/// Turns toml11's multi-line syntax error into "FILE:LINE: TOML syntax: what".
+[[noreturn]] void throw_syntax_error(const std::string& path, const toml::exception& e, std::uint_least32_t line) {
+  std::istringstream in(e.what());
+  std::string first, text;
+  std::getline(in, first);
+  if (first.rfind("[error] ", 0) == 0) first = first.substr(8);
+  if (first.rfind("toml::", 0) == 0) {
+    const auto colon = first.find(": ");
+    if (colon != std::string::npos) first = first.substr(colon + 2);
+  }
+  // The excerpt lines look like " 3 | a = 3" followed by "   |     ^--- comment".
+  std::vector<std::pair<unsigned long, std::string>> marks;
+  while (std::getline(in, text)) {
+    const std::string t = trim(text);
+    const auto bar = t.find(" |");
+    if (bar != std::string::npos && bar > 0 &&
+        std::all_of(t.begin(), t.begin() + static_cast<long>(bar), [](char c) { return c >= '0' && c <= '9'; })) {
+      marks.emplace_back(std::stoul(t.substr(0, bar)), "");
+    } else if (!marks.empty() && t.rfind("|", 0) == 0) {
+      const auto dash = t.find("--- ");
+      const auto tilde = t.find_last_of('~');
+      if (dash != std::string::npos)
+        marks.back().second = trim(t.substr(dash + 4));
+      else if (tilde != std::string::npos)
+        marks.back().second = trim(t.substr(tilde + 1));
+    }
+  }
+  std::string msg = trim(first);
+  if (!msg.empty() && msg.back() == '.') msg.pop_back();
+  if (!marks.empty()) {
+    line = static_cast<std::uint_least32_t>(marks.back().first);
+    std::string c = marks.back().second;
+    if (!c.empty() && c.back() == '.') c.pop_back();
+    const auto open = msg.find(" (\""), close = msg.find("\") already exists");
+    if (open != std::string::npos && close != std::string::npos && close > open && marks.size() >= 2) {
+      // value ("a") already exists -> key "a" is defined twice (first at line 1)
+      const std::string what = msg.substr(0, open) == "table" ? "table" : "key";
+      msg = fmt::format("{} \"{}\" is defined twice (first at line {})", what, msg.substr(open + 3, close - open - 3),
+                        marks.front().first);
+    } else if (!c.empty() && c != "here") {
+      msg += " (" + c + ")";
+    }
+  }
+  if (path.rfind("--set ", 0) == 0) throw SceneError(fmt::format("{}: TOML syntax: {}", path, msg));
+  throw SceneError(fmt::format("{}:{}: TOML syntax: {}", path, line, msg));
+}
+
+toml::value parse_file(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw SceneError(fmt::format("{}: cannot open the scene file: no such file", path));
+  if (fs::is_directory(path, ec)) throw SceneError(fmt::format("{}: cannot open the scene file: it is a folder", path));
+  {
+    std::ifstream probe(path);
+    if (!probe) throw SceneError(fmt::format("{}: cannot open the scene file: {}", path, std::strerror(errno)));
+  }
+  try {
+    return toml::parse(path);
+  } catch (const toml::syntax_error& e) {
+    throw_syntax_error(path, e, e.location().line());
+  } catch (const toml::exception& e) {
+    throw_syntax_error(path, e, e.location().line());
+  } catch (const std::exception& e) {
+    std::string what = e.what();
+    throw SceneError(fmt::format("{}: cannot read the scene file: {}", path, what.substr(0, what.find('\n'))));
+  }
+}
+
+bool bare_key(const std::string& s) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+  });
+}
+
+std::string toml_quote(const std::string& s) {
+  std::string o = "\"";
+  for (const char c : s) {
+    if (c == '"' || c == '\\')
+      o += std::string("\\") + c;
+    else if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
+      o += fmt::format("\\u{:04x}", static_cast<unsigned char>(c));
+    else
+      o += c;
+  }
+  return o + "\"";
+}
+
+/// "a.b.c=value" into the root table; returns the dotted key.
+std::string apply_override(toml::value& root, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos)
+    throw SceneError(
+        fmt::format("--set {}: expected key=value, e.g. --set run.steps=1000", SceneError::one_line(assignment)));
+  const std::string path = trim(assignment.substr(0, eq));
+  const std::string text = trim(assignment.substr(eq + 1));
+  const std::string name = "--set " + path + "=" + text;
+  if (path.empty()) throw SceneError(fmt::format("{}: expected key=value with a key before '='", name));
+  if (text.empty())
+    throw SceneError(fmt::format("{}: {}: expected a value after '=', e.g. --set run.steps=1000", name, path));
+  std::vector<std::string> parts;
+  for (std::size_t start = 0;;) {
+    const auto dot = path.find('.', start);
+    parts.push_back(path.substr(start, dot == std::string::npos ? std::string::npos : dot - start));
+    if (!bare_key(parts.back()))
+      throw SceneError(
+          fmt::format("{}: {}: expected a dotted key of letters, digits, '_' and '-' (e.g. run.steps)", name, path));
+    if (dot == std::string::npos) break;
+    start = dot + 1;
+  }
+  toml::value parsed;
+  try {
+    std::istringstream ss("v = " + text);
+    parsed = toml::parse(ss, name).as_table().at("v");
+  } catch (const std::exception&) {
+    // Not a TOML value: a bare word is taken as a string.
+    try {
+      std::istringstream ss("v = " + toml_quote(text));
+      parsed = toml::parse(ss, name).as_table().at("v");
+    } catch (const std::exception&) {
+      throw SceneError(fmt::format("{}: {}: expected a TOML value or a word", name, path));
+    }
+  }
+  toml::value* cur = &root;
+  std::string sofar;
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    if (!cur->is_table())
+      throw SceneError(fmt::format("{}: {}: '{}' is {}, not a table, so it has no key '{}'", name, path, sofar,
+                                   type_name(*cur), parts[k]));
+    auto& t = cur->as_table();
+    if (k + 1 == parts.size()) {
+      t[parts[k]] = parsed;
+      break;
+    }
+    if (!t.count(parts[k])) t[parts[k]] = toml::table{};
+    cur = &t[parts[k]];
+    sofar += (sofar.empty() ? "" : ".") + parts[k];
+  }
+  return path;
+}
+
+/// Keys of which a scene gives one or the other. A --set of one replaces the other given in the
+/// file (so --set run.steps=100 works on a scene that gives duration).
+const std::vector<std::pair<std::string, std::string>>& alternatives() {
+  static const std::vector<std::pair<std::string, std::string>> a = {{"steps", "duration"}, {"dt", "dt_factor"}};
+  return a;
+}
+
+void resolve_alternatives(toml::value& root, const std::set<std::string>& set_keys) {
+  if (!root.as_table().count("run") || !root.as_table().at("run").is_table()) return;
+  auto& run = root.as_table().at("run").as_table();
+  for (const auto& [a, b] : alternatives()) {
+    const bool sa = set_keys.count("run." + a) != 0, sb = set_keys.count("run." + b) != 0;
+    if (sa && !sb) run.erase(b);
+    if (sb && !sa) run.erase(a);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Particles.
+
+/// Where a particle was defined, for messages about it.
+struct Origin {
+  std::string at;   ///< "FILE:LINE"
+  std::string key;  ///< "particles[3].id" or "column id"
+};
+
+/// Refuses a radius whose disk has no usable mass or moment of inertia.
+std::optional<std::string> mass_problem(const MaterialParams& mat, double r) {
+  const double m = mat.density * M_PI * r * r * mat.thickness;
+  const double inertia = 0.5 * m * r * r;
+  if (!(m > 0) || !std::isfinite(m) || !(inertia > 0) || !std::isfinite(inertia))
+    return fmt::format(
+        "radius {} m gives a disk of mass {} kg and moment of inertia {} kg m^2 (density {} kg/m^3, thickness {} m); "
+        "both must be positive and finite",
+        r, m, inertia, mat.density, mat.thickness);
+  return std::nullopt;
+}
+
+void read_particle_csv(const std::string& file, const MaterialParams& mat, std::vector<ParticleSpec>& out,
+                       std::vector<Origin>& origin) {
   std::ifstream in(file);
-  if (!in) throw SceneError(fmt::format("{}: packing.file: cannot open '{}'", from, file));
   std::string line;
   std::vector<std::string> cols;
-  std::size_t lineno = 0;
+  std::size_t lineno = 0, header_line = 0;
   auto split = [](const std::string& s) {
     std::vector<std::string> v;
-    std::stringstream ss(s);
     std::string c;
-    while (std::getline(ss, c, ',')) {
-      c.erase(0, c.find_first_not_of(" \t\r"));
-      c.erase(c.find_last_not_of(" \t\r") + 1);
-      v.push_back(c);
-    }
+    std::stringstream ss(s);
+    while (std::getline(ss, c, ',')) v.push_back(trim(c));
+    if (!s.empty() && s.back() == ',') v.emplace_back();
     return v;
   };
   while (std::getline(in, line)) {
     ++lineno;
-    if (line.empty() || line[0] == '#') continue;
-    cols = split(line);
+    const std::string t = trim(line);
+    if (t.empty() || t[0] == '#') continue;
+    cols = split(t);
+    header_line = lineno;
     break;
   }
+  if (header_line == 0)
+    throw SceneError(fmt::format("{}:{}: header: the file is empty; expected a header line id,x,y,r", file, lineno));
+  static const std::vector<std::string> known = {"id", "x", "y", "r", "vx", "vy", "omega", "fixed"};
   std::unordered_map<std::string, std::size_t> col;
-  for (std::size_t k = 0; k < cols.size(); ++k) col[cols[k]] = k;
+  for (std::size_t k = 0; k < cols.size(); ++k) {
+    if (!contains(known, cols[k]))
+      throw SceneError(fmt::format("{}:{}: header: unknown column {} (the columns are {})", file, lineno,
+                                   show_str(cols[k]), fmt::join(known, ",")));
+    if (col.count(cols[k]))
+      throw SceneError(fmt::format("{}:{}: header: column '{}' appears twice", file, lineno, cols[k]));
+    col[cols[k]] = k;
+  }
   for (const char* need : {"id", "x", "y", "r"})
     if (!col.count(need))
       throw SceneError(fmt::format("{}:{}: header: missing column '{}' (need id,x,y,r; optional vx,vy,omega,fixed)",
                                    file, lineno, need));
-  for (const auto& c : cols)
-    if (c != "id" && c != "x" && c != "y" && c != "r" && c != "vx" && c != "vy" && c != "omega" && c != "fixed")
-      throw SceneError(fmt::format("{}:{}: header: unknown column '{}'", file, lineno, c));
+  const std::size_t before = out.size();
   while (std::getline(in, line)) {
     ++lineno;
-    if (line.empty() || line[0] == '#') continue;
-    const auto f = split(line);
+    const std::string t = trim(line);
+    if (t.empty() || t[0] == '#') continue;
+    const auto f = split(t);
     if (f.size() != cols.size())
-      throw SceneError(fmt::format("{}:{}: expected {} fields, got {}", file, lineno, cols.size(), f.size()));
+      throw SceneError(fmt::format("{}:{}: expected {} fields ({}), got {}", file, lineno, cols.size(),
+                                   fmt::join(cols, ","), f.size()));
     auto num = [&](const char* name, double def) {
       auto it = col.find(name);
       if (it == col.end()) return def;
       const std::string& s = f[it->second];
       char* end = nullptr;
+      errno = 0;
       const double d = std::strtod(s.c_str(), &end);
       if (s.empty() || *end != '\0' || !std::isfinite(d))
-        throw SceneError(fmt::format("{}:{}: column {}: expected a finite number, got '{}'", file, lineno, name, s));
+        throw SceneError(
+            fmt::format("{}:{}: column {}: expected a finite number, got {}", file, lineno, name, show_str(s)));
       return d;
     };
     ParticleSpec p;
     const std::string& ids = f[col["id"]];
     char* end = nullptr;
+    errno = 0;
     const long long idv = std::strtoll(ids.c_str(), &end, 10);
-    if (ids.empty() || *end != '\0' || idv < 0)
-      throw SceneError(fmt::format("{}:{}: column id: expected an integer >= 0, got '{}'", file, lineno, ids));
+    if (ids.empty() || *end != '\0' || idv < 0 || errno == ERANGE)
+      throw SceneError(
+          fmt::format("{}:{}: column id: expected an integer particle id >= 0, got {}", file, lineno, show_str(ids)));
     p.id = static_cast<Gid>(idv);
     p.x = num("x", 0);
     p.y = num("y", 0);
     p.r = num("r", 0);
     if (!(p.r > 0))
       throw SceneError(fmt::format("{}:{}: column r: expected a positive radius, got {}", file, lineno, p.r));
+    if (auto bad = mass_problem(mat, p.r)) throw SceneError(fmt::format("{}:{}: column r: {}", file, lineno, *bad));
     p.vx = num("vx", 0);
     p.vy = num("vy", 0);
     p.w = num("omega", 0);
-    if (num("fixed", 0) != 0) p.motion = Motion::Prescribed;
+    const double fixed = num("fixed", 0);
+    if (fixed != 0 && fixed != 1)
+      throw SceneError(fmt::format("{}:{}: column fixed: expected 0 (free) or 1 (prescribed), got {}", file, lineno,
+                                   show_str(f[col["fixed"]])));
+    if (fixed == 1) p.motion = Motion::Prescribed;
     out.push_back(p);
+    origin.push_back({fmt::format("{}:{}", file, lineno), "column id"});
   }
+  if (out.size() == before)
+    throw SceneError(fmt::format("{}:{}: the file has a header but no particles", file, header_line));
 }
 
 }  // namespace
 
+std::vector<std::pair<std::string, std::vector<std::string>>> scene_keys() {
+  std::vector<std::pair<std::string, std::vector<std::string>>> out;
+  for (const auto& t : schema()) out.emplace_back(t.name, t.keys);
+  return out;
+}
+
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
-  toml::value root;
-  {
-    std::ifstream probe(path);
-    if (!probe) throw SceneError(fmt::format("{}: cannot open the scene file", path));
+  const Source src{path};
+  toml::value root = parse_file(path);
+  std::set<std::string> set_keys;
+  for (const auto& o : overrides) {
+    const std::string k = apply_override(root, o);
+    if (!set_keys.insert(k).second)
+      throw SceneError(fmt::format("--set {}: {}: given twice", SceneError::one_line(o), k));
   }
-  try {
-    root = toml::parse(path);
-  } catch (const toml::syntax_error& e) {
-    std::string what = e.what();
-    auto nl = what.find('\n');
-    std::string first = what.substr(0, nl);
-    const auto colon = first.find(": ");
-    if (first.rfind("[error]", 0) == 0 && colon != std::string::npos) first = first.substr(colon + 2);
-    throw SceneError(fmt::format("{}:{}: TOML syntax: {}", path, e.location().line(), first));
-  } catch (const std::exception& e) {
-    throw SceneError(fmt::format("{}: {}", path, e.what()));
-  }
-  for (const auto& o : overrides) apply_override(root, o);
+  resolve_alternatives(root, set_keys);
+  check_keys(src, root);
 
   Scene s;
   s.path = path;
-  {
-    std::ostringstream os;
-    os << root;
-    s.resolved = os.str();
-  }
-  Tab top(root, "");
-  const std::string dir = [&] {
-    const auto slash = path.find_last_of('/');
-    return slash == std::string::npos ? std::string(".") : path.substr(0, slash);
-  }();
+  const Tab top(src, root, "");
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
 
   // [material]
   auto& mat = s.model.material;
@@ -303,181 +707,225 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
       bond.knt = 8.0e7 / 0.05;
       mat.ks = bond.ks = 6.0e7 / 0.05;
     } else {
-      t->fail(*t->raw("stiffness_set"), "stiffness_set",
-              fmt::format("expected \"rod\" or \"rod_per_length\", got \"{}\"", set));
+      t->fail(*t->get("stiffness_set"), "stiffness_set",
+              fmt::format("expected \"rod\" or \"rod_per_length\", got {}", show_str(set)));
     }
     mat.density = t->positive("density", mat.density);
     mat.thickness = t->positive("thickness", mat.thickness);
     mat.kn = t->positive("kn", mat.kn);
     mat.ks = t->positive("ks", mat.ks);
-    mat.mu = t->in_range("mu", mat.mu, 0.0, 1e3, false);
-    t->finish();
-  }
-
-  // [bond]
-  double rs_given = -1;
-  if (auto t = top.table("bond")) {
-    bond.knc = t->positive("knc", bond.knc);
-    bond.knt = t->positive("knt", bond.knt);
-    bond.ks = t->positive("ks", bond.ks);
-    bond.Rt = t->in_range("Rt", 0.0, 0.0, 1e300, false);
-    rs_given = t->in_range("Rs", -1.0, 0.0, 1e300, false);
-    if (t->has("Rs") && rs_given < 0) rs_given = 0;
-    bond.n = t->in_range("n", bond.n, 0.0, 1.0, false);
-    if (bond.n == 0.0) t->fail(*t->raw("n"), "n", "expected 0 < n <= 1");
-    s.bond_all_contacts = t->boolean("all_contacts", false);
-    if (const auto* arr = t->array("pairs")) {
-      for (const auto& e : *arr) {
-        if (!e.is_array() || e.as_array().size() != 2)
-          t->fail(e, "pairs", "expected pairs of particle ids, e.g. pairs = [[1, 2], [2, 3]]");
-        const Gid a = t->gid(e.as_array()[0], "pairs"), b = t->gid(e.as_array()[1], "pairs");
-        if (a == b) t->fail(e, "pairs", fmt::format("a particle cannot be bonded to itself (id {})", a));
-        s.bond_pairs.push_back(PairKey::of(a, b));
-      }
-    }
-    s.bonds_possible = s.bond_all_contacts || !s.bond_pairs.empty();
-    if (s.bonds_possible && !(bond.Rt > 0))
-      t->fail(t->value(), "Rt", "bonds are requested, so a tensile strength Rt > 0 (N) is needed");
-    bond.Rs = rs_given >= 0 ? rs_given : 1.75 * bond.Rt;
-    if (s.bonds_possible && !(bond.Rs > 0)) t->fail(t->value(), "Rs", "bonds need a shear strength Rs > 0 (N)");
-    t->finish();
+    mat.mu = t->non_negative("mu", mat.mu);
   }
 
   // [damping]
   auto& damp = s.model.damping;
   if (auto t = top.table("damping")) {
-    damp.local_alpha = t->in_range("local", 0.0, 0.0, 1.0, true);
-    damp.normal_ratio = t->in_range("normal", 0.0, 0.0, 1.0, true);
-    damp.shear_ratio = t->in_range("shear", 0.0, 0.0, 1.0, true);
+    damp.local_alpha = t->in_range("local", 0.0, 0.0, 1.0, false, true);
+    damp.normal_ratio = t->in_range("normal", 0.0, 0.0, 1.0, false, true);
+    damp.shear_ratio = t->in_range("shear", 0.0, 0.0, 1.0, false, true);
     damp.clip_normal = t->boolean("clip_normal", true);
-    t->finish();
   }
 
-  // particles
+  // [bond]: the law here, the listed pairs are checked once the particles are known.
+  std::vector<const toml::value*> pair_at;
+  const auto bond_tab = top.table("bond");
+  if (bond_tab) {
+    const auto& t = *bond_tab;
+    bond.knc = t.positive("knc", bond.knc);
+    bond.knt = t.positive("knt", bond.knt);
+    bond.ks = t.positive("ks", bond.ks);
+    bond.Rt = t.non_negative("Rt", 0.0);
+    const bool rs_given = t.has("Rs");
+    bond.Rs = t.non_negative("Rs", 0.0);
+    bond.n = t.in_range("n", bond.n, 0.0, 1.0, true, false);
+    s.bond_all_contacts = t.boolean("all_contacts", false);
+    std::map<PairKey, const toml::value*> seen;
+    if (const auto* arr = t.array("pairs")) {
+      std::size_t k = 0;
+      for (const auto& e : *arr) {
+        const std::string name = fmt::format("pairs[{}]", k++);
+        const PairKey key = t.pair(e, name, "pairs = [[1, 2], [2, 3]]");
+        if (auto it = seen.find(key); it != seen.end())
+          t.fail(e, name,
+                 fmt::format("the pair [{}, {}] is listed twice (also at {})", key.lo, key.hi, t.at(*it->second)));
+        seen[key] = &e;
+        s.bond_pairs.push_back(key);
+        pair_at.push_back(&e);
+      }
+    }
+    s.bonds_possible = s.bond_all_contacts || !s.bond_pairs.empty();
+    if (s.bonds_possible) {
+      const std::string why =
+          s.bond_all_contacts ? "all_contacts = true" : fmt::format("pairs lists {} pair(s)", s.bond_pairs.size());
+      if (!(bond.Rt > 0)) {
+        const std::string msg =
+            fmt::format("bonds are requested ({}) but Rt = 0; give a tensile strength Rt > 0 (N)", why);
+        if (const auto* x = t.get("Rt")) t.fail(*x, "Rt", msg);
+        t.missing("Rt", msg);
+      }
+      if (!rs_given) bond.Rs = 1.75 * bond.Rt;
+      if (!(bond.Rs > 0))
+        t.fail(*t.get("Rs"), "Rs",
+               fmt::format("bonds are requested ({}) but Rs = 0; give a shear strength Rs > 0 (N), or leave "
+                           "Rs out for Rs = 1.75 Rt",
+                           why));
+    } else if (!rs_given) {
+      bond.Rs = 1.75 * bond.Rt;
+    }
+  }
+
+  // particles = [...] and [packing]
+  std::vector<Origin> origin;
   if (const auto* arr = top.array("particles")) {
     std::size_t k = 0;
     for (const auto& e : *arr) {
-      const std::string name = fmt::format("particles[{}]", k++);
-      if (!e.is_table()) top.fail(e, "particles", "expected a table {id = ..., x = ..., y = ..., r = ...}");
-      Tab t(e, name);
+      const Tab t(src, e, fmt::format("particles[{}]", k++));
+      for (const char* need : {"id", "x", "y", "r"})
+        if (!t.has(need)) t.missing(need, "every particle needs id, x, y and r");
       ParticleSpec p;
-      const auto* idv = t.raw("id");
-      if (!idv) t.fail_here("missing key 'id'");
-      p.id = t.gid(*idv, "id");
-      for (const char* need : {"x", "y", "r"})
-        if (!t.has(need)) t.fail_here(fmt::format("missing key '{}'", need));
+      p.id = t.gid(*t.get("id"), "id");
       p.x = t.number("x", 0);
       p.y = t.number("y", 0);
       p.r = t.positive("r", 0);
+      if (auto bad = mass_problem(mat, p.r)) t.fail(*t.get("r"), "r", *bad);
       p.vx = t.number("vx", 0);
       p.vy = t.number("vy", 0);
       p.w = t.number("omega", 0);
       const std::string motion = t.string("motion", "free");
       if (motion == "fixed") {
-        if (t.has("vx") || t.has("vy") || t.has("omega"))
-          t.fail(t.value(), "motion", "a fixed particle cannot have a velocity; use motion = \"prescribed\"");
+        for (const char* v : {"vx", "vy", "omega"})
+          if (t.has(v)) t.fail(*t.get(v), v, "a fixed particle cannot have a velocity; use motion = \"prescribed\"");
         p.motion = Motion::Prescribed;
       } else if (motion == "prescribed") {
         p.motion = Motion::Prescribed;
       } else if (motion != "free") {
-        t.fail(*t.raw("motion"), "motion",
-               fmt::format("expected \"free\", \"fixed\" or \"prescribed\", got \"{}\"", motion));
+        t.fail(*t.get("motion"), "motion",
+               fmt::format("expected \"free\", \"fixed\" or \"prescribed\", got {}", show_str(motion)));
       }
-      t.finish();
       s.particles.push_back(p);
+      origin.push_back({src.at(*t.get("id")), t.key("id")});
     }
   }
   if (auto t = top.table("packing")) {
+    const auto* fv = t->get("file");
+    if (!fv) t->missing("file", "expected file = \"particles.csv\" (relative to the scene's folder)");
     const std::string file = t->string("file", "");
-    if (file.empty()) t->fail_here("expected file = \"particles.csv\"");
-    const std::string full = file[0] == '/' ? file : dir + "/" + file;
-    read_particle_csv(full, where(t->value()), s.particles);
-    t->finish();
+    if (file.empty()) t->fail(*fv, "file", "expected the name of a CSV file, got an empty string");
+    const std::filesystem::path fp(file);
+    const std::string full = (fp.is_absolute() || dir.empty()) ? file : (dir / fp).string();
+    std::error_code ec;
+    if (!std::filesystem::exists(full, ec)) t->fail(*fv, "file", fmt::format("cannot open '{}': no such file", full));
+    if (!std::filesystem::is_regular_file(full, ec)) t->fail(*fv, "file", fmt::format("'{}' is not a file", full));
+    if (!std::ifstream(full)) t->fail(*fv, "file", fmt::format("cannot open '{}': {}", full, std::strerror(errno)));
+    read_particle_csv(full, mat, s.particles, origin);
   }
-  if (s.particles.empty()) top.fail_here("the scene has no particles: give particles = [...] or [packing] file");
+  if (s.particles.empty())
+    throw SceneError(
+        fmt::format("{}: particles: the scene has no particles; give particles = [...] above the first [table] header, "
+                    "or a [packing] file",
+                    path));
   {
-    std::vector<std::pair<Gid, std::size_t>> ids;
-    ids.reserve(s.particles.size());
-    for (std::size_t k = 0; k < s.particles.size(); ++k) ids.emplace_back(s.particles[k].id, k);
-    std::sort(ids.begin(), ids.end());
-    for (std::size_t k = 1; k < ids.size(); ++k)
-      if (ids[k].first == ids[k - 1].first)
-        throw SceneError(fmt::format("{}: particles: duplicate id {} (entries {} and {})", path, ids[k].first,
-                                     ids[k - 1].second, ids[k].second));
+    std::vector<std::size_t> order(s.particles.size());
+    for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t a, std::size_t b) { return s.particles[a].id < s.particles[b].id; });
+    for (std::size_t k = 1; k < order.size(); ++k) {
+      const std::size_t a = order[k - 1], b = order[k];
+      if (s.particles[a].id == s.particles[b].id)
+        throw SceneError(fmt::format("{}: {}: duplicate particle id {} (also at {})", origin[b].at, origin[b].key,
+                                     s.particles[b].id, origin[a].at));
+    }
   }
   std::unordered_map<Gid, std::size_t> index;
   for (std::size_t k = 0; k < s.particles.size(); ++k) index[s.particles[k].id] = k;
 
-  // walls: [[walls]] and the [box] shortcut
-  auto add_wall = [&](const toml::value& at, WallSpec w) {
-    const double len = std::hypot(w.nx, w.ny);
-    if (!(len > 0)) throw SceneError(fmt::format("{}: wall '{}': normal must be non-zero", where(at), w.name));
-    w.nx /= len;
-    w.ny /= len;
-    for (const auto& o : s.walls)
-      if (o.name == w.name) throw SceneError(fmt::format("{}: wall '{}': duplicate name", where(at), w.name));
-    if (w.encloses)
-      for (const auto& p : s.particles)
-        if ((p.x - w.px) * w.nx + (p.y - w.py) * w.ny <= 0)
-          throw SceneError(
-              fmt::format("{}: wall '{}': particle {} at ({}, {}) is outside it (the normal [{}, {}] "
-                          "points to the inside); move it or set encloses = false",
-                          where(at), w.name, p.id, p.x, p.y, w.nx, w.ny));
-    s.walls.push_back(w);
-  };
+  // walls: the [box] shortcut and [[walls]]
+  std::map<std::string, std::string> wall_at;  // name -> where it was defined
   if (auto t = top.table("box")) {
+    for (const char* need : {"xmin", "xmax", "ymin", "ymax"})
+      if (!t->has(need)) t->missing(need, "a box needs xmin, xmax, ymin and ymax (m)");
     const double x0 = t->number("xmin", 0), x1 = t->number("xmax", 0);
     const double y0 = t->number("ymin", 0), y1 = t->number("ymax", 0);
-    for (const char* need : {"xmin", "xmax", "ymin", "ymax"})
-      if (!t->has(need)) t->fail_here(fmt::format("missing key '{}'", need));
-    if (!(x1 > x0) || !(y1 > y0)) t->fail_here("expected xmin < xmax and ymin < ymax");
+    if (!(x1 > x0)) t->fail(*t->get("xmax"), "xmax", fmt::format("expected xmax > xmin = {}, got {}", x0, x1));
+    if (!(y1 > y0)) t->fail(*t->get("ymax"), "ymax", fmt::format("expected ymax > ymin = {}, got {}", y0, y1));
     const double kw = t->positive("kn", mat.kn);
-    t->finish();
-    add_wall(t->value(), {"bottom", x0, y0, 0, 1, 0, 0, kw, true});
-    add_wall(t->value(), {"top", x0, y1, 0, -1, 0, 0, kw, true});
-    add_wall(t->value(), {"left", x0, y0, 1, 0, 0, 0, kw, true});
-    add_wall(t->value(), {"right", x1, y0, -1, 0, 0, 0, kw, true});
+    for (std::size_t k = 0; k < s.particles.size(); ++k) {
+      const auto& p = s.particles[k];
+      const char* side = p.x <= x0 ? "xmin" : p.x >= x1 ? "xmax" : p.y <= y0 ? "ymin" : p.y >= y1 ? "ymax" : nullptr;
+      if (side)
+        t->fail(*t->get(side), side,
+                fmt::format("particle {} ({}) has its centre at ({}, {}), outside the box [{}, {}] x [{}, {}]", p.id,
+                            origin[k].at, p.x, p.y, x0, x1, y0, y1));
+    }
+    s.walls.push_back({"bottom", x0, y0, 0, 1, 0, 0, kw, true});
+    s.walls.push_back({"top", x0, y1, 0, -1, 0, 0, kw, true});
+    s.walls.push_back({"left", x0, y0, 1, 0, 0, 0, kw, true});
+    s.walls.push_back({"right", x1, y0, -1, 0, 0, 0, kw, true});
+    for (const char* n : {"bottom", "top", "left", "right"}) wall_at[n] = t->at() + " ([box])";
   }
   if (const auto* arr = top.array("walls")) {
     std::size_t k = 0;
     for (const auto& e : *arr) {
-      const std::string name = fmt::format("walls[{}]", k);
-      if (!e.is_table()) top.fail(e, "walls", "expected a table {name, point, normal}");
-      Tab t(e, name);
+      const Tab t(src, e, fmt::format("walls[{}]", k));
       WallSpec w;
       w.name = t.string("name", fmt::format("wall{}", k));
+      if (w.name.empty()) t.fail(*t.get("name"), "name", "expected a non-empty wall name");
+      if (auto it = wall_at.find(w.name); it != wall_at.end())
+        t.fail(t.has("name") ? *t.get("name") : e, "name",
+               fmt::format("duplicate wall name {} (also at {})", show_str(w.name), it->second));
       for (const char* need : {"point", "normal"})
-        if (!t.has(need)) t.fail_here(fmt::format("missing key '{}'", need));
+        if (!t.has(need)) t.missing(need, "a wall needs point = [x, y] and normal = [nx, ny]");
       std::tie(w.px, w.py) = t.vec2("point", {0, 0});
       std::tie(w.nx, w.ny) = t.vec2("normal", {0, 1});
+      const double len = std::hypot(w.nx, w.ny);
+      if (!(len > 0) || !std::isfinite(len))
+        t.fail(*t.get("normal"), "normal", "expected a non-zero normal [nx, ny] (pointing towards the particles)");
+      w.nx /= len;
+      w.ny /= len;
       std::tie(w.vx, w.vy) = t.vec2("velocity", {0, 0});
       w.kn = t.positive("kn", mat.kn);
       w.encloses = t.boolean("encloses", true);
-      t.finish();
-      add_wall(e, w);
+      if (w.encloses)
+        for (std::size_t q = 0; q < s.particles.size(); ++q) {
+          const auto& p = s.particles[q];
+          const double dist = (p.x - w.px) * w.nx + (p.y - w.py) * w.ny;
+          if (!(dist > 0))
+            t.fail(*t.get("normal"), "normal",
+                   fmt::format("wall {}: particle {} ({}) has its centre at ({}, {}), {} m {} the wall (the normal "
+                               "[{}, {}] must point towards every particle centre); fix point or normal, or set "
+                               "encloses = false",
+                               show_str(w.name), p.id, origin[q].at, p.x, p.y, std::fabs(dist),
+                               dist == 0 ? "on" : "behind", w.nx, w.ny));
+        }
+      wall_at[w.name] = t.at();
+      s.walls.push_back(w);
       ++k;
     }
   }
 
   // bonds: listed pairs must exist and be within reach of a bond
-  for (const auto& k : s.bond_pairs) {
+  for (std::size_t q = 0; q < s.bond_pairs.size(); ++q) {
+    const auto& k = s.bond_pairs[q];
+    const std::string name = fmt::format("pairs[{}]", q);
     for (Gid g : {k.lo, k.hi})
-      if (!index.count(g)) throw SceneError(fmt::format("{}: bond.pairs: no particle with id {}", path, g));
+      if (!index.count(g)) bond_tab->fail(*pair_at[q], name, fmt::format("no particle with id {}", g));
     const auto& a = s.particles[index[k.lo]];
     const auto& b = s.particles[index[k.hi]];
     const double gap = std::hypot(b.x - a.x, b.y - a.y) - a.r - b.r;
     if (gap >= bond.Rt / bond.knt)
-      throw SceneError(
-          fmt::format("{}: bond.pairs: particles {} and {} are {:.6g} m apart, beyond the {:.6g} m a bond "
-                      "can stretch (Rt/knt)",
-                      path, k.lo, k.hi, gap, bond.Rt / bond.knt));
+      bond_tab->fail(*pair_at[q], name,
+                     fmt::format("particles {} and {} are {:.6g} m apart, beyond the {:.6g} m a bond can stretch "
+                                 "before it breaks (Rt/knt)",
+                                 k.lo, k.hi, gap, bond.Rt / bond.knt));
   }
 
   // [run]
-  auto run = top.table("run");
-  if (!run) top.fail_here("missing table [run] (steps or duration, dt or dt_factor)");
+  const auto run = top.table("run");
+  if (!run)
+    throw SceneError(
+        fmt::format("{}: run: missing table [run]; it needs steps or duration (and optionally dt or dt_factor)", path));
   {
-    auto& t = *run;
+    const auto& t = *run;
     std::tie(s.model.gx, s.model.gy) = t.vec2("gravity", {0, 0});
     double rmin = s.particles[0].r, mmin = 0;
     for (const auto& p : s.particles) rmin = std::min(rmin, p.r);
@@ -497,66 +945,100 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
     // A normal dashpot of ratio beta lowers the limit by sqrt(1 + beta^2) - beta.
     if (damp.normal_ratio > 0 && s.critical.mode.rfind("normal", 0) == 0)
       s.critical.dt *= std::sqrt(1 + damp.normal_ratio * damp.normal_ratio) - damp.normal_ratio;
+    if (!(s.critical.dt > 0) || !std::isfinite(s.critical.dt))
+      t.fail(t.value(), "dt",
+             fmt::format("the critical time step {} s is not a positive finite number (lightest disk {} kg, "
+                         "stiffest spring {} N/m)",
+                         s.critical.dt, mmin, std::max({kn_max, ks_max, kw_max})));
 
-    const bool has_dt = t.has("dt"), has_factor = t.has("dt_factor");
-    if (has_dt && has_factor) t.fail(*t.raw("dt"), "dt", "give either dt or dt_factor, not both");
-    s.dt_factor = t.in_range("dt_factor", s.dt_factor, 0.0, 1.0, false);
-    if (s.dt_factor == 0) t.fail(*t.raw("dt_factor"), "dt_factor", "expected 0 < dt_factor <= 1");
-    if (has_dt) {
+    if (t.has("dt") && t.has("dt_factor"))
+      t.fail(*t.get("dt"), "dt",
+             fmt::format("give either dt or dt_factor, not both (dt_factor at {})", t.at(*t.get("dt_factor"))));
+    s.dt_factor = t.in_range("dt_factor", s.dt_factor, 0.0, 1.0, true, false);
+    if (t.has("dt")) {
       s.dt_given = true;
       s.model.dt = t.positive("dt", 0);
       if (s.model.dt > s.critical.dt)
-        t.fail(*t.raw("dt"), "dt",
-               fmt::format("dt = {:.6g} s is above the critical time step {:.6g} s ({} mode, lightest disk "
+        t.fail(*t.get("dt"), "dt",
+               fmt::format("dt = {:.6g} s is above the critical time step {:.6g} s ({}, lightest free disk "
                            "{:.4g} kg, stiffest spring {:.4g} N/m); use dt <= {:.6g} s or dt_factor",
-                           s.model.dt, s.critical.dt, s.critical.mode, mmin, std::max(kn_max, ks_max), s.critical.dt));
+                           s.model.dt, s.critical.dt, s.critical.mode, mmin, std::max({kn_max, ks_max, kw_max}),
+                           s.critical.dt));
     } else {
       s.model.dt = s.dt_factor * s.critical.dt;
     }
-    const bool has_steps = t.has("steps"), has_dur = t.has("duration");
-    if (has_steps == has_dur) t.fail_here("give exactly one of steps or duration");
-    if (has_steps) {
-      s.steps = t.integer("steps", 0, 0);
-    } else {
+    if (t.has("steps") && t.has("duration"))
+      t.fail(*t.get("duration"), "duration",
+             fmt::format("give either steps or duration, not both (steps at {})", t.at(*t.get("steps"))));
+    if (t.has("steps")) {
+      s.steps = t.integer("steps", 0, 0, kMaxSteps);
+    } else if (t.has("duration")) {
       const double dur = t.positive("duration", 0);
-      s.steps = static_cast<std::int64_t>(std::ceil(dur / s.model.dt - 1e-9));
+      const double n = std::ceil(dur / s.model.dt - 1e-9);
+      if (!(n <= static_cast<double>(kMaxSteps)))
+        t.fail(*t.get("duration"), "duration",
+               fmt::format("duration {} s at dt = {:.6g} s is {:.4g} steps, more than the {} a run can take", dur,
+                           s.model.dt, n, kMaxSteps));
+      s.steps = static_cast<std::int64_t>(n);
+    } else {
+      t.missing("steps", "give steps (a number of steps) or duration (s)");
     }
     const double gap_max = s.bonds_possible ? bond.Rt / bond.knt : 0.0;
     const double skin_def = std::max(0.2 * rmin, 1.1 * gap_max);
     s.model.skin = t.positive("skin", skin_def);
     if (s.model.skin < gap_max)
-      t.fail(*t.raw("skin"), "skin",
+      t.fail(*t.get("skin"), "skin",
              fmt::format("the skin {:.6g} m is shorter than the longest a bond can stretch, Rt/knt = {:.6g} m",
                          s.model.skin, gap_max));
-    t.finish();
   }
 
   // [output]
   if (auto t = top.table("output")) {
-    s.output_every = t->integer("every", s.output_every, 1);
-    s.trace_every = t->integer("trace_every", 0, 1);
-    if (const auto* arr = t->array("trace_particles"))
+    s.output_every = t->integer("every", s.output_every, 1, kMaxSteps);
+    s.trace_every = t->integer("trace_every", 0, 1, kMaxSteps);
+    s.final_state = t->boolean("final_state", false);
+    if (const auto* arr = t->array("trace_particles")) {
+      std::map<Gid, const toml::value*> seen;
+      std::size_t k = 0;
       for (const auto& e : *arr) {
-        const Gid g = t->gid(e, "trace_particles");
-        if (!index.count(g)) t->fail(e, "trace_particles", fmt::format("no particle with id {}", g));
+        const std::string name = fmt::format("trace_particles[{}]", k++);
+        const Gid g = t->gid(e, name);
+        if (!index.count(g)) t->fail(e, name, fmt::format("no particle with id {}", g));
+        if (auto it = seen.find(g); it != seen.end())
+          t->fail(e, name, fmt::format("particle {} is listed twice (also at {})", g, t->at(*it->second)));
+        seen[g] = &e;
         s.trace_particles.push_back(g);
       }
-    if (const auto* arr = t->array("trace_pairs"))
+    }
+    if (const auto* arr = t->array("trace_pairs")) {
+      std::map<PairKey, const toml::value*> seen;
+      std::size_t k = 0;
       for (const auto& e : *arr) {
-        if (!e.is_array() || e.as_array().size() != 2)
-          t->fail(e, "trace_pairs", "expected pairs of particle ids, e.g. [[1, 2]]");
-        const Gid a = t->gid(e.as_array()[0], "trace_pairs"), b = t->gid(e.as_array()[1], "trace_pairs");
-        for (Gid g : {a, b})
-          if (!index.count(g)) t->fail(e, "trace_pairs", fmt::format("no particle with id {}", g));
-        if (a == b) t->fail(e, "trace_pairs", "a pair needs two different ids");
-        s.trace_pairs.push_back(PairKey::of(a, b));
+        const std::string name = fmt::format("trace_pairs[{}]", k++);
+        const PairKey key = t->pair(e, name, "trace_pairs = [[1, 2]]");
+        for (Gid g : {key.lo, key.hi})
+          if (!index.count(g)) t->fail(e, name, fmt::format("no particle with id {}", g));
+        if (auto it = seen.find(key); it != seen.end())
+          t->fail(e, name,
+                  fmt::format("the pair [{}, {}] is listed twice (also at {})", key.lo, key.hi, t->at(*it->second)));
+        seen[key] = &e;
+        s.trace_pairs.push_back(key);
       }
-    t->finish();
+    }
   }
   if (s.trace_every == 0) s.trace_every = s.output_every;
 
-  top.finish({{"stages", "load stages are not available in this version of bdem"},
-              {"specimen", "generated specimens are not available in this version of bdem"}});
+  // [parallel]
+  if (auto t = top.table("parallel")) {
+    s.parallel.repartition = t->boolean("repartition", s.parallel.repartition);
+    s.parallel.imbalance = t->in_range("imbalance", s.parallel.imbalance, 1.0, 1e9, false, false);
+    s.parallel.blocks_per_rank =
+        static_cast<int>(t->integer("blocks_per_rank", s.parallel.blocks_per_rank, 1, std::int64_t{1} << 20));
+  }
+
+  std::ostringstream os;
+  os << root;
+  s.resolved = os.str();
   return s;
 }
 
@@ -566,7 +1048,10 @@ std::string describe(const Scene& s) {
   auto line = [&](const std::string& t) { o += t + "\n"; };
   line(fmt::format("scene            {}", s.path));
   line(fmt::format("particles        {}", s.particles.size()));
-  line(fmt::format("walls            {}", s.walls.size()));
+  std::vector<std::string> names;
+  for (const auto& w : s.walls) names.push_back(w.name);
+  line(fmt::format("walls            {}{}", s.walls.size(),
+                   names.empty() ? "" : fmt::format(" ({})", fmt::join(names, ", "))));
   line(fmt::format("material         density {} kg/m^3, thickness {} m, kn {:.4g} N/m, ks {:.4g} N/m, mu {}",
                    m.material.density, m.material.thickness, m.material.kn, m.material.ks, m.material.mu));
   if (s.bonds_possible)
@@ -586,8 +1071,11 @@ std::string describe(const Scene& s) {
                               : fmt::format("dt_factor {}", s.dt_factor)));
   line(fmt::format("steps            {} ({:.6g} s)", s.steps, static_cast<double>(s.steps) * m.dt));
   line(fmt::format("skin             {:.6g} m", m.skin));
-  line(fmt::format("output           every {} steps; traces of {} particles, {} pairs every {} steps", s.output_every,
-                   s.trace_particles.size(), s.trace_pairs.size(), s.trace_every));
+  line(fmt::format("output           every {} steps; traces of {} particles, {} pairs every {} steps{}", s.output_every,
+                   s.trace_particles.size(), s.trace_pairs.size(), s.trace_every,
+                   s.final_state ? "; final state" : ""));
+  line(fmt::format("parallel         repartition {}, imbalance {}, blocks_per_rank {}", s.parallel.repartition,
+                   s.parallel.imbalance, s.parallel.blocks_per_rank));
   return o;
 }
 

@@ -1,0 +1,617 @@
+/// \file test_scene.cpp
+/// Bad input is refused before anything runs, through the real command line: every user error
+/// exits with code 2 and prints exactly one line on stderr, "bdem: FILE:LINE: KEY: what was
+/// expected", and leaves the --out folder as it was (docs/scene-format.md).
+///
+/// Each case runs `bdem run scene.toml --out out --overwrite` in a fresh folder whose out/ holds
+/// a marker history.csv; the cases of one TEST_CASE run concurrently to keep the file fast.
+#include <fmt/format.h>
+#include <sys/wait.h>
+
+#include <catch2/catch.hpp>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <future>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "io/scene.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+/// Open MPI's singleton start-up spawns a daemon and takes most of a second; these settings
+/// keep one-rank runs under 0.1 s (MPICH ignores them). Isolated singletons all use the same
+/// session folder name, so each run gets its own base folder (orte_tmpdir_base) to start in.
+constexpr const char* kFastMpi =
+    "OMPI_MCA_ess_singleton_isolated=1 OMPI_MCA_btl=self OMPI_MCA_pml=ob1 OMPI_MCA_mtl='^all' OMPI_MCA_osc='^all'";
+
+constexpr const char* kMarker = "marker: output of an earlier run\n";
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void spit(const fs::path& p, const std::string& text) {
+  std::ofstream out(p, std::ios::binary | std::ios::trunc);
+  out << text;
+}
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> v;
+  std::istringstream in(text);
+  for (std::string l; std::getline(in, l);) v.push_back(l);
+  return v;
+}
+
+/// A fresh, empty folder for one case.
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::path(BDEM_TEST_TMP) / "scene" / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string shell_quote(const std::string& s) {
+  std::string o = "'";
+  for (const char c : s) o += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  o += '\'';
+  return o;
+}
+
+struct Outcome {
+  int code = -1;
+  std::string out, err;
+  std::vector<std::string> err_lines;
+};
+
+/// Runs bdem with `args` in `dir`, stdout and stderr to files there.
+Outcome run_bdem(const fs::path& dir, const std::vector<std::string>& args) {
+  std::string cmd = fmt::format("cd {} && OMPI_MCA_orte_tmpdir_base={} {} {}", shell_quote(dir.string()),
+                                shell_quote((dir / "mpi").string()), kFastMpi, shell_quote(BDEM_EXE));
+  for (const auto& a : args) cmd += fmt::format(" {}", shell_quote(a));
+  cmd += " >stdout.txt 2>stderr.txt";
+  const int st = std::system(cmd.c_str());
+  Outcome o;
+  o.code = (st != -1 && WIFEXITED(st)) ? WEXITSTATUS(st) : -1;
+  o.out = slurp(dir / "stdout.txt");
+  o.err = slurp(dir / "stderr.txt");
+  o.err_lines = lines_of(o.err);
+  return o;
+}
+
+/// 1-based number of the first line of `text` that contains `needle`.
+int line_of(const std::string& text, const std::string& needle) {
+  const auto lines = lines_of(text);
+  for (std::size_t k = 0; k < lines.size(); ++k)
+    if (lines[k].find(needle) != std::string::npos) return static_cast<int>(k) + 1;
+  throw std::invalid_argument(fmt::format("test bug: '{}' is not in the scene", needle));
+}
+
+/// "scene.toml:LINE: KEY:" for the line of `text` holding `needle`.
+std::string at(const std::string& text, const std::string& needle, const std::string& key) {
+  return fmt::format("scene.toml:{}: {}:", line_of(text, needle), key);
+}
+
+/// `text` with its one occurrence of `from` replaced by `to`.
+std::string edit(const std::string& text, const std::string& from, const std::string& to) {
+  const auto p = text.find(from);
+  if (p == std::string::npos || text.find(from, p + 1) != std::string::npos)
+    throw std::invalid_argument(fmt::format("test bug: '{}' is not in the scene exactly once", from));
+  return text.substr(0, p) + to + text.substr(p + from.size());
+}
+
+/// Two touching, bonded disks resting on a floor: valid; each case breaks one thing.
+const std::string kBase = R"(# two bonded disks on a floor
+particles = [
+  {id = 1, x = 0.0, y = 0.01, r = 0.005},
+  {id = 2, x = 0.01, y = 0.01, r = 0.005},
+]
+
+[material]
+density = 2650.0
+thickness = 1.0
+
+[bond]
+Rt = 1e3
+pairs = [[1, 2]]
+
+[[walls]]
+name = "floor"
+point = [-1.0, 0.0]
+normal = [0.0, 1.0]
+
+[run]
+steps = 10
+dt_factor = 0.2
+)";
+
+/// kBase with its particles read from pack.csv.
+const std::string kPacked = edit(kBase,
+                                 R"(particles = [
+  {id = 1, x = 0.0, y = 0.01, r = 0.005},
+  {id = 2, x = 0.01, y = 0.01, r = 0.005},
+]
+)",
+                                 "[packing]\nfile = \"pack.csv\"\n");
+
+struct Case {
+  std::string name;                                             ///< folder under BDEM_TEST_TMP/scene
+  std::string scene;                                            ///< scene.toml
+  std::vector<std::string> expect;                              ///< substrings of the one stderr line
+  std::vector<std::string> extra = {};                          ///< more arguments (--set ...)
+  std::vector<std::pair<std::string, std::string>> files = {};  ///< more files next to the scene
+  std::string scene_arg = "scene.toml";
+  bool cli = true;  ///< through the bdem command line; else load_scene in this process
+};
+
+/// A case checked in this process (load_scene), for the variants of a case the CLI already
+/// covers: starting bdem costs ~0.1 s, load_scene microseconds.
+Case in_process(Case c) {
+  c.cli = false;
+  return c;
+}
+
+/// Writes the files of a case into a fresh folder, with out/history.csv as a marker.
+fs::path prepare(const Case& c) {
+  const fs::path dir = fresh_dir(c.name);
+  spit(dir / "scene.toml", c.scene);
+  for (const auto& [name, text] : c.files) spit(dir / name, text);
+  fs::create_directories(dir / "out");
+  spit(dir / "out" / "history.csv", kMarker);
+  return dir;
+}
+
+/// The CLI cases run as `bdem run SCENE --out out --overwrite EXTRA` and must exit with 2, one
+/// line on stderr naming what `expect` lists, nothing on stdout and out/ untouched. The other
+/// cases must make load_scene throw a one-line SceneError naming the same.
+void expect_refused(const std::vector<Case>& cases) {
+  std::vector<std::future<Outcome>> runs(cases.size());
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    const Case& c = cases[k];
+    if (!c.cli) continue;
+    std::vector<std::string> args = {"run", c.scene_arg, "--out", "out", "--overwrite"};
+    args.insert(args.end(), c.extra.begin(), c.extra.end());
+    runs[k] = std::async(std::launch::async, run_bdem, prepare(c), args);
+  }
+  for (const Case& c : cases) {
+    if (c.cli) continue;
+    const fs::path dir = prepare(c);
+    std::vector<std::string> sets;
+    for (std::size_t k = 0; k + 1 < c.extra.size(); ++k)
+      if (c.extra[k] == "--set") sets.push_back(c.extra[k + 1]);
+    INFO("case " << c.name << " (in process)");
+    // Paths in messages as the CLI run gives them (the CLI runs use absolute paths).
+    const fs::path cwd = fs::current_path();
+    fs::current_path(dir);
+    std::string m, other;
+    try {
+      (void)bdem::load_scene(c.scene_arg, sets);
+    } catch (const bdem::SceneError& e) {
+      m = e.what();
+    } catch (const std::exception& e) {
+      other = e.what();
+    }
+    fs::current_path(cwd);
+    INFO("message: " << m << other);
+    CHECK(other.empty());  // bad input is a SceneError, nothing else
+    CHECK(!m.empty());     // and it is refused
+    CHECK(m.find('\n') == std::string::npos);
+    for (const auto& x : c.expect) {
+      INFO("expected in the message: " << x);
+      CHECK(m.find(x) != std::string::npos);
+    }
+  }
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    const Case& c = cases[k];
+    if (!c.cli) continue;
+    const Outcome o = runs[k].get();
+    INFO("case " << c.name << "\nstderr: " << o.err << "stdout: " << o.out);
+    CHECK(o.code == 2);
+    REQUIRE(o.err_lines.size() == 1);
+    const std::string& line = o.err_lines[0];
+    CHECK(line.rfind("bdem: ", 0) == 0);
+    for (const auto& e : c.expect) {
+      INFO("expected in the message: " << e);
+      CHECK(line.find(e) != std::string::npos);
+    }
+    CHECK(o.out.empty());
+    const fs::path out = fs::path(BDEM_TEST_TMP) / "scene" / c.name / "out";
+    CHECK(slurp(out / "history.csv") == kMarker);
+    CHECK(std::distance(fs::directory_iterator(out), fs::directory_iterator()) == 1);
+  }
+}
+
+}  // namespace
+
+TEST_CASE("scene: unknown keys are refused, with a hint", "[scene]") {
+  const std::string typo = edit(kBase, "steps = 10", "stpes = 10");
+  const std::string top = edit(kBase, "\n[material]", "colour = \"red\"\n\n[material]");
+  const std::string inl =
+      edit(kBase, "{id = 1, x = 0.0, y = 0.01, r = 0.005}", "{id = 1, x = 0.0, y = 0.01, r = 0.005, m = 1}");
+  const std::string table = kBase + "\n[outptu]\nevery = 5\n";
+  const std::string wall = edit(kBase, "normal = [0.0, 1.0]", "normall = [0.0, 1.0]");
+  const std::string bond = edit(kBase, "Rt = 1e3", "Rt = 1e3\nrs = 1e3");
+  // The TOML gotcha: particles written below [run] belong to [run].
+  const std::string below = edit(edit(kBase, "\nsteps = 10\ndt_factor = 0.2\n", "\n"), "[run]",
+                                 "[run]\nsteps = 10\nparticles = [{id = 3, x = 0.0, y = 0.02, r = 0.004}]");
+  const std::string wrong_table = edit(kBase, "dt_factor = 0.2", "dt_factor = 0.2\nevery = 5");
+  const std::string top_run = edit(kBase, "\n[material]", "steps = 5\n\n[material]");
+  expect_refused({
+      {"unknown_typo_run_stpes", typo, {at(typo, "stpes", "run.stpes"), "unknown key", "did you mean 'steps'?"}},
+      {"unknown_top_level", top, {at(top, "colour", "colour"), "unknown key"}},
+      {"unknown_in_inline_particle", inl, {at(inl, "m = 1", "particles[0].m"), "unknown key"}},
+      in_process({"unknown_table", table, {at(table, "[outptu]", "outptu"), "unknown key", "did you mean 'output'?"}}),
+      in_process({"unknown_in_wall", wall, {at(wall, "normall", "walls[0].normall"), "did you mean 'normal'?"}}),
+      in_process({"unknown_case_of_key", bond, {at(bond, "rs = 1e3", "bond.rs"), "did you mean 'Rs'?"}}),
+      {"unknown_top_level_key_below_header",
+       below,
+       {at(below, "particles = [{id = 3", "run.particles"), "top-level key", "below the [run] header"}},
+      in_process(
+          {"unknown_key_of_another_table", wrong_table, {at(wrong_table, "every = 5", "run.every"), "[output]"}}),
+      in_process({"unknown_table_key_at_top_level", top_run, {at(top_run, "steps = 5", "steps"), "[run]"}}),
+  });
+}
+
+TEST_CASE("scene: values of the wrong type are refused", "[scene]") {
+  const std::string str = edit(kBase, "density = 2650.0", "density = \"2650\"");
+  const std::string flt = edit(kBase, "steps = 10", "steps = 10.5");
+  const std::string bln = edit(kBase, "Rt = 1e3", "Rt = 1e3\nall_contacts = 1");
+  const std::string arr = edit(kBase, "point = [-1.0, 0.0]", "point = [-1.0, 0.0, 0.0]");
+  const std::string id = edit(kBase, "{id = 2,", "{id = \"2\",");
+  const std::string tab =
+      edit(edit(kBase, "[run]\nsteps = 10\ndt_factor = 0.2\n", ""), "\n[material]", "run = 5\n\n[material]");
+  const std::string name = edit(kBase, "name = \"floor\"", "name = 3");
+  expect_refused({
+      {"type_string_for_number", str, {at(str, "density", "material.density"), "expected a number, got a string"}},
+      {"type_float_for_integer", flt, {at(flt, "steps", "run.steps"), "expected an integer, got a float"}},
+      in_process(
+          {"type_integer_for_boolean", bln, {at(bln, "all_contacts", "bond.all_contacts"), "expected true or false"}}),
+      in_process({"type_three_numbers_for_a_point", arr, {at(arr, "point", "walls[0].point"), "two numbers"}}),
+      in_process(
+          {"type_string_for_id", id, {at(id, "{id = \"2\"", "particles[1].id"), "expected an integer particle id"}}),
+      in_process({"type_number_for_table", tab, {at(tab, "run = 5", "run"), "expected a table"}}),
+      in_process({"type_number_for_string", name, {at(name, "name = 3", "walls[0].name"), "expected a string"}}),
+  });
+}
+
+TEST_CASE("scene: radii, masses and finite numbers", "[scene]") {
+  const std::string r0 =
+      edit(kBase, "{id = 2, x = 0.01, y = 0.01, r = 0.005}", "{id = 2, x = 0.01, y = 0.01, r = 0.0}");
+  const std::string rneg =
+      edit(kBase, "{id = 1, x = 0.0, y = 0.01, r = 0.005}", "{id = 1, x = 0.0, y = 0.01, r = -0.005}");
+  const std::string rmiss = edit(kBase, "{id = 2, x = 0.01, y = 0.01, r = 0.005}", "{id = 2, x = 0.01, y = 0.01}");
+  const std::string rho0 = edit(kBase, "density = 2650.0", "density = 0.0");
+  const std::string tneg = edit(kBase, "thickness = 1.0", "thickness = -1.0");
+  const std::string nan = edit(kBase, "{id = 1, x = 0.0,", "{id = 1, x = nan,");
+  const std::string inf = edit(kBase, "density = 2650.0", "density = inf");
+  const std::string ninf = edit(kBase, "point = [-1.0, 0.0]", "point = [-inf, 0.0]");
+  const std::string rtnan = edit(kBase, "Rt = 1e3", "Rt = nan");
+  const std::string tiny =
+      edit(kBase, "{id = 2, x = 0.01, y = 0.01, r = 0.005}", "{id = 2, x = 0.01, y = 0.01, r = 1e-200}");
+  expect_refused({
+      in_process({"radius_without_a_mass", tiny, {at(tiny, "{id = 2", "particles[1].r"), "moment of inertia"}}),
+      {"radius_zero", r0, {at(r0, "{id = 2", "particles[1].r"), "expected a positive number, got 0"}},
+      in_process(
+          {"radius_negative", rneg, {at(rneg, "{id = 1", "particles[0].r"), "expected a positive number, got -0.005"}}),
+      in_process({"radius_missing", rmiss, {at(rmiss, "{id = 2", "particles[1].r"), "missing"}}),
+      {"density_zero", rho0, {at(rho0, "density", "material.density"), "expected a positive number, got 0"}},
+      in_process(
+          {"thickness_negative", tneg, {at(tneg, "thickness", "material.thickness"), "expected a positive number"}}),
+      {"nan_coordinate", nan, {at(nan, "{id = 1", "particles[0].x"), "expected a finite number, got nan"}},
+      in_process({"inf_density", inf, {at(inf, "density", "material.density"), "expected a finite number, got inf"}}),
+      in_process({"inf_wall_point", ninf, {at(ninf, "point", "walls[0].point"), "expected a finite number, got -inf"}}),
+      in_process({"nan_strength", rtnan, {at(rtnan, "Rt = nan", "bond.Rt"), "expected a finite number, got nan"}}),
+  });
+}
+
+TEST_CASE("scene: duplicate particle ids, inline and in a packing", "[scene]") {
+  const std::string dup = edit(kBase, "{id = 2,", "{id = 1,");
+  const std::string csv = "id,x,y,r\n1,0.0,0.01,0.005\n2,0.01,0.01,0.005\n2,0.02,0.01,0.005\n";
+  const std::string both =
+      edit(kPacked, "[packing]", "particles = [{id = 2, x = 0.0, y = 0.02, r = 0.004}]\n\n[packing]");
+  const std::string csv2 = "id,x,y,r\n1,0.0,0.01,0.005\n2,0.01,0.01,0.005\n";
+  expect_refused({
+      {"duplicate_id_inline",
+       dup,
+       {at(dup, "{id = 1, x = 0.01", "particles[1].id"), "duplicate particle id 1",
+        fmt::format("also at scene.toml:{}", line_of(dup, "{id = 1, x = 0.0,"))}},
+      {"duplicate_id_csv",
+       kPacked,
+       {"pack.csv:4: column id: duplicate particle id 2", "also at pack.csv:3"},
+       {},
+       {{"pack.csv", csv}}},
+      in_process({"duplicate_id_inline_and_csv",
+                  both,
+                  {"pack.csv:3: column id: duplicate particle id 2",
+                   fmt::format("also at scene.toml:{}", line_of(both, "{id = 2"))},
+                  {},
+                  {{"pack.csv", csv2}}}),
+  });
+}
+
+TEST_CASE("scene: time step, steps and duration", "[scene]") {
+  // The critical step of the base scene, as bdem check prints it.
+  const fs::path dir = fresh_dir("critical");
+  spit(dir / "scene.toml", kBase);
+  const Outcome ok = run_bdem(dir, {"check", "scene.toml"});
+  REQUIRE(ok.code == 0);
+  std::string critical;
+  for (const auto& l : lines_of(ok.out))
+    if (l.rfind("critical dt", 0) == 0) {
+      std::istringstream in(l.substr(11));
+      in >> critical;
+    }
+  REQUIRE(!critical.empty());
+
+  const std::string big = edit(kBase, "dt_factor = 0.2", "dt = 1.0");
+  const std::string both = edit(kBase, "dt_factor = 0.2", "dt_factor = 0.2\ndt = 1e-9");
+  const std::string none = edit(kBase, "steps = 10\n", "");
+  const std::string two = edit(kBase, "steps = 10", "steps = 10\nduration = 1.0");
+  const std::string factor = edit(kBase, "dt_factor = 0.2", "dt_factor = 1.5");
+  const std::string neg = edit(kBase, "dt_factor = 0.2", "dt = -1e-6");
+  const std::string steps = edit(kBase, "steps = 10", "steps = -3");
+  expect_refused({
+      {"dt_above_critical",
+       big,
+       {at(big, "dt = 1.0", "run.dt"), "dt = 1 s", fmt::format("critical time step {} s", critical)}},
+      in_process({"dt_above_critical_by_set",
+                  kBase,
+                  {"--set run.dt=1: run.dt: dt = 1 s", fmt::format("critical time step {} s", critical)},
+                  {"--set", "run.dt=1"}}),
+      {"dt_and_dt_factor", both, {at(both, "dt = 1e-9", "run.dt"), "either dt or dt_factor"}},
+      {"neither_steps_nor_duration", none, {at(none, "[run]", "run.steps"), "missing", "duration"}},
+      in_process({"steps_and_duration", two, {at(two, "duration", "run.duration"), "either steps or duration"}}),
+      in_process({"dt_factor_above_one", factor, {at(factor, "dt_factor", "run.dt_factor"), "(0, 1]"}}),
+      in_process({"dt_negative", neg, {at(neg, "dt = -1e-6", "run.dt"), "expected a positive number"}}),
+      in_process({"steps_negative", steps, {at(steps, "steps", "run.steps"), "got -3"}}),
+  });
+}
+
+TEST_CASE("scene: walls must enclose the particles", "[scene]") {
+  const std::string side = edit(kBase, "point = [-1.0, 0.0]", "point = [-1.0, 0.02]");
+  const std::string zero = edit(kBase, "normal = [0.0, 1.0]", "normal = [0.0, 0.0]");
+  const std::string box = edit(kBase, "[run]", "[box]\nxmin = 0.0\nxmax = 1.0\nymin = -1.0\nymax = 1.0\n\n[run]");
+  const std::string boxmiss = edit(kBase, "[run]", "[box]\nxmin = -1.0\nxmax = 1.0\nymin = -1.0\n\n[run]");
+  const std::string twice =
+      edit(kBase, "[run]", "[[walls]]\nname = \"floor\"\npoint = [0.0, -1.0]\nnormal = [0.0, 1.0]\n\n[run]");
+  expect_refused({
+      {"wall_particle_on_wrong_side",
+       side,
+       {at(side, "normal = [0.0, 1.0]", "walls[0].normal"), "\"floor\"", "particle 1", "encloses = false"}},
+      in_process({"wall_zero_normal", zero, {at(zero, "normal", "walls[0].normal"), "non-zero"}}),
+      {"box_particle_outside", box, {at(box, "xmin", "box.xmin"), "particle 1", "outside the box"}},
+      in_process({"box_missing_side", boxmiss, {at(boxmiss, "[box]", "box.ymax"), "missing"}}),
+      in_process({"wall_duplicate_name",
+                  twice,
+                  {fmt::format("scene.toml:{}: walls[1].name:", line_of(kBase, "[run]") + 1),
+                   "duplicate wall name \"floor\""}}),
+  });
+}
+
+TEST_CASE("scene: bonds need existing particles and a strength", "[scene]") {
+  const std::string missing = edit(kBase, "pairs = [[1, 2]]", "pairs = [[1, 7]]");
+  const std::string self = edit(kBase, "pairs = [[1, 2]]", "pairs = [[1, 2],\n         [2, 2]]");
+  const std::string rt0 = edit(kBase, "Rt = 1e3", "Rt = 0");
+  const std::string rtmiss = edit(kBase, "Rt = 1e3\n", "");
+  const std::string far = edit(kBase, "{id = 2, x = 0.01,", "{id = 2, x = 0.02,");
+  const std::string twice = edit(kBase, "pairs = [[1, 2]]", "pairs = [[1, 2], [2, 1]]");
+  expect_refused({
+      {"bond_missing_id", missing, {at(missing, "pairs", "bond.pairs[0]"), "no particle with id 7"}},
+      {"bond_self_pair", self, {at(self, "[2, 2]", "bond.pairs[1]"), "two different particle ids"}},
+      {"bond_rt_zero", rt0, {at(rt0, "Rt = 0", "bond.Rt"), "Rt > 0"}},
+      in_process({"bond_rt_absent", rtmiss, {at(rtmiss, "[bond]", "bond.Rt"), "missing", "Rt > 0"}}),
+      in_process({"bond_pair_too_far", far, {at(far, "pairs", "bond.pairs[0]"), "apart"}}),
+      in_process({"bond_pair_twice", twice, {at(twice, "pairs", "bond.pairs[1]"), "listed twice"}}),
+  });
+}
+
+TEST_CASE("scene: TOML syntax errors and unreadable scene files", "[scene]") {
+  const std::string header = edit(kBase, "[run]", "[run");
+  const std::string dup = edit(kBase, "steps = 10", "steps = 10\nsteps = 20");
+  const std::string str = edit(kBase, "name = \"floor\"", "name = \"floor");
+  const std::string two = edit(kBase, "steps = 10", "steps = 10 dt = 3");
+  const std::string table = edit(kBase, "[material]", "[run]\nsteps = 10\n\n[material]");
+  expect_refused({
+      {"syntax_unclosed_header", header, {at(header, "[run", "TOML syntax")}},
+      {"syntax_duplicate_key", dup, {at(dup, "steps = 20", "TOML syntax"), "defined twice", "first at line"}},
+      in_process({"syntax_unterminated_string", str, {at(str, "name = ", "TOML syntax")}}),
+      in_process({"syntax_two_keys_on_a_line", two, {at(two, "steps = 10 dt", "TOML syntax")}}),
+      in_process({"syntax_table_defined_twice",
+                  table,
+                  {fmt::format("scene.toml:{}: TOML syntax", line_of(kBase, "[run]") + 3), "defined twice"}}),
+      {"missing_scene_file", kBase, {"nothing.toml: cannot open the scene file"}, {}, {}, "nothing.toml"},
+      in_process({"scene_is_a_folder", kBase, {"out: cannot open the scene file: it is a folder"}, {}, {}, "out"}),
+  });
+}
+
+TEST_CASE("scene: bad --set assignments", "[scene]") {
+  expect_refused({
+      {"set_without_equals", kBase, {"--set run.steps: expected key=value"}, {"--set", "run.steps"}},
+      {"set_unknown_key",
+       kBase,
+       {"--set run.stpes=5: run.stpes: unknown key", "did you mean 'steps'?"},
+       {"--set", "run.stpes=5"}},
+      {"set_wrong_type",
+       kBase,
+       {"--set run.steps=abc: run.steps: expected an integer, got a string"},
+       {"--set", "run.steps=abc"}},
+      in_process(
+          {"set_empty_value", kBase, {"--set run.steps=: run.steps: expected a value"}, {"--set", "run.steps="}}),
+      in_process({"set_into_a_number",
+                  kBase,
+                  {"--set run.steps.x=1: run.steps.x:", "not a table"},
+                  {"--set", "run.steps.x=1"}}),
+      in_process(
+          {"set_bad_key", kBase, {"--set run steps=1: run steps: expected a dotted key"}, {"--set", "run steps=1"}}),
+      in_process({"set_quote_in_value",
+                  kBase,
+                  {"--set run.steps=1\"2: run.steps: expected an integer, got a string"},
+                  {"--set", "run.steps=1\"2"}}),
+      in_process({"set_twice", kBase, {"run.steps: given twice"}, {"--set", "run.steps=1", "--set", "run.steps=2"}}),
+  });
+}
+
+TEST_CASE("scene: bad CSV packings", "[scene]") {
+  const std::string good = "id,x,y,r\n1,0.0,0.01,0.005\n2,0.01,0.01,0.005\n";
+  const std::string gone = edit(kPacked, "pack.csv", "gone.csv");
+  expect_refused({
+      {"csv_missing_column",
+       kPacked,
+       {"pack.csv:1: header: missing column 'r'"},
+       {},
+       {{"pack.csv", "id,x,y\n1,0,0.01\n"}}},
+      in_process({"csv_unknown_column",
+                  kPacked,
+                  {"pack.csv:1: header: unknown column \"mass\""},
+                  {},
+                  {{"pack.csv", "id,x,y,r,mass\n1,0,0.01,0.005,1\n"}}}),
+      {"csv_not_a_number",
+       kPacked,
+       {"pack.csv:4: column x: expected a finite number, got \"abc\""},
+       {},
+       {{"pack.csv", "# a comment line\nid,x,y,r\n1,0.0,0.01,0.005\n2,abc,0.01,0.005\n"}}},
+      in_process({"csv_nan",
+                  kPacked,
+                  {"pack.csv:2: column y: expected a finite number, got \"nan\""},
+                  {},
+                  {{"pack.csv", "id,x,y,r\n1,0.0,nan,0.005\n"}}}),
+      in_process({"csv_negative_radius",
+                  kPacked,
+                  {"pack.csv:3: column r: expected a positive radius"},
+                  {},
+                  {{"pack.csv", "id,x,y,r\n1,0.0,0.01,0.005\n2,0.01,0.01,-0.005\n"}}}),
+      in_process(
+          {"csv_short_row", kPacked, {"pack.csv:2: expected 4 fields"}, {}, {{"pack.csv", "id,x,y,r\n1,0.0,0.01\n"}}}),
+      in_process({"csv_bad_id",
+                  kPacked,
+                  {"pack.csv:2: column id: expected an integer"},
+                  {},
+                  {{"pack.csv", "id,x,y,r\n1.5,0,0.01,0.005\n"}}}),
+      {"csv_missing_file",
+       gone,
+       {at(gone, "gone.csv", "packing.file"), "cannot open 'gone.csv'"},
+       {},
+       {{"pack.csv", good}}},
+  });
+}
+
+TEST_CASE("scene: a run into a folder that holds an earlier run is refused without --overwrite", "[scene]") {
+  const fs::path dir = fresh_dir("existing_output");
+  spit(dir / "scene.toml", kBase);
+  fs::create_directories(dir / "out");
+  spit(dir / "out" / "history.csv", kMarker);
+  const Outcome o = run_bdem(dir, {"run", "scene.toml", "--out", "out"});
+  INFO(o.err);
+  CHECK(o.code == 2);
+  REQUIRE(o.err_lines.size() == 1);
+  CHECK(o.err_lines[0].rfind("bdem: --out out: ", 0) == 0);
+  CHECK(o.err_lines[0].find("history.csv") != std::string::npos);
+  CHECK(o.err_lines[0].find("--overwrite") != std::string::npos);
+  CHECK(slurp(dir / "out" / "history.csv") == kMarker);
+  CHECK(std::distance(fs::directory_iterator(dir / "out"), fs::directory_iterator()) == 1);
+}
+
+TEST_CASE("scene: bdem check prints the resolved parameters and --set overrides them", "[scene]") {
+  const fs::path d1 = fresh_dir("check_ok"), d2 = fresh_dir("check_set"), d3 = fresh_dir("check_set_alternatives");
+  spit(d1 / "scene.toml", kBase);
+  spit(d2 / "scene.toml", kBase);
+  spit(d3 / "scene.toml", edit(kBase, "steps = 10", "duration = 1e-3"));
+  auto plain = std::async(std::launch::async, run_bdem, d1, std::vector<std::string>{"check", "scene.toml"});
+  auto set = std::async(std::launch::async, run_bdem, d2,
+                        std::vector<std::string>{"check", "scene.toml", "--set", "run.steps=5"});
+  // A --set of steps replaces the duration the scene gives (and dt its dt_factor).
+  auto alt =
+      std::async(std::launch::async, run_bdem, d3,
+                 std::vector<std::string>{"check", "scene.toml", "--set", "run.steps=7", "--set", "run.dt=1e-6"});
+
+  const Outcome a = plain.get(), b = set.get(), c = alt.get();
+  for (const auto* o : {&a, &b, &c}) {
+    INFO(o->err);
+    CHECK(o->code == 0);
+    CHECK(o->err.empty());
+  }
+  const auto has_line = [](const Outcome& o, const std::string& start) {
+    for (const auto& l : lines_of(o.out))
+      if (l.rfind(start, 0) == 0) return true;
+    return false;
+  };
+  INFO(a.out);
+  CHECK(has_line(a, "critical dt      "));
+  CHECK(has_line(a, "dt               "));
+  CHECK(has_line(a, "steps            10 ("));
+  CHECK(has_line(a, "particles        2"));
+  CHECK(has_line(a, "walls            1 (floor)"));
+  INFO(b.out);
+  CHECK(has_line(b, "steps            5 ("));
+  INFO(c.out);
+  CHECK(has_line(c, "steps            7 ("));
+  CHECK(has_line(c, "dt               1e-06 s (given"));
+}
+
+namespace {
+
+/// The text of the first ```LANG block after `after` in `doc`.
+std::string code_block(const std::string& doc, const std::string& after, const std::string& lang) {
+  const auto from = doc.find(after);
+  REQUIRE(from != std::string::npos);
+  const std::string open = "```" + lang + "\n";
+  const auto b = doc.find(open, from);
+  REQUIRE(b != std::string::npos);
+  const auto e = doc.find("\n```", b + open.size());
+  REQUIRE(e != std::string::npos);
+  return doc.substr(b + open.size(), e + 1 - b - open.size());
+}
+
+/// The lines of `doc` from the heading line `heading` to the next heading.
+std::string section(const std::string& doc, const std::string& heading) {
+  const auto b = doc.find("\n" + heading + "\n");
+  if (b == std::string::npos) return "";
+  const auto e = doc.find("\n#", b + heading.size() + 2);
+  return doc.substr(b, e == std::string::npos ? std::string::npos : e - b);
+}
+
+}  // namespace
+
+TEST_CASE("scene: docs/scene-format.md lists every key, and its complete example passes check", "[scene]") {
+  const std::string doc = slurp(fs::path(BDEM_SOURCE_DIR) / "docs" / "scene-format.md");
+  REQUIRE(!doc.empty());
+  const std::string scene = code_block(doc, "## Complete example", "toml");
+  const std::string csv = code_block(doc, "## Complete example", "csv");
+  const fs::path dir = fresh_dir("doc_example");
+  spit(dir / "scene.toml", scene);
+  spit(dir / "pack.csv", csv);
+  auto run = std::async(std::launch::async, run_bdem, dir, std::vector<std::string>{"check", "scene.toml"});
+
+  for (const auto& [table, keys] : bdem::scene_keys()) {
+    const std::string heading = table.empty()            ? "## Top level"
+                                : table == "particles[]" ? "### particles"
+                                : table == "packing"     ? "### [packing]"
+                                : table == "walls[]"     ? "## [[walls]]"
+                                                         : fmt::format("## [{}]", table);
+    const std::string text = section(doc, heading);
+    INFO("table '" << table << "', heading " << heading);
+    REQUIRE(!text.empty());
+    for (const auto& k : keys) {
+      INFO("key " << k);
+      CHECK(text.find(fmt::format("| `{}` |", k)) != std::string::npos);
+      const bool used = table.empty() ? (scene.find(fmt::format("[{}]", k)) != std::string::npos ||
+                                         scene.find(fmt::format("{} = ", k)) != std::string::npos)
+                                      : scene.find(fmt::format("{} = ", k)) != std::string::npos;
+      CHECK(used);
+    }
+  }
+  const Outcome o = run.get();
+  INFO(o.err);
+  CHECK(o.code == 0);
+  CHECK(o.err.empty());
+  CHECK(o.out.find("particles        6") != std::string::npos);
+}
