@@ -2,7 +2,8 @@
 /// bdem command line: `bdem run SCENE`, `bdem check SCENE`, `bdem --version`.
 ///
 /// Exit codes: 0 success; 2 bad input (scene, options, output folder), one line on stderr;
-/// 3 the run stopped on a numerical check; 1 any other failure.
+/// 3 the run stopped on a numerical check; 4 a load stage did not converge (state saved);
+/// 1 any other failure.
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
@@ -83,6 +84,8 @@ int main(int argc, char** argv) {
     return fail(comm, 2, e.what());
   } catch (const bdem::InstabilityError& e) {
     return fail(comm, 3, e.what());
+  } catch (const bdem::StageError& e) {
+    return fail(comm, 4, e.what());
   } catch (const std::exception& e) {
     return fail_alone(comm, 1, e.what());
   }

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <unordered_set>
 
 #include "bdem/version.hpp"
@@ -72,6 +73,20 @@ void Simulation::setup() {
     engine_.walls.push_back(std::move(wall));
   }
   domain_.rebuild(engine_);
+  box_ = find_wall_box(engine_.walls);
+  has_box_ = box_.complete();
+  {
+    ExactSum area, dsum;
+    double dmin = std::numeric_limits<double>::infinity();
+    for (const auto& q : scene_.particles) {
+      area.add(M_PI * q.r * q.r);
+      dsum.add(2.0 * q.r);
+      dmin = std::min(dmin, 2.0 * q.r);
+    }
+    solid_area_ = area.value();
+    d_mean_ = dsum.value() / static_cast<double>(scene_.particles.size());
+    d_min_ = dmin;
+  }
   std::vector<PairKey> to_bond = scene_.bond_pairs;
   if (scene_.bond_all_contacts) {
     auto t = engine_.touching_pairs();
@@ -79,6 +94,13 @@ void Simulation::setup() {
   }
   if (!to_bond.empty()) engine_.form_bonds(to_bond);
   engine_.compute_forces(0.0, 0);
+  bonds_formed_ = engine_.counts.bonds_formed;
+  comm_.sum(&bonds_formed_, 1);
+  if (has_box_) {
+    box_state_ = measure_box();
+    lx0_ = box_state_.lx;
+    ly0_ = box_state_.ly;
+  }
 
   traced_ids_ = scene_.trace_particles;
   for (const auto& k : scene_.trace_pairs) {
@@ -114,6 +136,8 @@ Stats Simulation::gather_stats() {
     ov_max = std::max(ov_max, p.r[c.i[k]] + p.r[c.j[k]] - std::sqrt(dx * dx + dy * dy));
   }
   for (int m = 0; m < 4; ++m) ints[2 + m] = engine_.counts.broken[m];
+  auto lw = love_weber_sums(engine_);
+  comm_.sum(lw.data(), 4);
   comm_.sum(sums, 3);
   comm_.sum(ints, 8);
   Stats st;
@@ -125,15 +149,45 @@ Stats Simulation::gather_stats() {
   const double mean_contact = ints[0] > 0 ? sums[2].value() / static_cast<double>(ints[0]) : 0.0;
   st.unbalanced = mean_contact > 0 ? mean_net / mean_contact : 0.0;
   st.overlap_max = comm_.max(ov_max);
+  st.free_disks = ints[6];
+  if (has_box_) {
+    const BoxState b = measure_box();
+    const double vol = b.lx * b.ly * scene_.model.material.thickness;
+    st.lw[0] = lw[0].value() / vol;
+    st.lw[1] = lw[3].value() / vol;
+    st.lw[2] = 0.5 * (lw[1].value() + lw[2].value()) / vol;
+  }
   return st;
 }
 
-void Simulation::write_history(std::int64_t step, const Stats& st) {
-  if (!history_.open()) return;
+std::string Simulation::history_row(std::int64_t step, const Stats& st) {
   const std::int64_t broken = st.broken[1] + st.broken[2] + st.broken[3];
-  history_.row(fmt::format("{},{},{},{},{},{},{},{},{},{},{}", step, static_cast<double>(step) * scene_.model.dt, st.ke,
-                           st.contacts, st.bonds_intact, broken, st.broken[1], st.broken[2], st.broken[3],
-                           st.unbalanced, st.overlap_max));
+  std::string row = fmt::format("{},{},{},{},{},{},{},{},{},{},{}", step, static_cast<double>(step) * scene_.model.dt,
+                                st.ke, st.contacts, st.bonds_intact, broken, st.broken[1], st.broken[2], st.broken[3],
+                                st.unbalanced, st.overlap_max);
+  if (has_box_) {
+    const BoxState& b = box_state_;
+    const double eps_a = (ly0_ - b.ly) / ly0_;
+    const double area = b.lx * b.ly, area0 = lx0_ * ly0_;
+    const double eps_v = (area0 - area) / area0;
+    const double e = (area - solid_area_) / solid_area_;
+    const double p = 0.5 * (b.syy() + b.sxx()), q = 0.5 * (b.syy() - b.sxx());
+    const double n = static_cast<double>(std::max<std::int64_t>(st.free_disks, 1));
+    const double m =
+        bonds_formed_ > 0 ? 1.0 - static_cast<double>(st.bonds_intact) / static_cast<double>(bonds_formed_) : 0.0;
+    const double inertial =
+        strain_rate_ > 0 && p > 0 ? strain_rate_ * d_mean_ * std::sqrt(scene_.model.material.density / p) : 0.0;
+    row += fmt::format(",{},{},{},{},{},{},{},{},{},{},{},{},{},{}", eps_a, eps_v, e, st.lw[0], st.lw[1], st.lw[2],
+                       b.sxx(), b.syy(), p, q, 2.0 * static_cast<double>(st.contacts) / n,
+                       2.0 * static_cast<double>(st.bonds_intact) / n, m, inertial);
+  }
+  return row;
+}
+
+void Simulation::write_history(std::int64_t step, const Stats& st) {
+  last_history_step_ = step;
+  if (!history_.open()) return;
+  history_.row(history_row(step, st));
 }
 
 void Simulation::write_traces(std::int64_t step) {
@@ -188,9 +242,12 @@ void Simulation::flush_events() {
   pending_events_.clear();
   if (!comm_.root() || !breakage_.open()) return;
   std::sort(all.begin(), all.end());
-  for (const auto& ev : all)
-    breakage_.row(fmt::format("{},{},{},{},{},{},{},{}", ev.step, ev.key.lo, ev.key.hi, ev.x, ev.y,
+  for (const auto& r : all) {
+    const auto& ev = r.ev;
+    const std::string macro = has_box_ ? fmt::format("{},{},{}", r.eps_a, r.p, r.q) : std::string("nan,nan,nan");
+    breakage_.row(fmt::format("{},{},{},{},{},{},{},{},{}", ev.step, macro, ev.key.lo, ev.key.hi, ev.x, ev.y,
                               static_cast<int>(ev.mode), ev.fn, ev.fs));
+  }
   breakage_.flush();
 }
 
@@ -208,8 +265,221 @@ void Simulation::write_final_state(const std::string& path) {
                       q.tq));
 }
 
+BoxState Simulation::measure_box() {
+  BoxState b;
+  if (!has_box_) return b;
+  const int idx[4] = {box_.left, box_.right, box_.bottom, box_.top};
+  // Exact sums of the forces the particles exert on each wall, reduced over ranks before they
+  // are rounded, so that the result does not depend on the decomposition.
+  ExactSum f[8];
+  std::int64_t contacts[4];
+  for (int k = 0; k < 4; ++k) {
+    const auto& w = engine_.walls[static_cast<std::size_t>(idx[k])];
+    f[2 * k] = w.force_x;
+    f[2 * k + 1] = w.force_y;
+    contacts[k] = w.contacts;
+  }
+  comm_.sum(f, 8);
+  comm_.sum(contacts, 4);
+  const auto& W = engine_.walls;
+  b.valid = true;
+  b.lx = W[static_cast<std::size_t>(box_.right)].px - W[static_cast<std::size_t>(box_.left)].px;
+  b.ly = W[static_cast<std::size_t>(box_.top)].py - W[static_cast<std::size_t>(box_.bottom)].py;
+  const double t = scene_.model.material.thickness;
+  for (int k = 0; k < 4; ++k) {
+    const auto& w = W[static_cast<std::size_t>(idx[k])];
+    // Outward push on the wall, -(F . n) with n the inward unit normal (+-x or +-y exactly).
+    const double push = w.nx != 0.0 ? -w.nx * f[2 * k].value() : -w.ny * f[2 * k + 1].value();
+    b.sigma[k] = push / ((k < 2 ? b.ly : b.lx) * t);
+    b.contacts[k] = contacts[k];
+  }
+  return b;
+}
+
+void Simulation::servo(const BoxState& b, const double target[4], const bool active[4], double gain, double vmax) {
+  const int idx[4] = {box_.left, box_.right, box_.bottom, box_.top};
+  const double t = scene_.model.material.thickness, dt = scene_.model.dt;
+  for (int k = 0; k < 4; ++k) {
+    if (!active[k]) continue;
+    auto& w = engine_.walls[static_cast<std::size_t>(idx[k])];
+    // Velocity along the inward normal: the stress error shrinks by (1 - gain) a step for a wall
+    // whose contacts act as springs of stiffness kn each (docs/physics.md §7).
+    const double stiffness = static_cast<double>(b.contacts[k]) * w.kn;
+    const double len = k < 2 ? b.ly : b.lx;
+    double u = vmax;
+    if (stiffness > 0) {
+      // Proportional term plus a slow integral (time constant kServoIntegralSteps steps) that
+      // removes the steady lag of a wall that must keep moving, as in shearing with dilation.
+      const double pterm = gain * (target[k] - b.sigma[k]) * len * t / (stiffness * dt);
+      servo_integral_[k] = std::clamp(servo_integral_[k] + pterm / kServoIntegralSteps, -vmax, vmax);
+      u = pterm + servo_integral_[k];
+    }
+    u = std::clamp(u, -vmax, vmax);
+    w.vx = u * w.nx;
+    w.vy = u * w.ny;
+  }
+}
+
+void Simulation::stop_walls() {
+  for (double& v : servo_integral_) v = 0.0;
+  for (auto& w : engine_.walls) {
+    const auto it =
+        std::find_if(scene_.walls.begin(), scene_.walls.end(), [&](const WallSpec& s) { return s.name == w.name; });
+    w.vx = it != scene_.walls.end() ? 0.0 : w.vx;
+    w.vy = it != scene_.walls.end() ? 0.0 : w.vy;
+  }
+}
+
+void Simulation::advance() {
+  ++step_;
+  const double d2 = engine_.kick_drift();
+  domain_.update_ghosts(engine_);
+  if (comm_.any(engine_.needs_rebuild(d2))) domain_.rebuild(engine_);
+  engine_.compute_forces(scene_.model.dt, step_);
+  engine_.kick();
+  if (has_box_) box_state_ = measure_box();
+  if (!engine_.events.empty()) {
+    const BoxState& b = box_state_;
+    const double eps_a = has_box_ ? (ly0_ - b.ly) / ly0_ : 0.0;
+    const double p = 0.5 * (b.syy() + b.sxx()), q = 0.5 * (b.syy() - b.sxx());
+    for (const auto& ev : engine_.events) pending_events_.push_back({ev, eps_a, p, q});
+  }
+  if (step_ % scene_.output_every == 0) {
+    flush_events();
+    const Stats st = gather_stats();
+    if (!std::isfinite(st.ke))
+      throw InstabilityError(fmt::format(
+          "step {}: the kinetic energy is not finite; the time step {:.6g} s may be too large (critical {:.6g} s)",
+          step_, scene_.model.dt, scene_.critical.dt));
+    write_history(step_, st);
+  }
+  if (traces_ && step_ % scene_.trace_every == 0) write_traces(step_);
+}
+
+void Simulation::record_stage(std::size_t index, const StageSpec& g, double target) {
+  flush_events();
+  const Stats st = gather_stats();
+  // The end of every stage is also a row of history.csv (unless it falls on the interval).
+  if (step_ % scene_.output_every != 0 && step_ != last_history_step_) write_history(step_, st);
+  if (!comm_.root() || !stages_.open()) return;
+  const BoxState& b = box_state_;
+  const double area = b.lx * b.ly, area0 = lx0_ * ly0_;
+  const double n = static_cast<double>(std::max<std::int64_t>(st.free_disks, 1));
+  const double m =
+      bonds_formed_ > 0 ? 1.0 - static_cast<double>(st.bonds_intact) / static_cast<double>(bonds_formed_) : 0.0;
+  static const char* kind_names[] = {"consolidate", "bond", "isotropic", "biaxial", "run"};
+  stages_.row(fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}", index + 1, kind_names[static_cast<int>(g.kind)],
+                          target, 0.5 * (b.syy() + b.sxx()), 0.5 * (b.syy() - b.sxx()),
+                          (area - solid_area_) / solid_area_, (area0 - area) / area0,
+                          2.0 * static_cast<double>(st.contacts) / n, 2.0 * static_cast<double>(st.bonds_intact) / n, m,
+                          st.broken[1], st.broken[2], st.broken[3], step_));
+  stages_.flush();
+}
+
+void Simulation::stage_failed(const StageSpec& g, double target, const BoxState& b, double unbalanced) {
+  double worst = 0;
+  for (int k = 0; k < 4; ++k) worst = std::max(worst, std::fabs(b.sigma[k] - target) / target);
+  throw StageError(
+      fmt::format("{}: stage '{}' did not reach equilibrium at {:.6g} Pa within {} steps (stress error "
+                  "{:.3g} %, unbalanced-force ratio {:.3g}); state saved in {}; raise max_steps or "
+                  "relax stress_tol / unbalanced_tol",
+                  g.where, g.name, target, g.max_steps, 100 * worst, unbalanced, out_dir_));
+}
+
+void Simulation::run_stage(std::size_t index, const StageSpec& g) {
+  using K = StageSpec::Kind;
+  if (g.zero_strain && has_box_) {
+    lx0_ = box_state_.lx;
+    ly0_ = box_state_.ly;
+  }
+  const double vmax = g.max_wall_speed > 0 ? g.max_wall_speed : 1e-4 * d_min_ / scene_.model.dt;
+  auto equilibrate = [&](const double target[4], double report) {
+    const bool all[4] = {true, true, true, true};
+    for (std::int64_t n = 1;; ++n) {
+      servo(box_state_, target, all, g.servo_gain, vmax);
+      advance();
+      if (n % g.check_every != 0) continue;
+      const Stats st = gather_stats();
+      bool ok = st.unbalanced <= g.unbalanced_tol;
+      for (int k = 0; k < 4; ++k) ok = ok && std::fabs(box_state_.sigma[k] - target[k]) <= g.stress_tol * target[k];
+      if (ok) break;
+      if (n >= g.max_steps) {
+        stop_walls();
+        stage_failed(g, report, box_state_, st.unbalanced);
+      }
+    }
+    stop_walls();
+    record_stage(index, g, report);
+  };
+  switch (g.kind) {
+    case K::Consolidate: {
+      const double target[4] = {g.stress_x, g.stress_x, g.stress_y, g.stress_y};
+      equilibrate(target, g.stress_y);
+      break;
+    }
+    case K::Isotropic:
+      for (const double p : g.pressures) {
+        const double target[4] = {p, p, p, p};
+        equilibrate(target, p);
+      }
+      break;
+    case K::Bond: {
+      if (g.Rt > 0) {
+        engine_.model.bond.Rt = g.Rt;
+        engine_.model.bond.Rs = g.Rs;
+        engine_.configure(engine_.model);
+      }
+      engine_.form_bonds(engine_.touching_pairs());
+      bonds_formed_ = engine_.counts.bonds_formed;
+      comm_.sum(&bonds_formed_, 1);
+      engine_.compute_forces(0.0, step_);  // same positions: forces now include the bond law
+      record_stage(index, g, engine_.model.bond.Rt);
+      break;
+    }
+    case K::Biaxial: {
+      const double h0 = box_state_.ly;
+      strain_rate_ = g.strain_rate > 0
+                         ? g.strain_rate
+                         : g.inertial / (d_mean_ * std::sqrt(scene_.model.material.density / g.confining));
+      const double v = 0.5 * strain_rate_ * h0;
+      // The side walls must keep up with the dilation the shearing drives: cap at four times the
+      // lateral speed of an isochoric deformation unless the stage sets its own cap.
+      const double vside = g.max_wall_speed > 0 ? g.max_wall_speed : std::max(vmax, 4.0 * strain_rate_ * box_state_.lx);
+      auto& top = engine_.walls[static_cast<std::size_t>(box_.top)];
+      auto& bottom = engine_.walls[static_cast<std::size_t>(box_.bottom)];
+      const double target[4] = {g.confining, g.confining, 0, 0};
+      const bool sides[4] = {true, true, false, false};
+      const double h_end = ly0_ * (1.0 - g.axial_strain);
+      for (std::int64_t n = 1;; ++n) {
+        top.vx = bottom.vx = 0.0;
+        top.vy = -v;
+        bottom.vy = v;
+        servo(box_state_, target, sides, g.servo_gain, vside);
+        advance();
+        if (box_state_.ly <= h_end) break;
+        if (n >= g.max_steps) {
+          stop_walls();
+          throw StageError(
+              fmt::format("{}: stage '{}' reached axial strain {:.4g} of {:.4g} within its max_steps = {}; "
+                          "state saved in {}; raise max_steps or the strain rate",
+                          g.where, g.name, -(box_state_.ly - ly0_) / ly0_, g.axial_strain, g.max_steps, out_dir_));
+        }
+      }
+      stop_walls();
+      record_stage(index, g, g.confining);
+      strain_rate_ = 0;
+      break;
+    }
+    case K::Run:
+      for (std::int64_t n = 0; n < g.steps; ++n) advance();
+      record_stage(index, g, 0.0);
+      break;
+  }
+}
+
 void Simulation::run(const RunOptions& opt) {
   namespace fs = std::filesystem;
+  out_dir_ = opt.out_dir;
   // The output folder is checked before any work, so a refused run leaves it untouched.
   int dir_ok = 1;
   std::string dir_error;
@@ -226,46 +496,63 @@ void Simulation::run(const RunOptions& opt) {
   setup();
   if (comm_.root()) {
     const fs::path d(opt.out_dir);
-    history_ = CsvFile((d / "history.csv").string(),
-                       {"step", "time", "ke", "contacts", "bonds_intact", "bonds_broken", "broken_tension",
-                        "broken_tension_shear", "broken_compression_shear", "unbalanced", "overlap_max"});
+    std::vector<std::string> cols = {"step",
+                                     "time",
+                                     "ke",
+                                     "contacts",
+                                     "bonds_intact",
+                                     "bonds_broken",
+                                     "broken_tension",
+                                     "broken_tension_shear",
+                                     "broken_compression_shear",
+                                     "unbalanced",
+                                     "overlap_max"};
+    if (has_box_)
+      for (const char* c :
+           {"eps_a", "eps_v", "e", "sxx", "syy", "sxy", "wall_sxx", "wall_syy", "p", "q", "C", "Cb", "m", "inertial"})
+        cols.emplace_back(c);
+    history_ = CsvFile((d / "history.csv").string(), cols);
     if (!scene_.trace_particles.empty())
       particles_ = CsvFile((d / "particles.csv").string(),
                            {"step", "time", "id", "x", "y", "vx", "vy", "omega", "fx", "fy", "torque"});
     if (!scene_.trace_pairs.empty())
       pairs_ = CsvFile((d / "pairs.csv").string(), {"step", "time", "id1", "id2", "un", "us", "fn", "fs", "bonded"});
     if (scene_.bonds_possible)
-      breakage_ = CsvFile((d / "breakage.csv").string(), {"step", "id1", "id2", "x", "y", "mode", "fn", "fs"});
+      breakage_ = CsvFile((d / "breakage.csv").string(),
+                          {"step", "eps_a", "p", "q", "id1", "id2", "x", "y", "mode", "fn", "fs"});
+    if (!scene_.stages.empty())
+      stages_ = CsvFile((d / "stages.csv").string(),
+                        {"stage", "kind", "target", "p", "q", "e", "eps_v", "C", "Cb", "m", "broken_tension",
+                         "broken_tension_shear", "broken_compression_shear", "steps"});
     write_file_atomic((d / "scene.resolved.toml").string(), scene_.resolved);
   }
-  const bool traces = !scene_.trace_particles.empty() || !scene_.trace_pairs.empty();
-  auto output = [&](std::int64_t step) {
-    flush_events();
-    const Stats st = gather_stats();
-    if (!std::isfinite(st.ke))
-      throw InstabilityError(fmt::format(
-          "step {}: the kinetic energy is not finite; the time step {:.6g} s may be too large (critical {:.6g} s)",
-          step, scene_.model.dt, scene_.critical.dt));
-    write_history(step, st);
-  };
-  output(0);
-  if (traces) write_traces(0);
+  traces_ = !scene_.trace_particles.empty() || !scene_.trace_pairs.empty();
+  write_history(0, gather_stats());
+  if (traces_) write_traces(0);
 
   const auto t_loop = std::chrono::steady_clock::now();
-  const std::int64_t steps = scene_.steps;
-  for (std::int64_t step = 1; step <= steps; ++step) {
-    const double d2 = engine_.kick_drift();
-    domain_.update_ghosts(engine_);
-    if (comm_.any(engine_.needs_rebuild(d2))) domain_.rebuild(engine_);
-    engine_.compute_forces(scene_.model.dt, step);
-    engine_.kick();
-    if (!engine_.events.empty())
-      pending_events_.insert(pending_events_.end(), engine_.events.begin(), engine_.events.end());
-    if (step % scene_.output_every == 0 || step == steps) output(step);
-    if (traces && (step % scene_.trace_every == 0 || step == steps)) write_traces(step);
+  auto finish_outputs = [&] {
+    // The last step is always recorded, whatever the output interval.
+    if (step_ % scene_.output_every != 0 && step_ != last_history_step_) {
+      flush_events();
+      write_history(step_, gather_stats());
+    }
+    flush_events();
+    if (traces_ && step_ % scene_.trace_every != 0) write_traces(step_);
+    if (scene_.final_state || !scene_.stages.empty()) write_final_state((fs::path(opt.out_dir) / "final.csv").string());
+  };
+  try {
+    if (scene_.stages.empty()) {
+      while (step_ < scene_.steps) advance();
+    } else {
+      for (std::size_t k = 0; k < scene_.stages.size(); ++k) run_stage(k, scene_.stages[k]);
+    }
+  } catch (const StageError&) {
+    finish_outputs();
+    throw;
   }
   const auto t_end = std::chrono::steady_clock::now();
-  if (scene_.final_state) write_final_state((fs::path(opt.out_dir) / "final.csv").string());
+  finish_outputs();
 
   std::int64_t totals[2] = {static_cast<std::int64_t>(engine_.particles.n_owned()), engine_.counts.bonds_formed};
   comm_.sum(totals, 2);
@@ -274,18 +561,18 @@ void Simulation::run(const RunOptions& opt) {
   if (comm_.root()) {
     history_.flush();
     const double n = static_cast<double>(totals[0]);
-    const double rate = loop_secs > 0 ? n * static_cast<double>(steps) / loop_secs : 0.0;
+    const double rate = loop_secs > 0 ? n * static_cast<double>(step_) / loop_secs : 0.0;
     const std::string json = fmt::format(
         "{{\n  \"version\": \"{}\",\n  \"scene\": \"{}\",\n  \"ranks\": {},\n  \"particles\": {},\n"
         "  \"steps\": {},\n  \"wall_seconds\": {:.6f},\n  \"step_loop_seconds\": {:.6f},\n"
         "  \"particle_steps_per_second\": {:.6g},\n  \"dt\": {},\n  \"critical_dt\": {},\n"
         "  \"neighbour_rebuilds\": {},\n  \"repartitions\": {},\n  \"bonds_formed\": {}\n}}\n",
-        kVersion, scene_.path, comm_.size(), totals[0], steps, secs, loop_secs, rate, scene_.model.dt,
+        kVersion, scene_.path, comm_.size(), totals[0], step_, secs, loop_secs, rate, scene_.model.dt,
         scene_.critical.dt, engine_.rebuilds(), domain_.repartitions(), totals[1]);
     write_file_atomic((fs::path(opt.out_dir) / "summary.json").string(), json);
     if (!opt.quiet)
       fmt::print("bdem: {} steps of {} particles on {} rank(s) in {:.3f} s ({:.3g} particle-steps/s); output in {}\n",
-                 steps, totals[0], comm_.size(), secs, rate, opt.out_dir);
+                 step_, totals[0], comm_.size(), secs, rate, opt.out_dir);
   }
 }
 

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/engine.hpp"
+#include "core/measures.hpp"
 #include "io/output.hpp"
 #include "io/scene.hpp"
 #include "parallel/comm.hpp"
@@ -27,6 +28,22 @@ class InstabilityError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// A load stage did not reach equilibrium within its step budget: the run stops, state saved.
+class StageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// State of the box of four walls, reduced over ranks (identical on every rank).
+struct BoxState {
+  bool valid = false;
+  double lx = 0, ly = 0;           ///< width and height inside the walls, m
+  double sigma[4] = {0, 0, 0, 0};  ///< normal stress on left, right, bottom, top, Pa (> 0 compression)
+  std::int64_t contacts[4] = {0, 0, 0, 0};
+  [[nodiscard]] double sxx() const { return 0.5 * (sigma[0] + sigma[1]); }
+  [[nodiscard]] double syy() const { return 0.5 * (sigma[2] + sigma[3]); }
+};
+
 /// Global statistics of one output step (identical on every rank, whatever the rank count).
 struct Stats {
   double ke = 0.0;  ///< kinetic energy, translational + rotational, J
@@ -35,6 +52,8 @@ struct Stats {
   std::int64_t broken[4] = {0, 0, 0, 0};
   double unbalanced = 0.0;   ///< mean |net force| on free disks / mean |contact force|
   double overlap_max = 0.0;  ///< largest overlap, m
+  std::int64_t free_disks = 0;
+  double lw[3] = {0, 0, 0};  ///< Love-Weber stress xx, yy, xy (symmetric part), Pa, > 0 compression
 };
 
 class Simulation {
@@ -50,6 +69,15 @@ class Simulation {
  private:
   void setup();
   Stats gather_stats();
+  /// One time step, with its outputs at their intervals. Collective.
+  void advance();
+  BoxState measure_box();
+  void servo(const BoxState& b, const double target[4], const bool active[4], double gain, double vmax);
+  void stop_walls();
+  void run_stage(std::size_t index, const StageSpec& g);
+  void record_stage(std::size_t index, const StageSpec& g, double target);
+  [[noreturn]] void stage_failed(const StageSpec& g, double target, const BoxState& b, double unbalanced);
+  std::string history_row(std::int64_t step, const Stats& st);
   void write_history(std::int64_t step, const Stats& st);
   void write_traces(std::int64_t step);
   void flush_events();
@@ -59,9 +87,30 @@ class Simulation {
   const Comm& comm_;
   Engine engine_;
   Domain domain_;
-  CsvFile history_, particles_, pairs_, breakage_;
-  std::vector<Gid> traced_ids_;             ///< particles whose state rank 0 needs for traces
-  std::vector<BreakEvent> pending_events_;  ///< this rank's break events not yet written
+  CsvFile history_, particles_, pairs_, breakage_, stages_;
+  std::string out_dir_;
+  std::int64_t step_ = 0;
+  std::int64_t last_history_step_ = -1;
+  bool traces_ = false;
+  WallBox box_;
+  bool has_box_ = false;
+  BoxState box_state_;
+  double solid_area_ = 0;          ///< sum of disk areas, m^2
+  double d_mean_ = 0, d_min_ = 0;  ///< mean and smallest diameter, m
+  double lx0_ = 0, ly0_ = 0;       ///< box size at the strain reference, m
+  double strain_rate_ = 0;         ///< current axial strain rate (biaxial), 1/s
+  static constexpr double kServoIntegralSteps = 500.0;
+  double servo_integral_[4] = {0, 0, 0, 0};  ///< integral term of each servo wall, m/s
+  std::int64_t bonds_formed_ = 0;            ///< N_0 over all ranks
+
+  std::vector<Gid> traced_ids_;  ///< particles whose state rank 0 needs for traces
+  /// A break event with the macroscopic state of its step (from the walls), for breakage.csv.
+  struct EventRow {
+    BreakEvent ev;
+    double eps_a, p, q;
+    friend bool operator<(const EventRow& a, const EventRow& b) { return a.ev < b.ev; }
+  };
+  std::vector<EventRow> pending_events_;  ///< this rank's break events not yet written
 };
 
 }  // namespace bdem

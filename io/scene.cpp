@@ -57,7 +57,8 @@ struct TableKeys {
 
 const std::vector<TableKeys>& schema() {
   static const std::vector<TableKeys> s = {
-      {"", {"material", "bond", "damping", "particles", "packing", "box", "walls", "run", "output", "parallel"}},
+      {"",
+       {"material", "bond", "damping", "particles", "packing", "box", "walls", "run", "output", "parallel", "stages"}},
       {"material", {"stiffness_set", "density", "thickness", "kn", "ks", "mu"}},
       {"bond", {"knc", "knt", "ks", "Rt", "Rs", "n", "all_contacts", "pairs"}},
       {"damping", {"local", "normal", "shear", "clip_normal"}},
@@ -68,6 +69,10 @@ const std::vector<TableKeys>& schema() {
       {"run", {"gravity", "dt", "dt_factor", "steps", "duration", "skin"}},
       {"output", {"every", "trace_every", "trace_particles", "trace_pairs", "final_state"}},
       {"parallel", {"repartition", "imbalance", "blocks_per_rank"}},
+      {"stages[]",
+       {"kind",           "name",       "stress",         "stress_x",    "stress_y",  "pressures",  "confining",
+        "strain_rate",    "inertial",   "axial_strain",   "steps",       "Rt",        "Rs",         "stress_tol",
+        "unbalanced_tol", "servo_gain", "max_wall_speed", "check_every", "max_steps", "zero_strain"}},
   };
   return s;
 }
@@ -88,6 +93,7 @@ std::string table_label(const std::string& name) {
   if (name.empty()) return "the top level";
   if (name == "particles[]") return "particles = [{...}]";
   if (name == "walls[]") return "[[walls]]";
+  if (name == "stages[]") return "[[stages]]";
   return "[" + name + "]";
 }
 
@@ -332,7 +338,6 @@ std::string unknown_key_hint(const std::string& schema_name, const std::string& 
         "move it above the first [table] header of the file",
         k, header);
   if (schema_name.empty()) {
-    if (k == "stages") return "load stages are not available in this version of bdem";
     if (k == "specimen") return "generated specimens are not available in this version of bdem";
   }
   const auto& known = keys_of(schema_name);
@@ -370,9 +375,10 @@ void check_keys(const Source& src, const toml::value& root) {
   const auto& top = root.as_table();
   for (const auto& [k, val] : top) {
     if (!contains(keys_of(""), k)) continue;
-    if (k == "particles" || k == "walls") {
+    if (k == "particles" || k == "walls" || k == "stages") {
       const char* example = k == "particles" ? "particles = [{id = 1, x = 0.0, y = 0.0, r = 0.004}]"
-                                             : "[[walls]] with name, point and normal";
+                            : k == "walls"   ? "[[walls]] with name, point and normal"
+                                             : "[[stages]] with kind = \"consolidate\", \"bond\", ...";
       if (!val.is_array()) {
         problems.push_back({Source::order(val), fmt::format("{}: {}: expected an array of tables ({}), got {}",
                                                             src.at(val), k, example, type_name(val))});
@@ -695,6 +701,21 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
   const Tab top(src, root, "");
   const std::filesystem::path dir = std::filesystem::path(path).parent_path();
 
+  // Does a stage form bonds? (It decides the time step and the skin, read before the stages.)
+  bool bond_stage = false;
+  if (const auto* st = root.as_table().count("stages") ? &root.as_table().at("stages") : nullptr; st && st->is_array())
+    for (const auto& e : st->as_array())
+      if (e.is_table() && e.as_table().count("kind") && e.as_table().at("kind").is_string() &&
+          e.as_table().at("kind").as_string().str == "bond")
+        bond_stage = true;
+  double stage_rt_max = 0;
+  if (bond_stage)
+    for (const auto& e : root.as_table().at("stages").as_array())
+      if (e.is_table() && e.as_table().count("Rt") && e.as_table().at("Rt").is_floating())
+        stage_rt_max = std::max(stage_rt_max, e.as_table().at("Rt").as_floating());
+      else if (e.is_table() && e.as_table().count("Rt") && e.as_table().at("Rt").is_integer())
+        stage_rt_max = std::max(stage_rt_max, static_cast<double>(e.as_table().at("Rt").as_integer()));
+
   // [material]
   auto& mat = s.model.material;
   auto& bond = s.model.bond;
@@ -753,10 +774,12 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
         pair_at.push_back(&e);
       }
     }
-    s.bonds_possible = s.bond_all_contacts || !s.bond_pairs.empty();
-    if (s.bonds_possible) {
-      const std::string why =
-          s.bond_all_contacts ? "all_contacts = true" : fmt::format("pairs lists {} pair(s)", s.bond_pairs.size());
+    s.bonds_possible = s.bond_all_contacts || !s.bond_pairs.empty() || bond_stage;
+    const bool only_stage_strength = !s.bond_all_contacts && s.bond_pairs.empty() && stage_rt_max > 0;
+    if (s.bonds_possible && !only_stage_strength) {
+      const std::string why = s.bond_all_contacts ? "all_contacts = true"
+                              : bond_stage        ? "a stage of kind \"bond\""
+                                                  : fmt::format("pairs lists {} pair(s)", s.bond_pairs.size());
       if (!(bond.Rt > 0)) {
         const std::string msg =
             fmt::format("bonds are requested ({}) but Rt = 0; give a tensile strength Rt > 0 (N)", why);
@@ -773,6 +796,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
       bond.Rs = 1.75 * bond.Rt;
     }
   }
+  if (bond_stage) s.bonds_possible = true;
 
   // particles = [...] and [packing]
   std::vector<Origin> origin;
@@ -980,16 +1004,121 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
                fmt::format("duration {} s at dt = {:.6g} s is {:.4g} steps, more than the {} a run can take", dur,
                            s.model.dt, n, kMaxSteps));
       s.steps = static_cast<std::int64_t>(n);
-    } else {
-      t.missing("steps", "give steps (a number of steps) or duration (s)");
+    } else if (!top.has("stages")) {
+      t.missing("steps", "give steps (a number of steps) or duration (s), or load [[stages]]");
     }
-    const double gap_max = s.bonds_possible ? bond.Rt / bond.knt : 0.0;
+    if (top.has("stages") && (t.has("steps") || t.has("duration")))
+      t.fail(*t.get(t.has("steps") ? "steps" : "duration"), t.has("steps") ? "steps" : "duration",
+             "a scene with [[stages]] runs its stages; each stage sets its own length");
+    const double gap_max = s.bonds_possible ? std::max(bond.Rt, stage_rt_max) / bond.knt : 0.0;
     const double skin_def = std::max(0.2 * rmin, 1.1 * gap_max);
     s.model.skin = t.positive("skin", skin_def);
     if (s.model.skin < gap_max)
       t.fail(*t.get("skin"), "skin",
              fmt::format("the skin {:.6g} m is shorter than the longest a bond can stretch, Rt/knt = {:.6g} m",
                          s.model.skin, gap_max));
+  }
+
+  // [[stages]]
+  if (const auto* arr = top.array("stages")) {
+    // Servo and strain-controlled stages need the box of four walls (normals +x, -x, +y, -y).
+    int box_walls = 0;
+    for (const auto& w : s.walls)
+      if ((std::fabs(w.nx) == 1.0 && w.ny == 0.0) || (w.nx == 0.0 && std::fabs(w.ny) == 1.0)) ++box_walls;
+    std::size_t k = 0;
+    double rt_so_far = bond.Rt;  // a bond stage without Rt keeps the strength in force
+    for (const auto& e : *arr) {
+      const Tab t(src, e, fmt::format("stages[{}]", k++));
+      StageSpec g;
+      g.where = t.at();
+      if (!t.has("kind"))
+        t.missing("kind", "give kind = \"consolidate\", \"bond\", \"isotropic\", \"biaxial\" or \"run\"");
+      const std::string kind = t.string("kind", "");
+      using K = StageSpec::Kind;
+      const std::map<std::string, K> kinds = {{"consolidate", K::Consolidate},
+                                              {"bond", K::Bond},
+                                              {"isotropic", K::Isotropic},
+                                              {"biaxial", K::Biaxial},
+                                              {"run", K::Run}};
+      const auto it = kinds.find(kind);
+      if (it == kinds.end())
+        t.fail(*t.get("kind"), "kind",
+               fmt::format("expected \"consolidate\", \"bond\", \"isotropic\", \"biaxial\" or \"run\", got {}",
+                           show_str(kind)));
+      g.kind = it->second;
+      g.name = t.string("name", kind);
+      // Keys that belong to other kinds are refused, so a misplaced key is not silently ignored.
+      const std::map<K, std::vector<std::string>> own = {
+          {K::Consolidate, {"stress", "stress_x", "stress_y"}},
+          {K::Bond, {"Rt", "Rs"}},
+          {K::Isotropic, {"pressures"}},
+          {K::Biaxial, {"confining", "strain_rate", "inertial", "axial_strain"}},
+          {K::Run, {"steps"}}};
+      for (const auto& [other, keys] : own)
+        if (other != g.kind)
+          for (const auto& key : keys)
+            if (t.has(key)) t.fail(*t.get(key), key, fmt::format("not a key of a stage of kind {}", show_str(kind)));
+      const bool servo = g.kind == K::Consolidate || g.kind == K::Isotropic || g.kind == K::Biaxial;
+      if (!servo)
+        for (const char* key : {"stress_tol", "unbalanced_tol", "servo_gain", "max_wall_speed", "check_every"})
+          if (t.has(key)) t.fail(*t.get(key), key, fmt::format("not a key of a stage of kind {}", show_str(kind)));
+      if (servo && box_walls < 4)
+        t.fail(e, "kind",
+               fmt::format("a {} stage needs a box of four walls with normals +x, -x, +y and -y ([box] or [[walls]])",
+                           kind));
+      g.stress_tol = t.in_range("stress_tol", g.stress_tol, 0.0, 1.0, true, false);
+      g.unbalanced_tol = t.in_range("unbalanced_tol", g.unbalanced_tol, 0.0, 1.0, true, false);
+      g.servo_gain = t.in_range("servo_gain", g.servo_gain, 0.0, 1.0, true, false);
+      g.max_wall_speed = t.non_negative("max_wall_speed", 0.0);
+      g.check_every = t.integer("check_every", g.check_every, 1, kMaxSteps);
+      g.max_steps = t.integer("max_steps", g.max_steps, 1, kMaxSteps);
+      g.zero_strain = t.boolean("zero_strain", g.kind == K::Biaxial);
+      switch (g.kind) {
+        case K::Consolidate: {
+          if (t.has("stress") && (t.has("stress_x") || t.has("stress_y")))
+            t.fail(*t.get("stress"), "stress", "give stress (all walls) or stress_x and stress_y, not both");
+          if (!t.has("stress") && !(t.has("stress_x") && t.has("stress_y")))
+            t.missing("stress", "give the target stress (Pa) of all walls, or stress_x and stress_y");
+          const double all = t.positive("stress", 0.0);
+          g.stress_x = t.positive("stress_x", all);
+          g.stress_y = t.positive("stress_y", all);
+          break;
+        }
+        case K::Bond:
+          g.Rt = t.positive("Rt", -1.0);
+          g.Rs = t.positive("Rs", g.Rt > 0 ? 1.75 * g.Rt : -1.0);
+          if (g.Rt < 0 && !(rt_so_far > 0))
+            t.missing("Rt",
+                      "a bond stage needs a tensile strength: give Rt here, in an earlier bond stage or in [bond]");
+          if (g.Rt > 0) rt_so_far = g.Rt;
+          break;
+        case K::Isotropic: {
+          const auto* ps = t.array("pressures");
+          if (!ps || ps->empty()) t.missing("pressures", "give the target pressures in order, e.g. [25e3, 37.5e3]");
+          for (const auto& v : *ps) {
+            const double x = t.number(v, "pressures");
+            if (!(x > 0)) t.fail(v, "pressures", fmt::format("expected positive pressures (Pa), got {}", x));
+            g.pressures.push_back(x);
+          }
+          break;
+        }
+        case K::Biaxial:
+          if (!t.has("confining")) t.missing("confining", "give the confining stress sigma_2 (Pa)");
+          if (!t.has("axial_strain")) t.missing("axial_strain", "give the axial strain at which to stop, e.g. 0.16");
+          if (t.has("strain_rate") == t.has("inertial"))
+            t.fail(e, "strain_rate", "give exactly one of strain_rate (1/s) or inertial (the inertial number)");
+          g.confining = t.positive("confining", 0.0);
+          g.axial_strain = t.in_range("axial_strain", 0.0, 0.0, 0.9, true, false);
+          g.strain_rate = t.positive("strain_rate", 0.0);
+          g.inertial = t.in_range("inertial", 0.0, 0.0, 1.0, true, false);
+          break;
+        case K::Run:
+          if (!t.has("steps")) t.missing("steps", "give the number of steps to run");
+          g.steps = t.integer("steps", 0, 1, kMaxSteps);
+          break;
+      }
+      s.stages.push_back(g);
+    }
   }
 
   // [output]

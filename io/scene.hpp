@@ -45,6 +45,30 @@ struct ParallelSettings {
   int blocks_per_rank = 64;  ///< target number of partition blocks per rank
 };
 
+/// One load stage of the test programme (docs/physics.md §6), run in scene order.
+struct StageSpec {
+  enum class Kind { Consolidate, Bond, Isotropic, Biaxial, Run };
+  Kind kind = Kind::Run;
+  std::string name;                   ///< for messages and stages.csv; defaults to the kind
+  std::string where;                  ///< FILE:LINE of the stage, for messages
+  double stress_x = 0, stress_y = 0;  ///< consolidate: targets of the side and top/bottom walls, Pa
+  std::vector<double> pressures;      ///< isotropic: targets in order (loading, unloading, reloading), Pa
+  double confining = 0;               ///< biaxial: sigma_2 held by the side walls, Pa
+  double strain_rate = 0;             ///< biaxial: axial strain rate, 1/s (0: from inertial)
+  double inertial = 0;                ///< biaxial: target inertial number I = eps_dot d sqrt(rho/p)
+  double axial_strain = 0;            ///< biaxial: the stage ends at this axial strain
+  std::int64_t steps = 0;             ///< run: number of steps with the walls at rest
+  double Rt = -1, Rs = -1;            ///< bond: strengths (N); < 0 keeps [bond]'s
+  // Equilibrium and servo control (consolidate, isotropic; the servo also in biaxial).
+  double stress_tol = 0.01;          ///< |sigma_wall - target| / target at equilibrium
+  double unbalanced_tol = 0.005;     ///< unbalanced-force ratio at equilibrium
+  double servo_gain = 0.3;           ///< alpha: the stress error shrinks by (1 - alpha) a step
+  double max_wall_speed = 0;         ///< m/s cap of a servo wall; 0: 1e-4 d_min per step
+  std::int64_t check_every = 100;    ///< steps between equilibrium checks
+  std::int64_t max_steps = 5000000;  ///< a stage that has not converged by then stops the run
+  bool zero_strain = false;          ///< strains are measured from the start of this stage
+};
+
 struct Scene {
   std::string path;      ///< file the scene came from
   std::string resolved;  ///< the resolved scene as TOML (after --set), for provenance
@@ -68,6 +92,8 @@ struct Scene {
   bool final_state = false;          ///< write final.csv (every particle, by id) at the end
 
   ParallelSettings parallel;
+
+  std::vector<StageSpec> stages;  ///< load stages; when given, [run] has no steps or duration
 };
 
 /// Parses and validates a scene file. `overrides` are "dotted.key=value" assignments applied

@@ -586,6 +586,8 @@ TEST_CASE("scene: docs/scene-format.md lists every key, and its complete example
   REQUIRE(!doc.empty());
   const std::string scene = code_block(doc, "## Complete example", "toml");
   const std::string csv = code_block(doc, "## Complete example", "csv");
+  const std::string stages_example = code_block(doc, "## [[stages]]", "toml");
+  REQUIRE(!stages_example.empty());
   const fs::path dir = fresh_dir("doc_example");
   spit(dir / "scene.toml", scene);
   spit(dir / "pack.csv", csv);
@@ -596,6 +598,7 @@ TEST_CASE("scene: docs/scene-format.md lists every key, and its complete example
                                 : table == "particles[]" ? "### particles"
                                 : table == "packing"     ? "### [packing]"
                                 : table == "walls[]"     ? "## [[walls]]"
+                                : table == "stages[]"    ? "## [[stages]]"
                                                          : fmt::format("## [{}]", table);
     const std::string text = section(doc, heading);
     INFO("table '" << table << "', heading " << heading);
@@ -603,9 +606,14 @@ TEST_CASE("scene: docs/scene-format.md lists every key, and its complete example
     for (const auto& k : keys) {
       INFO("key " << k);
       CHECK(text.find(fmt::format("| `{}` |", k)) != std::string::npos);
-      const bool used = table.empty() ? (scene.find(fmt::format("[{}]", k)) != std::string::npos ||
-                                         scene.find(fmt::format("{} = ", k)) != std::string::npos)
-                                      : scene.find(fmt::format("{} = ", k)) != std::string::npos;
+      // A scene with stages runs no fixed number of steps, so the stage keys have an example of
+      // their own in their section.
+      const bool staged = table == "stages[]" || (table.empty() && k == "stages");
+      const std::string& ex = staged ? stages_example : scene;
+      const bool used = table.empty() ? (ex.find(fmt::format("[{}]", k)) != std::string::npos ||
+                                         ex.find(fmt::format("[[{}]]", k)) != std::string::npos ||
+                                         ex.find(fmt::format("{} = ", k)) != std::string::npos)
+                                      : ex.find(fmt::format("{} = ", k)) != std::string::npos;
       CHECK(used);
     }
   }
