@@ -10,6 +10,7 @@
 #include <unordered_set>
 
 #include "bdem/version.hpp"
+#include "drivers/specimen.hpp"
 
 namespace bdem {
 
@@ -35,14 +36,34 @@ Simulation::Simulation(const Scene& scene, const Comm& comm)
 
 void Simulation::setup() {
   engine_.configure(scene_.model);
+  if (scene_.specimen) {
+    const auto t0 = std::chrono::steady_clock::now();
+    specimen_ = generate_ucm(*scene_.specimen, scene_.model, scene_.walls.front().kn);
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (comm_.root()) {
+      CsvFile f((std::filesystem::path(out_dir_) / "specimen.csv").string(), {"layer", "y_bottom", "y_top", "e"});
+      const auto n = specimen_.layer_void_ratio.size();
+      for (std::size_t b = 0; b < n; ++b)
+        f.row(fmt::format("{},{},{},{}", b + 1, specimen_.height * static_cast<double>(b) / static_cast<double>(n),
+                          specimen_.height * static_cast<double>(b + 1) / static_cast<double>(n),
+                          specimen_.layer_void_ratio[b]));
+      if (!quiet_)
+        fmt::print(
+            "bdem: specimen of {} disks by undercompaction in {} layers: e = {:.4f} (layers {:.4f}), C = "
+            "{:.3f}, {} steps, {:.1f} s\n",
+            specimen_.particles.size(), n, specimen_.void_ratio, fmt::join(specimen_.layer_void_ratio, ", "),
+            specimen_.coordination, specimen_.steps, secs);
+    }
+  }
+  const auto& disks = scene_.specimen ? specimen_.particles : scene_.particles;
   auto& p = engine_.particles;
   const auto& mat = scene_.model.material;
   // The interaction range of a ghost layer: the widest pair reach at a rebuild.
   double rmax = 0.0;
   std::vector<double> xs, ys;
-  xs.reserve(scene_.particles.size());
-  ys.reserve(scene_.particles.size());
-  for (const auto& s : scene_.particles) {
+  xs.reserve(disks.size());
+  ys.reserve(disks.size());
+  for (const auto& s : disks) {
     rmax = std::max(rmax, s.r);
     xs.push_back(s.x);
     ys.push_back(s.y);
@@ -55,7 +76,7 @@ void Simulation::setup() {
     gy.push_back(w.py);
   }
   domain_.initial_partition(gx, gy, 2.0 * rmax + scene_.model.skin, xs.size());
-  for (const auto& s : scene_.particles) {
+  for (const auto& s : disks) {
     if (domain_.owner(s.x, s.y) != comm_.rank()) continue;
     const double mass = mat.density * M_PI * s.r * s.r * mat.thickness;
     p.add_owned(s.id, s.x, s.y, s.r, mass, s.motion, s.vx, s.vy, s.w);
@@ -78,13 +99,13 @@ void Simulation::setup() {
   {
     ExactSum area, dsum;
     double dmin = std::numeric_limits<double>::infinity();
-    for (const auto& q : scene_.particles) {
+    for (const auto& q : disks) {
       area.add(M_PI * q.r * q.r);
       dsum.add(2.0 * q.r);
       dmin = std::min(dmin, 2.0 * q.r);
     }
     solid_area_ = area.value();
-    d_mean_ = dsum.value() / static_cast<double>(scene_.particles.size());
+    d_mean_ = dsum.value() / static_cast<double>(disks.size());
     d_min_ = dmin;
   }
   std::vector<PairKey> to_bond = scene_.bond_pairs;
@@ -480,6 +501,7 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g) {
 void Simulation::run(const RunOptions& opt) {
   namespace fs = std::filesystem;
   out_dir_ = opt.out_dir;
+  quiet_ = opt.quiet;
   // The output folder is checked before any work, so a refused run leaves it untouched.
   int dir_ok = 1;
   std::string dir_error;

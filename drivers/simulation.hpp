@@ -9,6 +9,7 @@
 
 #include "core/engine.hpp"
 #include "core/measures.hpp"
+#include "drivers/specimen.hpp"
 #include "io/output.hpp"
 #include "io/scene.hpp"
 #include "parallel/comm.hpp"
@@ -89,6 +90,8 @@ class Simulation {
   Domain domain_;
   CsvFile history_, particles_, pairs_, breakage_, stages_;
   std::string out_dir_;
+  bool quiet_ = false;
+  GeneratedSpecimen specimen_;  ///< the generated specimen, if the scene asks for one
   std::int64_t step_ = 0;
   std::int64_t last_history_step_ = -1;
   bool traces_ = false;

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <optional>
 #include <set>
@@ -58,7 +59,8 @@ struct TableKeys {
 const std::vector<TableKeys>& schema() {
   static const std::vector<TableKeys> s = {
       {"",
-       {"material", "bond", "damping", "particles", "packing", "box", "walls", "run", "output", "parallel", "stages"}},
+       {"material", "bond", "damping", "particles", "packing", "box", "walls", "run", "output", "parallel", "stages",
+        "specimen"}},
       {"material", {"stiffness_set", "density", "thickness", "kn", "ks", "mu"}},
       {"bond", {"knc", "knt", "ks", "Rt", "Rs", "n", "all_contacts", "pairs"}},
       {"damping", {"local", "normal", "shear", "clip_normal"}},
@@ -69,6 +71,9 @@ const std::vector<TableKeys>& schema() {
       {"run", {"gravity", "dt", "dt_factor", "steps", "duration", "skin"}},
       {"output", {"every", "trace_every", "trace_particles", "trace_pairs", "final_state"}},
       {"parallel", {"repartition", "imbalance", "blocks_per_rank"}},
+      {"specimen",
+       {"count", "d_min", "d_max", "seed", "width", "void_ratio", "layers", "undercompaction", "compaction_speed",
+        "friction", "kn"}},
       {"stages[]",
        {"kind",           "name",       "stress",         "stress_x",    "stress_y",  "pressures",  "confining",
         "strain_rate",    "inertial",   "axial_strain",   "steps",       "Rt",        "Rs",         "stress_tol",
@@ -338,7 +343,6 @@ std::string unknown_key_hint(const std::string& schema_name, const std::string& 
         "move it above the first [table] header of the file",
         k, header);
   if (schema_name.empty()) {
-    if (k == "specimen") return "generated specimens are not available in this version of bdem";
   }
   const auto& known = keys_of(schema_name);
   std::string best;
@@ -842,6 +846,39 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
     if (!std::filesystem::is_regular_file(full, ec)) t->fail(*fv, "file", fmt::format("'{}' is not a file", full));
     if (!std::ifstream(full)) t->fail(*fv, "file", fmt::format("cannot open '{}': {}", full, std::strerror(errno)));
     read_particle_csv(full, mat, s.particles, origin);
+  }
+  if (auto t = top.table("specimen")) {
+    for (const char* other : {"particles", "packing", "box", "walls"})
+      if (top.has(other))
+        t->fail(t->value(), "count",
+                fmt::format("a generated specimen makes its own disks and box; remove '{}' from the scene", other));
+    if (!t->has("count")) t->missing("count", "give the number of disks to generate");
+    SpecimenSpec sp;
+    sp.count = t->integer("count", 0, 1, std::int64_t{1} << 31);
+    sp.d_min = t->positive("d_min", sp.d_min);
+    sp.d_max = t->positive("d_max", std::max(sp.d_max, sp.d_min));
+    if (sp.d_max < sp.d_min)
+      t->fail(*t->get("d_max"), "d_max", fmt::format("expected d_max >= d_min = {}, got {}", sp.d_min, sp.d_max));
+    sp.seed = static_cast<std::uint64_t>(t->integer("seed", 1, 0, std::numeric_limits<std::int64_t>::max()));
+    sp.width = t->positive("width", 0.0);
+    sp.void_ratio = t->in_range("void_ratio", sp.void_ratio, 0.05, 10.0, false, false);
+    sp.layers = static_cast<int>(t->integer("layers", sp.layers, 1, 1000));
+    sp.undercompaction = t->in_range("undercompaction", sp.undercompaction, 0.0, 1.0, false, true);
+    sp.compaction_speed = t->positive("compaction_speed", sp.compaction_speed);
+    sp.friction = t->in_range("friction", -1.0, 0.0, 1e3, false, false);
+    if (auto bad = mass_problem(mat, 0.5 * sp.d_min)) t->fail(*t->get("d_min"), "d_min", *bad);
+    const double kw = t->positive("kn", mat.kn);
+    const auto radii = specimen_radii(sp);
+    double w = 0, h = 0;
+    specimen_box(sp, radii, w, h);
+    for (std::size_t k = 0; k < radii.size(); ++k)
+      s.particles.push_back({static_cast<Gid>(k + 1), 0.5 * w, 0.5 * h, radii[k], 0, 0, 0, Motion::Free});
+    origin.assign(radii.size(), {t->at(), t->key("count")});
+    s.walls.push_back({"bottom", 0, 0, 0, 1, 0, 0, kw, true});
+    s.walls.push_back({"top", 0, h, 0, -1, 0, 0, kw, true});
+    s.walls.push_back({"left", 0, 0, 1, 0, 0, 0, kw, true});
+    s.walls.push_back({"right", w, 0, -1, 0, 0, 0, kw, true});
+    s.specimen = sp;
   }
   if (s.particles.empty())
     throw SceneError(

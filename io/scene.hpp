@@ -5,12 +5,14 @@
 /// Every key is documented in docs/scene-format.md. Errors are reported as SceneError with a
 /// single line "FILE:LINE: KEY: what was expected".
 #include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "core/engine.hpp"
+#include "core/specimen.hpp"
 #include "core/timestep.hpp"
 
 namespace bdem {
@@ -94,6 +96,10 @@ struct Scene {
   ParallelSettings parallel;
 
   std::vector<StageSpec> stages;  ///< load stages; when given, [run] has no steps or duration
+
+  /// A specimen to generate (multi-layer undercompaction) instead of listed particles. The
+  /// particles above then hold its disks at the centre of the box, for validation only.
+  std::optional<SpecimenSpec> specimen;
 };
 
 /// Parses and validates a scene file. `overrides` are "dotted.key=value" assignments applied

@@ -588,6 +588,7 @@ TEST_CASE("scene: docs/scene-format.md lists every key, and its complete example
   const std::string csv = code_block(doc, "## Complete example", "csv");
   const std::string stages_example = code_block(doc, "## [[stages]]", "toml");
   REQUIRE(!stages_example.empty());
+  const std::string specimen_example = code_block(doc, "## [specimen]", "toml");
   const fs::path dir = fresh_dir("doc_example");
   spit(dir / "scene.toml", scene);
   spit(dir / "pack.csv", csv);
@@ -609,7 +610,8 @@ TEST_CASE("scene: docs/scene-format.md lists every key, and its complete example
       // A scene with stages runs no fixed number of steps, so the stage keys have an example of
       // their own in their section.
       const bool staged = table == "stages[]" || (table.empty() && k == "stages");
-      const std::string& ex = staged ? stages_example : scene;
+      const bool generated = table == "specimen" || (table.empty() && k == "specimen");
+      const std::string& ex = staged ? stages_example : generated ? specimen_example : scene;
       const bool used = table.empty() ? (ex.find(fmt::format("[{}]", k)) != std::string::npos ||
                                          ex.find(fmt::format("[[{}]]", k)) != std::string::npos ||
                                          ex.find(fmt::format("{} = ", k)) != std::string::npos)

@@ -1,0 +1,73 @@
+#pragma once
+/// \file specimen.hpp
+/// Parameters and grading of a specimen made by multi-layer undercompaction (UCM).
+///
+/// Reference: M. J. Jiang, J. M. Konrad and S. Leroueil (2003), "An efficient technique for
+/// generating homogeneous specimens for DEM studies", Computers and Geotechnics 30, 579-597.
+/// The box of width W is filled in n layers; layer i (1 = bottom) is compacted to the height
+/// h_i = (H/n) (i + U_i), where H is the final height and the undercompaction U_i falls linearly
+/// from U_1 at the bottom to 0 at the top, so that compacting the layers above brings the lower
+/// ones to the same final density. H follows from the target planar void ratio e:
+/// W H = (1 + e) sum(pi r^2).
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+namespace bdem {
+
+struct SpecimenSpec {
+  std::int64_t count = 0;         ///< number of disks
+  double d_min = 0.006;           ///< smallest diameter, m
+  double d_max = 0.009;           ///< largest diameter, m (diameters uniform in [d_min, d_max])
+  std::uint64_t seed = 1;         ///< random seed (counter-based: the same specimen on any rank count)
+  double width = 0;               ///< box width W, m (0: a square specimen)
+  double void_ratio = 0.28;       ///< target planar void ratio e
+  int layers = 5;                 ///< n
+  double undercompaction = 0.15;  ///< U_1 of the bottom layer
+  double compaction_speed = 0.2;  ///< speed of the compacting top wall, m/s
+  double friction = -1;           ///< friction during generation (< 0: the material's)
+};
+
+/// Counter-based random number in [0, 1) from (seed, k, salt): splitmix64 of the three.
+inline double counter_uniform(std::uint64_t seed, std::uint64_t k, std::uint64_t salt) {
+  std::uint64_t z = seed * 0x9E3779B97F4A7C15ull + k * 0xBF58476D1CE4E5B9ull + salt * 0x94D049BB133111EBull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  z ^= z >> 31;
+  return static_cast<double>(z >> 11) * 0x1.0p-53;
+}
+
+/// Radii of the specimen's disks, id k+1 for index k.
+inline std::vector<double> specimen_radii(const SpecimenSpec& s) {
+  std::vector<double> r(static_cast<std::size_t>(s.count));
+  for (std::size_t k = 0; k < r.size(); ++k)
+    r[k] = 0.5 * (s.d_min + (s.d_max - s.d_min) * counter_uniform(s.seed, k, 0));
+  return r;
+}
+
+/// Width and final height of the box for the given radii.
+inline void specimen_box(const SpecimenSpec& s, const std::vector<double>& r, double& width, double& height) {
+  double area = 0;
+  for (double x : r) area += M_PI * x * x;
+  const double total = (1.0 + s.void_ratio) * area;
+  width = s.width > 0 ? s.width : std::sqrt(total);
+  height = total / width;
+}
+
+/// Undercompaction of layer i (1-based) of n.
+inline double undercompaction(const SpecimenSpec& s, int i) {
+  return s.layers > 1 ? s.undercompaction * static_cast<double>(s.layers - i) / static_cast<double>(s.layers - 1) : 0.0;
+}
+
+/// Area of the part of a disk (centre height yc, radius r) between the lines y = a and y = b.
+inline double disk_area_between(double yc, double r, double a, double b) {
+  // Area of the disk below the line y = t.
+  auto below = [&](double t) {
+    const double h = std::clamp(t - yc, -r, r);  // signed distance of the line from the centre
+    return r * r * (std::acos(-h / r)) + h * std::sqrt(r * r - h * h);
+  };
+  return below(b) - below(a);
+}
+
+}  // namespace bdem

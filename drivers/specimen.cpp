@@ -1,0 +1,196 @@
+#include "drivers/specimen.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace bdem {
+
+namespace {
+
+/// Random sequential addition of disks [first, last) into the band [y0, y1] of the box, avoiding
+/// every disk already placed (a uniform grid of cells of the largest diameter).
+bool place_layer(const SpecimenSpec& spec, const std::vector<double>& r, std::size_t first, std::size_t last,
+                 double width, double y0, double y1, std::vector<double>& x, std::vector<double>& y,
+                 std::size_t placed_before) {
+  const double cell = spec.d_max;
+  const auto ncx = static_cast<std::int64_t>(width / cell) + 1;
+  const double ymin = 0.0;
+  const auto ncy = static_cast<std::int64_t>((y1 - ymin) / cell) + 2;
+  std::vector<std::vector<std::size_t>> grid(static_cast<std::size_t>(ncx * ncy));
+  auto cell_of = [&](double px, double py) {
+    const auto cx = std::clamp<std::int64_t>(static_cast<std::int64_t>(px / cell), 0, ncx - 1);
+    const auto cy = std::clamp<std::int64_t>(static_cast<std::int64_t>((py - ymin) / cell), 0, ncy - 1);
+    return std::pair<std::int64_t, std::int64_t>{cx, cy};
+  };
+  auto insert = [&](std::size_t k) {
+    const auto [cx, cy] = cell_of(x[k], y[k]);
+    grid[static_cast<std::size_t>(cy * ncx + cx)].push_back(k);
+  };
+  for (std::size_t k = 0; k < placed_before; ++k) insert(k);
+  for (std::size_t k = first; k < last; ++k) {
+    bool ok = false;
+    for (std::uint64_t attempt = 0; attempt < 2000 && !ok; ++attempt) {
+      const double px = r[k] + (width - 2 * r[k]) * counter_uniform(spec.seed, k, 2 * attempt + 1);
+      const double py = y0 + r[k] + (y1 - y0 - 2 * r[k]) * counter_uniform(spec.seed, k, 2 * attempt + 2);
+      const auto [cx, cy] = cell_of(px, py);
+      ok = true;
+      for (std::int64_t oy = cy - 1; oy <= cy + 1 && ok; ++oy)
+        for (std::int64_t ox = cx - 1; ox <= cx + 1 && ok; ++ox) {
+          if (ox < 0 || oy < 0 || ox >= ncx || oy >= ncy) continue;
+          for (const std::size_t q : grid[static_cast<std::size_t>(oy * ncx + ox)]) {
+            const double dx = x[q] - px, dy = y[q] - py, rs = r[q] + r[k];
+            if (dx * dx + dy * dy < rs * rs) {
+              ok = false;
+              break;
+            }
+          }
+        }
+      if (ok) {
+        x[k] = px;
+        y[k] = py;
+        insert(k);
+      }
+    }
+    if (!ok) return false;
+  }
+  return true;
+}
+
+double unbalanced(const Engine& e) {
+  const auto& p = e.particles;
+  const auto& c = e.contacts;
+  ExactSum net, con;
+  std::int64_t n = 0, nc = 0;
+  for (std::size_t k = 0; k < p.n_owned(); ++k) {
+    net.add(std::hypot(p.fx[k], p.fy[k]));
+    ++n;
+  }
+  for (std::size_t k = 0; k < c.size(); ++k)
+    if (c.fn[k] != 0.0) {
+      con.add(std::hypot(c.fn[k], c.fs[k]));
+      ++nc;
+    }
+  if (nc == 0 || n == 0) return 0.0;
+  return (net.value() / static_cast<double>(n)) / (con.value() / static_cast<double>(nc));
+}
+
+}  // namespace
+
+GeneratedSpecimen generate_ucm(const SpecimenSpec& spec, const ModelParams& model_in, double wall_kn) {
+  GeneratedSpecimen g;
+  const auto r = specimen_radii(spec);
+  specimen_box(spec, r, g.width, g.height);
+  const std::size_t n = r.size();
+  const int layers = spec.layers;
+
+  ModelParams model = model_in;
+  model.damping = DampingParams{};
+  model.damping.local_alpha = 0.7;  // preparation is quasi-static: damp it hard
+  model.gx = model.gy = 0.0;
+  if (spec.friction >= 0) model.material.mu = spec.friction;
+  Engine e;
+  e.configure(model);
+  auto wall = [&](const char* name, double px, double py, double nx, double ny) {
+    Wall w;
+    w.name = name;
+    w.px = px;
+    w.py = py;
+    w.nx = nx;
+    w.ny = ny;
+    w.kn = wall_kn;
+    e.walls.push_back(std::move(w));
+  };
+  wall("bottom", 0, 0, 0, 1);
+  wall("top", 0, g.height, 0, -1);
+  wall("left", 0, 0, 1, 0);
+  wall("right", g.width, 0, -1, 0);
+  Wall& top = e.walls[1];
+
+  std::vector<double> x(n, 0.0), y(n, 0.0);
+  std::size_t placed = 0;
+  const double dt = model.dt;
+  double floor = 0.0;  // top of the compacted layers below
+  for (int i = 1; i <= layers; ++i) {
+    const std::size_t first = n * static_cast<std::size_t>(i - 1) / static_cast<std::size_t>(layers);
+    const std::size_t last = n * static_cast<std::size_t>(i) / static_cast<std::size_t>(layers);
+    double solid = 0;
+    for (std::size_t k = first; k < last; ++k) solid += M_PI * r[k] * r[k];
+    // A loose band (area fraction 0.4) above the layers already compacted.
+    double band = solid / (0.4 * g.width);
+    while (!place_layer(spec, r, first, last, g.width, floor, floor + band, x, y, placed)) band *= 1.25;
+    e.particles.drop_ghosts();
+    for (std::size_t k = first; k < last; ++k) {
+      const double m = model.material.density * M_PI * r[k] * r[k] * model.material.thickness;
+      e.particles.add_owned(static_cast<Gid>(k + 1), x[k], y[k], r[k], m, Motion::Free);
+    }
+    placed = last;
+    top.py = floor + band;
+    top.vx = top.vy = 0;
+    e.rebuild();
+    e.compute_forces(0.0, g.steps);
+    // Compact the new layer (and, through it, the ones below) to h_i.
+    const double target = (g.height / layers) * (i + undercompaction(spec, i));
+    while (top.py > target) {
+      top.vy = -std::min(spec.compaction_speed, (top.py - target) / dt);
+      const double d2 = e.kick_drift();
+      if (e.needs_rebuild(d2)) e.rebuild();
+      e.compute_forces(dt, ++g.steps);
+      e.kick();
+    }
+    top.vy = 0;
+    top.py = target;
+    // Relax at rest until the packing is in equilibrium.
+    for (int s = 1; s <= 200000; ++s) {
+      const double d2 = e.kick_drift();
+      if (e.needs_rebuild(d2)) e.rebuild();
+      e.compute_forces(dt, ++g.steps);
+      e.kick();
+      if (s % 500 == 0 && unbalanced(e) < 0.01) break;
+    }
+    floor = target;
+    // Read back positions of every disk (the engine keeps them in insertion order).
+    for (std::size_t k = 0; k < e.particles.n_owned(); ++k) {
+      x[k] = e.particles.x[k];
+      y[k] = e.particles.y[k];
+    }
+    // A jammed packing pushes the wall to stresses far above any consolidation stress.
+    const double sigma_top = e.walls[1].force_y.value() / (g.width * model.material.thickness);
+    if (i == layers && std::fabs(sigma_top) > 5e6)
+      throw SceneError(
+          fmt::format("specimen: the target void ratio {} is too dense for these disks: the packing jams "
+                      "first (top-wall stress {:.3g} Pa at the target height); choose a larger "
+                      "void_ratio",
+                      spec.void_ratio, std::fabs(sigma_top)));
+  }
+  // The final state, at rest.
+  const auto& p = e.particles;
+  std::int64_t contacts = 0;
+  for (std::size_t k = 0; k < e.contacts.size(); ++k)
+    if (e.contacts.fn[k] > 0.0) ++contacts;
+  g.coordination = 2.0 * static_cast<double>(contacts) / static_cast<double>(n);
+  g.particles.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    auto& q = g.particles[k];
+    q.id = p.id[k];
+    q.x = p.x[k];
+    q.y = p.y[k];
+    q.r = p.r[k];
+  }
+  // Uniformity: void ratio of n horizontal bands of equal height (solid area by exact segments).
+  g.layer_void_ratio.assign(static_cast<std::size_t>(layers), 0.0);
+  double solid_total = 0;
+  for (int b = 0; b < layers; ++b) {
+    const double a = g.height * b / layers, c = g.height * (b + 1) / layers;
+    double solid = 0;
+    for (std::size_t k = 0; k < n; ++k)
+      if (p.y[k] + p.r[k] > a && p.y[k] - p.r[k] < c) solid += disk_area_between(p.y[k], p.r[k], a, c);
+    g.layer_void_ratio[static_cast<std::size_t>(b)] = (g.width * (c - a) - solid) / solid;
+    solid_total += solid;
+  }
+  g.void_ratio = (g.width * g.height - solid_total) / solid_total;
+  return g;
+}
+
+}  // namespace bdem
