@@ -409,6 +409,10 @@ void Simulation::stage_failed(const StageSpec& g, double target, const BoxState&
 
 void Simulation::run_stage(std::size_t index, const StageSpec& g) {
   using K = StageSpec::Kind;
+  if (engine_.model.damping.local_alpha != g.local_damping) {
+    engine_.model.damping.local_alpha = g.local_damping;
+    engine_.configure(engine_.model);
+  }
   if (g.zero_strain && has_box_) {
     lx0_ = box_state_.lx;
     ly0_ = box_state_.ly;

@@ -1057,6 +1057,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
   }
 
   // [[stages]]
+  const bool has_damping_local = top.has("damping") && top.table("damping")->has("local");
   if (const auto* arr = top.array("stages")) {
     // Servo and strain-controlled stages need the box of four walls (normals +x, -x, +y, -y).
     int box_walls = 0;
@@ -1110,6 +1111,11 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
       g.check_every = t.integer("check_every", g.check_every, 1, kMaxSteps);
       g.max_steps = t.integer("max_steps", g.max_steps, 1, kMaxSteps);
       g.zero_strain = t.boolean("zero_strain", g.kind == K::Biaxial);
+      // Quasi-static stages damp with Cundall's local damping: the scene's [damping] local if it
+      // gives one, else 0.7; a run stage keeps the scene's damping.
+      const double scene_alpha = s.model.damping.local_alpha;
+      const double def_alpha = servo ? (has_damping_local ? scene_alpha : 0.7) : scene_alpha;
+      g.local_damping = t.in_range("local_damping", def_alpha, 0.0, 1.0, false, true);
       switch (g.kind) {
         case K::Consolidate: {
           if (t.has("stress") && (t.has("stress_x") || t.has("stress_y")))

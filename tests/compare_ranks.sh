@@ -16,7 +16,7 @@ fi
 rm -rf "$out"
 "$mpiexec" -n "$np" "$bdem" run "$scene" --out "$out" -q "$@"
 status=0
-for f in history.csv breakage.csv particles.csv pairs.csv final.csv; do
+for f in history.csv breakage.csv particles.csv pairs.csv final.csv stages.csv specimen.csv; do
   [ -f "$ref/$f" ] || continue
   if cmp -s "$ref/$f" "$out/$f"; then
     echo "same: $f ($(wc -l < "$ref/$f") lines)"
