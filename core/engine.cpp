@@ -88,9 +88,10 @@ void Engine::rebuild() {
     std::unordered_set<Gid> owned(p.id.begin(), p.id.begin() + static_cast<std::ptrdiff_t>(p.n_owned()));
     for (const auto& k : lost)
       if (owned.count(k.lo) || owned.count(k.hi))
-        throw std::runtime_error("intact bond " + std::to_string(k.lo) + "-" + std::to_string(k.hi) +
-                                 " left the neighbour list: its gap exceeds the skin (" + std::to_string(model.skin) +
-                                 " m)");
+        throw InstabilityError("intact bond " + std::to_string(k.lo) + "-" + std::to_string(k.hi) +
+                               " left the neighbour list, stretched beyond the skin (" + std::to_string(model.skin) +
+                               " m) although its law breaks it sooner: the motion is unstable (is the time step "
+                               "too large?)");
   }
   const std::size_t n = p.n_owned();
   for (std::size_t k = 0; k < n; ++k) {

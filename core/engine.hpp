@@ -11,6 +11,7 @@
 /// The step is split into phases so that a parallel driver can exchange ghosts between them;
 /// the engine itself knows no MPI, files or protocol.
 #include <cstdint>
+#include <stdexcept>
 #include <vector>
 
 #include "core/bond_store.hpp"
@@ -22,6 +23,13 @@
 #include "core/walls.hpp"
 
 namespace bdem {
+
+/// A numerical check failed: the motion is unstable (non-finite values, or a bond stretched far
+/// beyond anything its law allows). The run stops.
+class InstabilityError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 /// Model constants of a run, fixed for a stage.
 struct ModelParams {

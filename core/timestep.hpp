@@ -7,6 +7,11 @@
 ///  - a disk on a wall of stiffness k_w: dt_c = 2 sqrt(m/k_w);
 ///  - shear with rotation of two free disks: omega^2 = 6 k_s/m, dt_c = 2/sqrt(6 k_s/m).
 /// The estimate is the minimum over the modes present; a run uses a safety factor below it.
+///
+/// A dashpot of critical-damping ratio z on a mode lowers its limit by sqrt(1 + z^2) - z (the
+/// stability bound of the damped central-difference scheme). The normal dashpot damps the normal
+/// and wall modes at beta_n; the shear dashpot damps the shear-rotation mode at sqrt(3) beta_s,
+/// since that mode's effective mass is m_eff/3 while the dashpot is sized on m_eff.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -28,11 +33,17 @@ struct CriticalStep {
 /// \param m_min lightest free disk, kg
 /// \param kn_max stiffest normal spring between disks, N/m; ks_max stiffest shear spring
 /// \param kw_max stiffest wall (0 if none)
-inline CriticalStep critical_step(double m_min, double kn_max, double ks_max, double kw_max) {
+/// Factor by which a dashpot of critical-damping ratio z lowers a mode's stability limit.
+inline double damped_limit_factor(double z) { return std::sqrt(1.0 + z * z) - z; }
+
+/// \param beta_n,beta_s critical-damping ratios of the normal and shear dashpots (0: none)
+inline CriticalStep critical_step(double m_min, double kn_max, double ks_max, double kw_max, double beta_n = 0.0,
+                                  double beta_s = 0.0) {
   CriticalStep c;
-  if (kn_max > 0) c.consider(std::sqrt(2.0 * m_min / kn_max), "normal, two free disks");
-  if (ks_max > 0) c.consider(2.0 / std::sqrt(6.0 * ks_max / m_min), "shear-rotation, two free disks");
-  if (kw_max > 0) c.consider(2.0 * std::sqrt(m_min / kw_max), "normal, disk on a wall");
+  const double fn = damped_limit_factor(beta_n), fs = damped_limit_factor(std::sqrt(3.0) * beta_s);
+  if (kn_max > 0) c.consider(fn * std::sqrt(2.0 * m_min / kn_max), "normal, two free disks");
+  if (ks_max > 0) c.consider(fs * 2.0 / std::sqrt(6.0 * ks_max / m_min), "shear-rotation, two free disks");
+  if (kw_max > 0) c.consider(fn * 2.0 * std::sqrt(m_min / kw_max), "normal, disk on a wall");
   return c;
 }
 

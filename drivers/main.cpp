@@ -45,7 +45,7 @@ int main(int argc, char** argv) {
 
   std::string scene_path, out_dir = "out";
   std::vector<std::string> sets;
-  bool overwrite = false, quiet = false;
+  bool overwrite = false, quiet = false, unstable_dt = false;
 
   auto* run = app.add_subcommand("run", "run a scene");
   run->add_option("scene", scene_path, "scene file (TOML)")->required();
@@ -53,10 +53,13 @@ int main(int argc, char** argv) {
   run->add_option("--set", sets, "override a scene key, e.g. --set run.steps=1000 (repeatable)");
   run->add_flag("--overwrite", overwrite, "replace the outputs of an earlier run in the output folder");
   run->add_flag("--quiet,-q", quiet, "no summary line");
+  run->add_flag("--allow-unstable-dt", unstable_dt,
+                "accept a run.dt above the critical time step (for stability studies; the run may diverge)");
 
   auto* check = app.add_subcommand("check", "validate a scene and print its resolved parameters");
   check->add_option("scene", scene_path, "scene file (TOML)")->required();
   check->add_option("--set", sets, "override a scene key (repeatable)");
+  check->add_flag("--allow-unstable-dt", unstable_dt, "accept a run.dt above the critical time step");
 
   try {
     app.parse(argc, argv);
@@ -71,7 +74,10 @@ int main(int argc, char** argv) {
   }
 
   try {
-    const bdem::Scene scene = bdem::load_scene(scene_path, sets);
+    const bdem::Scene scene = bdem::load_scene(scene_path, sets, unstable_dt);
+    if (unstable_dt && scene.model.dt > scene.critical.dt && comm.root())
+      std::fprintf(stderr, "bdem: warning: dt = %.6g s is %.4g times the critical time step %.6g s (%s)\n",
+                   scene.model.dt, scene.model.dt / scene.critical.dt, scene.critical.dt, scene.critical.mode.c_str());
     if (*check) {
       if (comm.root()) std::cout << bdem::describe(scene);
       return 0;
@@ -83,7 +89,7 @@ int main(int argc, char** argv) {
   } catch (const bdem::OutputError& e) {
     return fail(comm, 2, e.what());
   } catch (const bdem::InstabilityError& e) {
-    return fail(comm, 3, e.what());
+    return fail_alone(comm, 3, e.what());
   } catch (const bdem::StageError& e) {
     return fail(comm, 4, e.what());
   } catch (const std::exception& e) {

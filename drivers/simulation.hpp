@@ -23,12 +23,6 @@ struct RunOptions {
   bool quiet = false;
 };
 
-/// A numerical check failed during the run (NaN, runaway energy): the run stops.
-class InstabilityError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
-
 /// A load stage did not reach equilibrium within its step budget: the run stops, state saved.
 class StageError : public std::runtime_error {
  public:

@@ -688,7 +688,7 @@ std::vector<std::pair<std::string, std::vector<std::string>>> scene_keys() {
   return out;
 }
 
-Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
+Scene load_scene(const std::string& path, const std::vector<std::string>& overrides, bool allow_unstable_dt) {
   const Source src{path};
   toml::value root = parse_file(path);
   std::set<std::string> set_keys;
@@ -1002,10 +1002,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
       ks_max = std::max(ks_max, bond.ks);
     }
     for (const auto& w : s.walls) kw_max = std::max(kw_max, w.kn);
-    s.critical = critical_step(mmin, kn_max, ks_max, kw_max);
-    // A normal dashpot of ratio beta lowers the limit by sqrt(1 + beta^2) - beta.
-    if (damp.normal_ratio > 0 && s.critical.mode.rfind("normal", 0) == 0)
-      s.critical.dt *= std::sqrt(1 + damp.normal_ratio * damp.normal_ratio) - damp.normal_ratio;
+    s.critical = critical_step(mmin, kn_max, ks_max, kw_max, damp.normal_ratio, damp.shear_ratio);
     if (!(s.critical.dt > 0) || !std::isfinite(s.critical.dt))
       t.fail(t.value(), "dt",
              fmt::format("the critical time step {} s is not a positive finite number (lightest disk {} kg, "
@@ -1019,10 +1016,11 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
     if (t.has("dt")) {
       s.dt_given = true;
       s.model.dt = t.positive("dt", 0);
-      if (s.model.dt > s.critical.dt)
+      if (s.model.dt > s.critical.dt && !allow_unstable_dt)
         t.fail(*t.get("dt"), "dt",
                fmt::format("dt = {:.6g} s is above the critical time step {:.6g} s ({}, lightest free disk "
-                           "{:.4g} kg, stiffest spring {:.4g} N/m); use dt <= {:.6g} s or dt_factor",
+                           "{:.4g} kg, stiffest spring {:.4g} N/m); use dt <= {:.6g} s or dt_factor (or "
+                           "--allow-unstable-dt for a stability study)",
                            s.model.dt, s.critical.dt, s.critical.mode, mmin, std::max({kn_max, ks_max, kw_max}),
                            s.critical.dt));
     } else {

@@ -108,7 +108,9 @@ struct Scene {
 /// run.steps or run.duration replaces the other one given in the file; so do run.dt and
 /// run.dt_factor. Unknown keys are refused before any value is checked.
 /// \throws SceneError on any bad input
-Scene load_scene(const std::string& path, const std::vector<std::string>& overrides = {});
+/// \param allow_unstable_dt accept a run.dt above the critical step (for stability studies)
+Scene load_scene(const std::string& path, const std::vector<std::string>& overrides = {},
+                 bool allow_unstable_dt = false);
 
 /// Every key the scene format accepts, table by table: "" is the top level, "particles[]" and
 /// "walls[]" the entries of those arrays, any other name a table ("run" is [run]).

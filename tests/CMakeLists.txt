@@ -4,9 +4,15 @@ include(Catch)
 # Serial tests: one Catch2 executable, each TEST_CASE registered with ctest.
 add_executable(bdem_tests
   test_main.cpp
+  test_scene.cpp
   test_contact_law.cpp
   test_exact_sum.cpp
-  test_cell_list.cpp)
+  test_cell_list.cpp
+  support.cpp
+  test_physics.cpp
+  test_physics_energy.cpp
+  test_physics_dt.cpp
+  test_stages.cpp)
 target_link_libraries(bdem_tests PRIVATE bdem_drivers Catch2::Catch2 fmt::fmt)
 target_compile_definitions(bdem_tests PRIVATE
   BDEM_EXE="$<TARGET_FILE:bdem>"
@@ -15,8 +21,51 @@ target_compile_definitions(bdem_tests PRIVATE
 add_dependencies(bdem_tests bdem)
 catch_discover_tests(bdem_tests)
 
+# Every shipped scene must pass `bdem check` (scenes/*.toml and any subfolder).
+file(GLOB_RECURSE BDEM_SHIPPED_SCENES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenes/*.toml)
+foreach(scene ${BDEM_SHIPPED_SCENES})
+  file(RELATIVE_PATH rel ${PROJECT_SOURCE_DIR}/scenes ${scene})
+  string(REGEX REPLACE "\\.toml$" "" name ${rel})
+  string(REPLACE "/" "_" name ${name})
+  add_test(NAME check_${name} COMMAND bdem check ${scene})
+  # Open MPI's singleton start-up is slow by default and one rank needs none of it; isolated
+  # singletons share a session folder name, so each test gets its own base folder.
+  set_tests_properties(check_${name} PROPERTIES ENVIRONMENT
+    "OMPI_MCA_ess_singleton_isolated=1;OMPI_MCA_btl=self;OMPI_MCA_pml=ob1;OMPI_MCA_mtl=^all;OMPI_MCA_osc=^all;OMPI_MCA_orte_tmpdir_base=${CMAKE_CURRENT_BINARY_DIR}/tmp/check_${name}")
+endforeach()
+
 # Source formatting is part of the test suite.
 find_program(CLANG_FORMAT NAMES clang-format clang-format-14)
 if(CLANG_FORMAT)
   add_test(NAME clang_format COMMAND ${PROJECT_SOURCE_DIR}/tools/check-format ${CLANG_FORMAT})
 endif()
+
+# MPI tests: one executable, run at 1, 2, 3 and 4 ranks (oversubscribed on small machines);
+# its main reduces the result over ranks, so a failure on any rank fails the test.
+add_executable(bdem_mpi_tests mpi/mpi_main.cpp mpi/test_mpi_domain.cpp)
+target_link_libraries(bdem_mpi_tests PRIVATE bdem_drivers Catch2::Catch2)
+set(BDEM_MPI_ENV
+  "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMPI_MCA_pml=ob1;OMPI_MCA_btl=self,vader;OMPI_MCA_mpi_yield_when_idle=1")
+foreach(np 1 2 3 4)
+  add_test(NAME mpi_domain_np${np} COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np}
+    $<TARGET_FILE:bdem_mpi_tests>)
+  set_tests_properties(mpi_domain_np${np} PROPERTIES ENVIRONMENT "${BDEM_MPI_ENV}" TIMEOUT 300 PROCESSORS ${np})
+endforeach()
+
+# Rank-count independence through the command line: every output byte-identical to one rank,
+# with re-partitioning on (default), off, and forced at every rebuild.
+foreach(scene bonded_chain bonded2000 ucm_biaxial)
+  set(work ${CMAKE_CURRENT_BINARY_DIR}/tmp/ranks_${scene})
+  set(cmd ${CMAKE_CURRENT_SOURCE_DIR}/compare_ranks.sh $<TARGET_FILE:bdem> ${MPIEXEC_EXECUTABLE}
+      ${CMAKE_CURRENT_SOURCE_DIR}/scenes/${scene}.toml ${work})
+  add_test(NAME ranks_${scene}_ref COMMAND ${cmd} 1 ref)
+  set_tests_properties(ranks_${scene}_ref PROPERTIES FIXTURES_SETUP ranks_${scene} ENVIRONMENT "${BDEM_MPI_ENV}")
+  foreach(np 2 3 4)
+    add_test(NAME ranks_${scene}_np${np} COMMAND ${cmd} ${np} np${np})
+  endforeach()
+  add_test(NAME ranks_${scene}_np4_no_repartition COMMAND ${cmd} 4 np4_fixed --set parallel.repartition=false)
+  add_test(NAME ranks_${scene}_np3_repartition_always COMMAND ${cmd} 3 np3_always --set parallel.imbalance=1.0)
+  set_tests_properties(ranks_${scene}_np2 ranks_${scene}_np3 ranks_${scene}_np4 ranks_${scene}_np4_no_repartition
+    ranks_${scene}_np3_repartition_always PROPERTIES FIXTURES_REQUIRED ranks_${scene}
+    ENVIRONMENT "${BDEM_MPI_ENV}" TIMEOUT 600 PROCESSORS 2)
+endforeach()

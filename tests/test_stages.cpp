@@ -1,0 +1,213 @@
+// Load stages through the command line (docs/physics.md §5-§6): servo walls, equilibrium,
+// Love-Weber against wall stress, bond statistics, and the effect of bonding on strength.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "support.hpp"
+
+using namespace bdem::testing;
+
+namespace {
+
+// A loose polydisperse packing: a triangular lattice of 8.2 mm pitch with radii 2.9-4.1 mm, in a
+// box 2 mm wider than the lattice on every side.
+std::string packing_csv(int nx, int ny, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double a = 0.0082, h = a * std::sqrt(3.0) / 2.0;
+  std::ostringstream o;
+  o << "id,x,y,r\n";
+  int id = 1;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i)
+      o << id++ << "," << num(0.006 + i * a + (j % 2 ? 0.5 * a : 0.0)) << "," << num(0.006 + j * h) << ","
+        << num(0.0029 + 0.0012 * u(rng)) << "\n";
+  return o.str();
+}
+
+std::string box_scene(int nx, int ny, const std::string& stages, const std::string& extra = "") {
+  const double a = 0.0082, h = a * std::sqrt(3.0) / 2.0;
+  const double w = 0.012 + (nx - 0.5) * a + a, top = 0.012 + (ny - 1) * h + 0.002;
+  std::ostringstream o;
+  o << "[packing]\nfile = \"pack.csv\"\n\n[damping]\nlocal = 0.7\n\n[box]\nxmin = 0.0\nxmax = " << num(w)
+    << "\nymin = 0.0\nymax = " << num(top) << "\n\n[run]\ndt_factor = 0.25\n\n[output]\nevery = 500\n"
+    << extra << "\n"
+    << stages;
+  return o.str();
+}
+
+Run run_box(const std::string& name, const std::string& scene) {
+  const auto dir = fresh_dir(name);
+  write_file(dir, "pack.csv", packing_csv(16, 16, 4));
+  write_file(dir, "scene.toml", scene);
+  return run_bdem(dir, {"run", "scene.toml", "--out", "out", "--quiet"});
+}
+
+/// stages.csv: the numeric columns by name, one vector per column (the kind column dropped).
+Csv stages_csv(const Run& r) {
+  std::ifstream in(r.out_dir / "stages.csv");
+  std::ostringstream numeric;
+  std::string line;
+  while (std::getline(in, line)) {
+    const auto a = line.find(','), b = line.find(',', a + 1);
+    numeric << line.substr(0, a) << line.substr(b) << "\n";
+  }
+  const auto f = r.dir / "stages_numeric.csv";
+  write_file(r.dir, "stages_numeric.csv", numeric.str());
+  return Csv::read(f);
+}
+
+}  // namespace
+
+TEST_CASE("servo walls consolidate to the target and hold it without growing oscillation", "[stages]") {
+  // Consolidate, then hold the same stress for 6,000 more steps under servo control.
+  const auto r = run_box("stages/servo", box_scene(16, 16, R"(
+[[stages]]
+kind = "consolidate"
+stress = 12.5e3
+
+[[stages]]
+kind = "consolidate"
+name = "hold"
+stress = 12.5e3
+check_every = 6000
+)",
+                                                   "trace_every = 100\n"));
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const auto st = stages_csv(r);
+  REQUIRE(st.rows() == 2);
+  const auto h = Csv::read(r.out_dir / "history.csv");
+  const double start = st["steps"][0], end = st["steps"][1];
+  REQUIRE(end - start >= 6000);
+  double worst = 0;
+  int rows = 0;
+  for (std::size_t k = 0; k < h.rows(); ++k) {
+    if (h["step"][k] < start || h["step"][k] > end) continue;
+    ++rows;
+    for (const char* c : {"wall_sxx", "wall_syy"}) worst = std::max(worst, std::fabs(h[c][k] / 12.5e3 - 1.0));
+  }
+  CAPTURE(worst, rows);
+  CHECK(rows >= 12);
+  CHECK(worst <= 0.01);  // held within 1 % over the whole window
+}
+
+TEST_CASE("at equilibrium the Love-Weber stress with wall contacts equals the wall stress", "[stages]") {
+  const auto r = run_box("stages/love_weber", box_scene(16, 16, R"(
+[[stages]]
+kind = "isotropic"
+pressures = [12.5e3, 100e3]
+unbalanced_tol = 0.002
+stress_tol = 0.005
+)"));
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const auto st = stages_csv(r);
+  const auto h = Csv::read(r.out_dir / "history.csv");
+  REQUIRE(st.rows() == 2);
+  for (std::size_t s = 0; s < st.rows(); ++s) {
+    const auto row = h.where("step", st["steps"][s]);
+    REQUIRE(row.rows() == 1);
+    const double p = st["target"][s];
+    CAPTURE(p, row["sxx"][0], row["wall_sxx"][0], row["syy"][0], row["wall_syy"][0], row["sxy"][0]);
+    CHECK(std::fabs(row["sxx"][0] - row["wall_sxx"][0]) <= 0.01 * p);
+    CHECK(std::fabs(row["syy"][0] - row["wall_syy"][0]) <= 0.01 * p);
+    // and the void ratio is the area inside the walls over the disks' area, minus one
+    CHECK(row["e"][0] > 0.1);
+  }
+}
+
+TEST_CASE("bond statistics: m never decreases, Cb <= C, no bond re-forms", "[stages]") {
+  const auto r = run_box("stages/bond_stats", box_scene(16, 16, R"(
+[[stages]]
+kind = "consolidate"
+stress = 12.5e3
+
+[[stages]]
+kind = "bond"
+Rt = 2e3
+
+[[stages]]
+kind = "isotropic"
+pressures = [400e3, 1.6e6, 400e3, 1.6e6]
+unbalanced_tol = 0.01
+
+[[stages]]
+kind = "bond"
+)"));
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const auto h = Csv::read(r.out_dir / "history.csv");
+  const auto st = stages_csv(r);
+  REQUIRE(st.rows() == 7);
+  const double bonded_at = st["steps"][1];
+  const double rebonded_at = st["steps"][6];
+  double m_prev = 0;
+  bool monotone = true, cb_le_c = true;
+  for (std::size_t k = 0; k < h.rows(); ++k) {
+    if (h["step"][k] < bonded_at || h["step"][k] >= rebonded_at) continue;
+    monotone = monotone && h["m"][k] >= m_prev;
+    cb_le_c = cb_le_c && h["Cb"][k] <= h["C"][k];
+    m_prev = h["m"][k];
+  }
+  CHECK(monotone);
+  CHECK(cb_le_c);
+  CHECK(m_prev > 0.02);  // bonds did break under 1.6 MPa
+  // The second bond stage bonds every contact except those whose bond broke before: the pairs
+  // that carry force but are not bonded are exactly the broken pairs still touching.
+  const auto fin = Csv::read(r.out_dir / "final.csv");
+  const auto brk = Csv::read(r.out_dir / "breakage.csv");
+  int touching_broken = 0;
+  for (std::size_t k = 0; k < brk.rows(); ++k) {
+    const auto a = fin.where("id", brk["id1"][k]), b = fin.where("id", brk["id2"][k]);
+    REQUIRE(a.rows() == 1);
+    REQUIRE(b.rows() == 1);
+    const double d = std::hypot(b["x"][0] - a["x"][0], b["y"][0] - a["y"][0]);
+    if (d < a["r"][0] + b["r"][0]) ++touching_broken;
+  }
+  // stages.csv row of the second bond stage: C = 2 N_c / N, C_b = 2 N_b / N with N = 256 disks.
+  const double unbonded_contacts = (st["C"][6] - st["Cb"][6]) * 256 / 2;
+  CAPTURE(touching_broken, st["C"][6], st["Cb"][6]);
+  CHECK(touching_broken > 0);
+  CHECK(std::fabs(unbonded_contacts - touching_broken) < 1e-9);
+  // Breakage counts by mode add up to the bonds lost.
+  const auto last = h.rows() - 1;
+  CHECK(h["bonds_broken"][last] ==
+        h["broken_tension"][last] + h["broken_tension_shear"][last] + h["broken_compression_shear"][last]);
+  const auto b = Csv::read(r.out_dir / "breakage.csv");
+  CHECK(static_cast<double>(b.rows()) == h["bonds_broken"][last]);
+}
+
+TEST_CASE("a bonded specimen has a higher peak deviator stress in biaxial compression", "[stages]") {
+  const std::string consolidate = R"(
+[[stages]]
+kind = "consolidate"
+stress = 50e3
+)";
+  const std::string shear = R"(
+[[stages]]
+kind = "biaxial"
+confining = 50e3
+strain_rate = 1.0
+axial_strain = 0.04
+)";
+  const auto scenes = std::vector<std::pair<std::string, std::string>>{
+      {"stages/biaxial_unbonded", box_scene(16, 16, consolidate + shear)},
+      {"stages/biaxial_bonded", box_scene(16, 16, consolidate + "\n[[stages]]\nkind = \"bond\"\nRt = 20e3\n" + shear)}};
+  double peak[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    const auto dir = fresh_dir(scenes[static_cast<std::size_t>(k)].first);
+    write_file(dir, "pack.csv", packing_csv(16, 16, 4));
+    write_file(dir, "scene.toml", scenes[static_cast<std::size_t>(k)].second);
+    const auto r = run_bdem(dir, {"run", "scene.toml", "--out", "out", "--quiet"});
+    INFO(r.err);
+    REQUIRE(r.exit_code == 0);
+    const auto h = Csv::read(r.out_dir / "history.csv");
+    for (std::size_t i = 0; i < h.rows(); ++i) peak[k] = std::max(peak[k], h["q"][i]);
+  }
+  CAPTURE(peak[0], peak[1]);
+  CHECK(peak[1] > 1.2 * peak[0]);
+}
