@@ -1218,6 +1218,14 @@ std::string describe(const Scene& s) {
   auto line = [&](const std::string& t) { o += t + "\n"; };
   line(fmt::format("scene            {}", s.path));
   line(fmt::format("particles        {}", s.particles.size()));
+  if (s.specimen) {
+    const auto& g = *s.specimen;
+    const double w = s.walls[3].px, h = s.walls[1].py;
+    line(
+        fmt::format("specimen         undercompaction: {} disks, d {}-{} m, e {}, {} layers, U1 {}, seed {}, "
+                    "box {:.6g} x {:.6g} m",
+                    g.count, g.d_min, g.d_max, g.void_ratio, g.layers, g.undercompaction, g.seed, w, h));
+  }
   std::vector<std::string> names;
   for (const auto& w : s.walls) names.push_back(w.name);
   line(fmt::format("walls            {}{}", s.walls.size(),
@@ -1239,7 +1247,36 @@ std::string describe(const Scene& s) {
   line(fmt::format("dt               {:.6g} s ({})", m.dt,
                    s.dt_given ? fmt::format("given, {:.3f} of critical", m.dt / s.critical.dt)
                               : fmt::format("dt_factor {}", s.dt_factor)));
-  line(fmt::format("steps            {} ({:.6g} s)", s.steps, static_cast<double>(s.steps) * m.dt));
+  if (s.stages.empty()) {
+    line(fmt::format("steps            {} ({:.6g} s)", s.steps, static_cast<double>(s.steps) * m.dt));
+  } else {
+    static const char* kinds[] = {"consolidate", "bond", "isotropic", "biaxial", "run"};
+    for (std::size_t k = 0; k < s.stages.size(); ++k) {
+      const auto& g = s.stages[k];
+      std::string what;
+      switch (g.kind) {
+        case StageSpec::Kind::Consolidate:
+          what = fmt::format("walls to {} Pa (x) and {} Pa (y)", g.stress_x, g.stress_y);
+          break;
+        case StageSpec::Kind::Bond:
+          what = g.Rt > 0 ? fmt::format("every contact, Rt {} N, Rs {} N", g.Rt, g.Rs) : "every contact";
+          break;
+        case StageSpec::Kind::Isotropic:
+          what = fmt::format("pressures {} Pa", fmt::join(g.pressures, ", "));
+          break;
+        case StageSpec::Kind::Biaxial:
+          what = fmt::format("sigma_2 {} Pa, {} to axial strain {}", g.confining,
+                             g.strain_rate > 0 ? fmt::format("strain rate {} 1/s", g.strain_rate)
+                                               : fmt::format("inertial number {}", g.inertial),
+                             g.axial_strain);
+          break;
+        case StageSpec::Kind::Run:
+          what = fmt::format("{} steps", g.steps);
+          break;
+      }
+      line(fmt::format("stage {:<10} {} '{}': {}", k + 1, kinds[static_cast<int>(g.kind)], g.name, what));
+    }
+  }
   line(fmt::format("skin             {:.6g} m", m.skin));
   line(fmt::format("output           every {} steps; traces of {} particles, {} pairs every {} steps{}", s.output_every,
                    s.trace_particles.size(), s.trace_pairs.size(), s.trace_every,
