@@ -1,6 +1,7 @@
 #include "drivers/simulation.hpp"
 
 #include <fmt/format.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -375,6 +376,30 @@ void Simulation::advance() {
     write_history(step_, st);
   }
   if (traces_ && step_ % scene_.trace_every == 0) write_traces(step_);
+  if (progress_ && (step_ & 63) == 0) show_progress();
+}
+
+void Simulation::show_progress() {
+  const auto now = std::chrono::steady_clock::now();
+  const double since = std::chrono::duration<double>(now - progress_last_).count();
+  if (since < 1.0) return;
+  const double rate = static_cast<double>(step_ - progress_step_) / since;
+  progress_last_ = now;
+  progress_step_ = step_;
+  std::string where = fmt::format("step {}", step_);
+  std::string left;
+  if (has_box_) {
+    const BoxState& b = box_state_;
+    const double eps_a = (ly0_ - b.ly) / ly0_;
+    where += fmt::format(", p {:.4g} kPa, q {:.4g} kPa, eps_a {:.4f}", 0.5e-3 * (b.syy() + b.sxx()),
+                         0.5e-3 * (b.syy() - b.sxx()), eps_a);
+    if (strain_rate_ > 0 && progress_target_strain_ > eps_a && rate > 0)
+      left = fmt::format(", {:.0f} s left in this stage",
+                         (progress_target_strain_ - eps_a) / (strain_rate_ * scene_.model.dt) / rate);
+  }
+  std::fprintf(stdout, "\r%-100s",
+               fmt::format("bdem: {}: {}, {:.0f} steps/s{}", progress_stage_, where, rate, left).c_str());
+  std::fflush(stdout);
 }
 
 void Simulation::record_stage(std::size_t index, const StageSpec& g, double target) {
@@ -409,6 +434,8 @@ void Simulation::stage_failed(const StageSpec& g, double target, const BoxState&
 
 void Simulation::run_stage(std::size_t index, const StageSpec& g) {
   using K = StageSpec::Kind;
+  progress_stage_ = fmt::format("stage {}/{} {}", index + 1, scene_.stages.size(), g.name);
+  progress_target_strain_ = g.kind == K::Biaxial ? g.axial_strain : 0.0;
   if (engine_.model.damping.local_alpha != g.local_damping) {
     engine_.model.damping.local_alpha = g.local_damping;
     engine_.configure(engine_.model);
@@ -506,6 +533,9 @@ void Simulation::run(const RunOptions& opt) {
   namespace fs = std::filesystem;
   out_dir_ = opt.out_dir;
   quiet_ = opt.quiet;
+  // A progress line on rank 0, only when its output is a terminal.
+  progress_ = comm_.root() && !opt.quiet && isatty(fileno(stdout));
+  progress_last_ = std::chrono::steady_clock::now();
   // The output folder is checked before any work, so a refused run leaves it untouched.
   int dir_ok = 1;
   std::string dir_error;
@@ -596,6 +626,7 @@ void Simulation::run(const RunOptions& opt) {
         kVersion, scene_.path, comm_.size(), totals[0], step_, secs, loop_secs, rate, scene_.model.dt,
         scene_.critical.dt, engine_.rebuilds(), domain_.repartitions(), totals[1]);
     write_file_atomic((fs::path(opt.out_dir) / "summary.json").string(), json);
+    if (progress_) std::fprintf(stdout, "\r%-100s\r", "");
     if (!opt.quiet)
       fmt::print("bdem: {} steps of {} particles on {} rank(s) in {:.3f} s ({:.3g} particle-steps/s); output in {}\n",
                  step_, totals[0], comm_.size(), secs, rate, opt.out_dir);

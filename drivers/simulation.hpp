@@ -2,6 +2,7 @@
 /// \file simulation.hpp
 /// The step loop of a run: sets up the engine and the domain decomposition from a scene,
 /// steps it, gathers statistics and writes the outputs on rank 0.
+#include <chrono>
 #include <cstdint>
 #include <string>
 #include <unordered_map>
@@ -73,6 +74,7 @@ class Simulation {
   void record_stage(std::size_t index, const StageSpec& g, double target);
   [[noreturn]] void stage_failed(const StageSpec& g, double target, const BoxState& b, double unbalanced);
   std::string history_row(std::int64_t step, const Stats& st);
+  void show_progress();
   void write_history(std::int64_t step, const Stats& st);
   void write_traces(std::int64_t step);
   void flush_events();
@@ -85,6 +87,11 @@ class Simulation {
   CsvFile history_, particles_, pairs_, breakage_, stages_;
   std::string out_dir_;
   bool quiet_ = false;
+  bool progress_ = false;  ///< rank 0 writes a progress line (output is a terminal)
+  std::chrono::steady_clock::time_point progress_last_;
+  std::int64_t progress_step_ = 0;
+  std::string progress_stage_ = "run";
+  double progress_target_strain_ = 0;
   GeneratedSpecimen specimen_;  ///< the generated specimen, if the scene asks for one
   std::int64_t step_ = 0;
   std::int64_t last_history_step_ = -1;
