@@ -355,8 +355,16 @@ void Simulation::stop_walls() {
 void Simulation::advance() {
   ++step_;
   const double d2 = engine_.kick_drift();
+  // Communication time (ghost refresh, the rebuild decision, and rebuilds with migration and
+  // ghost lists, which include the pair-table build) is timed for summary.json.
+  const auto c0 = std::chrono::steady_clock::now();
   domain_.update_ghosts(engine_);
-  if (comm_.any(engine_.needs_rebuild(d2))) domain_.rebuild(engine_);
+  const bool rebuild = comm_.any(engine_.needs_rebuild(d2));
+  const auto c1 = std::chrono::steady_clock::now();
+  if (rebuild) domain_.rebuild(engine_);
+  const auto c2 = std::chrono::steady_clock::now();
+  comm_seconds_ += std::chrono::duration<double>(c1 - c0).count();
+  rebuild_seconds_ += std::chrono::duration<double>(c2 - c1).count();
   engine_.compute_forces(scene_.model.dt, step_);
   engine_.kick();
   if (has_box_) box_state_ = measure_box();
@@ -622,9 +630,10 @@ void Simulation::run(const RunOptions& opt) {
         "{{\n  \"version\": \"{}\",\n  \"scene\": \"{}\",\n  \"ranks\": {},\n  \"particles\": {},\n"
         "  \"steps\": {},\n  \"wall_seconds\": {:.6f},\n  \"step_loop_seconds\": {:.6f},\n"
         "  \"particle_steps_per_second\": {:.6g},\n  \"dt\": {},\n  \"critical_dt\": {},\n"
-        "  \"neighbour_rebuilds\": {},\n  \"repartitions\": {},\n  \"bonds_formed\": {}\n}}\n",
+        "  \"neighbour_rebuilds\": {},\n  \"repartitions\": {},\n  \"bonds_formed\": {},\n"
+        "  \"ghost_exchange_seconds\": {:.6f},\n  \"rebuild_seconds\": {:.6f}\n}}\n",
         kVersion, scene_.path, comm_.size(), totals[0], step_, secs, loop_secs, rate, scene_.model.dt,
-        scene_.critical.dt, engine_.rebuilds(), domain_.repartitions(), totals[1]);
+        scene_.critical.dt, engine_.rebuilds(), domain_.repartitions(), totals[1], comm_seconds_, rebuild_seconds_);
     write_file_atomic((fs::path(opt.out_dir) / "summary.json").string(), json);
     if (progress_) std::fprintf(stdout, "\r%-100s\r", "");
     if (!opt.quiet)

@@ -87,7 +87,9 @@ class Simulation {
   CsvFile history_, particles_, pairs_, breakage_, stages_;
   std::string out_dir_;
   bool quiet_ = false;
-  bool progress_ = false;  ///< rank 0 writes a progress line (output is a terminal)
+  double comm_seconds_ = 0;     ///< rank 0: ghost refresh and the rebuild decision, s
+  double rebuild_seconds_ = 0;  ///< rank 0: rebuilds (migration, ghosts, pair table), s
+  bool progress_ = false;       ///< rank 0 writes a progress line (output is a terminal)
   std::chrono::steady_clock::time_point progress_last_;
   std::int64_t progress_step_ = 0;
   std::string progress_stage_ = "run";

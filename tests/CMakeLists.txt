@@ -69,3 +69,7 @@ foreach(scene bonded_chain bonded2000 ucm_biaxial)
     ranks_${scene}_np3_repartition_always PROPERTIES FIXTURES_REQUIRED ranks_${scene}
     ENVIRONMENT "${BDEM_MPI_ENV}" TIMEOUT 600 PROCESSORS 2)
 endforeach()
+
+# tools/figures.py on the miniature study programme (tools/dev installs numpy and matplotlib).
+add_test(NAME figures COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_figures.sh $<TARGET_FILE:bdem> ${CMAKE_CURRENT_BINARY_DIR}/tmp/figures)
+set_tests_properties(figures PROPERTIES TIMEOUT 300)
