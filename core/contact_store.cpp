@@ -11,6 +11,12 @@ void ContactStore::rebuild(const std::vector<CandidatePair>& cand, std::size_t n
   us_old_.swap(us);
   flags_old_.swap(flags);
   const std::size_t n = cand.size();
+  // reserve() first: resize() of a non-empty vector may double its capacity.
+  for (auto* v : {&us, &fn, &fs, &fxj, &fyj}) v->reserve(n);
+  key.reserve(n);
+  flags.reserve(n);
+  i.reserve(n);
+  j.reserve(n);
   key.resize(n);
   us.assign(n, 0.0);
   flags.assign(n, 0);

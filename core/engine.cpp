@@ -9,7 +9,12 @@
 namespace bdem {
 
 namespace {
-inline double sgn(double v) { return (v > 0.0) - (v < 0.0); }
+/// Cundall's local damping of one force component: f - alpha |f| sign(v), without the int-to-double
+/// conversion of a sign function.
+inline double damped(double f, double v, double alpha) {
+  const double d = alpha * std::fabs(f);
+  return v > 0.0 ? f - d : v < 0.0 ? f + d : f;
+}
 }  // namespace
 
 void Engine::configure(const ModelParams& m) {
@@ -28,9 +33,9 @@ double Engine::kick_drift() {
     if (p.motion[k] == Motion::Free) {
       double fx = p.fx[k], fy = p.fy[k], tq = p.tq[k];
       if (a > 0.0) {
-        fx -= a * std::fabs(fx) * sgn(p.vx[k]);
-        fy -= a * std::fabs(fy) * sgn(p.vy[k]);
-        tq -= a * std::fabs(tq) * sgn(p.w[k]);
+        fx = damped(fx, p.vx[k], a);
+        fy = damped(fy, p.vy[k], a);
+        tq = damped(tq, p.w[k], a);
       }
       p.vx[k] += h * fx * p.inv_m[k];
       p.vy[k] += h * fy * p.inv_m[k];
@@ -59,9 +64,9 @@ void Engine::kick() {
     if (p.motion[k] != Motion::Free) continue;
     double fx = p.fx[k], fy = p.fy[k], tq = p.tq[k];
     if (a > 0.0) {
-      fx -= a * std::fabs(fx) * sgn(p.vx[k]);
-      fy -= a * std::fabs(fy) * sgn(p.vy[k]);
-      tq -= a * std::fabs(tq) * sgn(p.w[k]);
+      fx = damped(fx, p.vx[k], a);
+      fy = damped(fy, p.vy[k], a);
+      tq = damped(tq, p.w[k], a);
     }
     p.vx[k] += h * fx * p.inv_m[k];
     p.vy[k] += h * fy * p.inv_m[k];
