@@ -100,18 +100,7 @@ int main(int argc, char** argv) {
     p.reserve(scene.particles.size());
     for (const auto& s : scene.particles)
       p.add_owned(s.id, s.x, s.y, s.r, mat.density * M_PI * s.r * s.r * mat.thickness, s.motion, s.vx, s.vy, s.w);
-    for (const auto& w : scene.walls) {
-      bdem::Wall wall;
-      wall.name = w.name;
-      wall.px = w.px;
-      wall.py = w.py;
-      wall.nx = w.nx;
-      wall.ny = w.ny;
-      wall.vx = w.vx;
-      wall.vy = w.vy;
-      wall.kn = w.kn;
-      e.walls.push_back(std::move(wall));
-    }
+    for (const auto& w : scene.walls) e.walls.push_back(bdem::to_wall(w));
     auto t1 = Clock::now();
     e.rebuild();
     const double t_first_rebuild = since(t1);

@@ -82,18 +82,7 @@ void Simulation::setup() {
     const double mass = mat.density * M_PI * s.r * s.r * mat.thickness;
     p.add_owned(s.id, s.x, s.y, s.r, mass, s.motion, s.vx, s.vy, s.w);
   }
-  for (const auto& w : scene_.walls) {
-    Wall wall;
-    wall.name = w.name;
-    wall.px = w.px;
-    wall.py = w.py;
-    wall.nx = w.nx;
-    wall.ny = w.ny;
-    wall.vx = w.vx;
-    wall.vy = w.vy;
-    wall.kn = w.kn;
-    engine_.walls.push_back(std::move(wall));
-  }
+  for (const auto& w : scene_.walls) engine_.walls.push_back(to_wall(w));
   domain_.rebuild(engine_);
   box_ = find_wall_box(engine_.walls);
   has_box_ = box_.complete();

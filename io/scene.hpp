@@ -116,6 +116,20 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
 /// "walls[]" the entries of those arrays, any other name a table ("run" is [run]).
 std::vector<std::pair<std::string, std::vector<std::string>>> scene_keys();
 
+/// The engine's wall for a scene's wall (at rest where the scene gives no velocity).
+inline Wall to_wall(const WallSpec& w) {
+  Wall wall;
+  wall.name = w.name;
+  wall.px = w.px;
+  wall.py = w.py;
+  wall.nx = w.nx;
+  wall.ny = w.ny;
+  wall.vx = w.vx;
+  wall.vy = w.vy;
+  wall.kn = w.kn;
+  return wall;
+}
+
 /// Multi-line, human-readable listing of the resolved parameters (bdem check).
 std::string describe(const Scene& s);
 
