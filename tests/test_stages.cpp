@@ -211,3 +211,44 @@ axial_strain = 0.04
   CAPTURE(peak[0], peak[1]);
   CHECK(peak[1] > 1.2 * peak[0]);
 }
+
+TEST_CASE("undercompaction reaches its target void ratio, by the walls and by the disks' areas", "[stages]") {
+  const auto r = run_scene("stages/ucm", R"(
+[specimen]
+count = 600
+void_ratio = 0.30
+layers = 3
+seed = 5
+
+[run]
+dt_factor = 0.25
+
+[output]
+every = 100
+
+[[stages]]
+kind = "run"
+steps = 1
+)");
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  // The box: e = A / A_s - 1 with the walls' area.
+  const auto h = Csv::read(r.out_dir / "history.csv");
+  CHECK(std::fabs(h["e"][0] - 0.30) <= 0.005);
+  // The layers: solid area by circle segments between horizontal lines, band by band; their sum
+  // must give the same void ratio (disks cut by the box walls make the only difference).
+  const auto s = Csv::read(r.out_dir / "specimen.csv");
+  REQUIRE(s.rows() == 3);
+  const auto fin = Csv::read(r.out_dir / "final.csv");
+  double solid = 0;
+  for (std::size_t k = 0; k < fin.rows(); ++k) solid += kPi * fin["r"][k] * fin["r"][k];
+  const double box = (1.0 + h["e"][0]) * solid;  // W H
+  const double height = s["y_top"][2], w = box / height;
+  double solid_bands = 0;
+  for (std::size_t b = 0; b < 3; ++b) {
+    const double band = w * (s["y_top"][b] - s["y_bottom"][b]);
+    solid_bands += band / (1.0 + s["e"][b]);
+    CHECK(std::fabs(s["e"][b] - 0.30) < 0.1);  // a loose bound: 200 disks a layer
+  }
+  CHECK(std::fabs(box / solid_bands - 1.0 - 0.30) <= 0.005);
+}
