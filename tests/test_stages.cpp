@@ -199,10 +199,7 @@ axial_strain = 0.04
       {"stages/biaxial_bonded", box_scene(16, 16, consolidate + "\n[[stages]]\nkind = \"bond\"\nRt = 20e3\n" + shear)}};
   double peak[2] = {0, 0};
   for (int k = 0; k < 2; ++k) {
-    const auto dir = fresh_dir(scenes[static_cast<std::size_t>(k)].first);
-    write_file(dir, "pack.csv", packing_csv(16, 16, 4));
-    write_file(dir, "scene.toml", scenes[static_cast<std::size_t>(k)].second);
-    const auto r = run_bdem(dir, {"run", "scene.toml", "--out", "out", "--quiet"});
+    const auto r = run_box(scenes[static_cast<std::size_t>(k)].first, scenes[static_cast<std::size_t>(k)].second);
     INFO(r.err);
     REQUIRE(r.exit_code == 0);
     const auto h = Csv::read(r.out_dir / "history.csv");
