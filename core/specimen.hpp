@@ -24,7 +24,7 @@ struct SpecimenSpec {
   double width = 0;               ///< box width W, m (0: a square specimen)
   double void_ratio = 0.28;       ///< target planar void ratio e
   int layers = 5;                 ///< n
-  double undercompaction = 0.15;  ///< U_1 of the bottom layer
+  double undercompaction = 0.0;   ///< U_1 of the bottom layer (see docs/scene-format.md for the default)
   double compaction_speed = 0.2;  ///< speed of the compacting top wall, m/s
   double friction = -1;           ///< friction during generation (< 0: the material's)
 };
