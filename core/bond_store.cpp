@@ -14,23 +14,7 @@ std::vector<PairKey> BondStore::add(std::vector<PairKey> keys) {
   std::vector<PairKey> added;
   for (const auto& k : keys)
     if (!known(k)) added.push_back(k);
-  if (added.empty()) return added;
-  std::vector<PairKey> merged_key;
-  std::vector<BreakMode> merged_state;
-  merged_key.reserve(key.size() + added.size());
-  merged_state.reserve(key.size() + added.size());
-  std::size_t a = 0, b = 0;
-  while (a < key.size() || b < added.size()) {
-    if (b == added.size() || (a < key.size() && key[a] < added[b])) {
-      merged_key.push_back(key[a]);
-      merged_state.push_back(state[a++]);
-    } else {
-      merged_key.push_back(added[b++]);
-      merged_state.push_back(BreakMode::None);
-    }
-  }
-  key.swap(merged_key);
-  state.swap(merged_state);
+  if (!added.empty()) import(added, std::vector<BreakMode>(added.size(), BreakMode::None));
   return added;
 }
 

@@ -86,6 +86,9 @@ void Simulation::setup() {
   domain_.rebuild(engine_);
   box_ = find_wall_box(engine_.walls);
   has_box_ = box_.complete();
+  // The wall measurements are a collective reduction: every step only where they are used every
+  // step (servo-controlled stages, and the macroscopic state stamped on breakage rows).
+  box_every_step_ = has_box_ && (!scene_.stages.empty() || scene_.bonds_possible);
   {
     ExactSum area, dsum;
     double dmin = std::numeric_limits<double>::infinity();
@@ -162,7 +165,8 @@ Stats Simulation::gather_stats() {
   st.overlap_max = comm_.max(ov_max);
   st.free_disks = ints[6];
   if (has_box_) {
-    const BoxState b = measure_box();
+    if (!box_every_step_) box_state_ = measure_box();
+    const BoxState& b = box_state_;
     const double vol = b.lx * b.ly * scene_.model.material.thickness;
     st.lw[0] = lw[0].value() / vol;
     st.lw[1] = lw[3].value() / vol;
@@ -333,12 +337,7 @@ void Simulation::servo(const BoxState& b, const double target[4], const bool act
 
 void Simulation::stop_walls() {
   for (double& v : servo_integral_) v = 0.0;
-  for (auto& w : engine_.walls) {
-    const auto it =
-        std::find_if(scene_.walls.begin(), scene_.walls.end(), [&](const WallSpec& s) { return s.name == w.name; });
-    w.vx = it != scene_.walls.end() ? 0.0 : w.vx;
-    w.vy = it != scene_.walls.end() ? 0.0 : w.vy;
-  }
+  for (auto& w : engine_.walls) w.vx = w.vy = 0.0;
 }
 
 void Simulation::advance() {
@@ -356,7 +355,7 @@ void Simulation::advance() {
   rebuild_seconds_ += std::chrono::duration<double>(c2 - c1).count();
   engine_.compute_forces(scene_.model.dt, step_);
   engine_.kick();
-  if (has_box_) box_state_ = measure_box();
+  if (box_every_step_) box_state_ = measure_box();
   if (!engine_.events.empty()) {
     const BoxState& b = box_state_;
     const double eps_a = has_box_ ? (ly0_ - b.ly) / ly0_ : 0.0;

@@ -100,6 +100,7 @@ class Simulation {
   bool traces_ = false;
   WallBox box_;
   bool has_box_ = false;
+  bool box_every_step_ = false;
   BoxState box_state_;
   double solid_area_ = 0;          ///< sum of disk areas, m^2
   double d_mean_ = 0, d_min_ = 0;  ///< mean and smallest diameter, m

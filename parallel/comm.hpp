@@ -45,9 +45,10 @@ class Comm {
   void barrier() const;
 
   /// Personalised all-to-all of trivially copyable records: send[r] goes to rank r; the result
-  /// holds what every rank sent here, in rank order. \pre send.size() == size(), collective.
+  /// holds what every rank sent here, in rank order; `recv_counts`, if given, receives the number
+  /// of records from each rank. \pre send.size() == size(), collective.
   template <class T>
-  std::vector<T> alltoallv(const std::vector<std::vector<T>>& send) const;
+  std::vector<T> alltoallv(const std::vector<std::vector<T>>& send, std::vector<int>* recv_counts = nullptr) const;
 
   /// Gathers records on rank 0 in rank order (empty elsewhere). Collective.
   template <class T>
@@ -63,12 +64,17 @@ class Comm {
 };
 
 template <class T>
-std::vector<T> Comm::alltoallv(const std::vector<std::vector<T>>& send) const {
+std::vector<T> Comm::alltoallv(const std::vector<std::vector<T>>& send, std::vector<int>* recv_counts) const {
   static_assert(std::is_trivially_copyable_v<T>);
   if (static_cast<int>(send.size()) != size_) throw std::logic_error("Comm::alltoallv: one list per rank needed");
   std::vector<int> scount(size_), rcount(size_), sdispl(size_ + 1, 0), rdispl(size_ + 1, 0);
   for (int r = 0; r < size_; ++r) scount[r] = static_cast<int>(send[r].size() * sizeof(T));
   MPI_Alltoall(scount.data(), 1, MPI_INT, rcount.data(), 1, MPI_INT, comm_);
+  if (recv_counts) {
+    recv_counts->resize(static_cast<std::size_t>(size_));
+    for (int r = 0; r < size_; ++r)
+      (*recv_counts)[static_cast<std::size_t>(r)] = rcount[r] / static_cast<int>(sizeof(T));
+  }
   for (int r = 0; r < size_; ++r) {
     sdispl[r + 1] = sdispl[r] + scount[r];
     rdispl[r + 1] = rdispl[r] + rcount[r];

@@ -228,11 +228,7 @@ void Domain::build_ghosts(Engine& e) {
       out[ranks[q]].push_back(p.record(k));
     }
   }
-  std::vector<int> counts(P);
-  for (int r = 0; r < P; ++r) counts[r] = static_cast<int>(out[r].size());
-  recv_count_.assign(P, 0);
-  MPI_Alltoall(counts.data(), 1, MPI_INT, recv_count_.data(), 1, MPI_INT, comm_.raw());
-  const auto got = comm_.alltoallv(out);
+  const auto got = comm_.alltoallv(out, &recv_count_);
   for (const auto& q : got) p.add_ghost(q.id, q.x, q.y, q.r, q.m, q.motion, q.vx, q.vy, q.w);
 }
 
