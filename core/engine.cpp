@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <unordered_set>
@@ -201,9 +202,11 @@ void Engine::gather_and_walls() {
     w.force_x = ExactSum{};
     w.force_y = ExactSum{};
     w.contacts = 0;
+    double max_ov = -std::numeric_limits<double>::infinity();
     const double sqk = std::sqrt(w.kn);
     for (const Index k : w.candidates) {
       const double ov = p.r[k] - ((p.x[k] - w.px) * w.nx + (p.y[k] - w.py) * w.ny);
+      max_ov = std::max(max_ov, ov);
       if (ov <= 0.0) continue;
       double f = w.kn * ov;
       if (beta2 > 0.0 && p.inv_m[k] > 0.0) {
@@ -218,6 +221,7 @@ void Engine::gather_and_walls() {
       w.force_y.add(-fy);
       ++w.contacts;
     }
+    w.min_gap = -max_ov;
   }
 }
 

@@ -25,6 +25,9 @@ struct Wall {
   // wall (N), the number of particles touching it and the sum of their contact stiffnesses.
   ExactSum force_x, force_y;
   std::int64_t contacts = 0;
+  /// Smallest gap between the wall and an owned candidate's surface, m (negative: overlap);
+  /// +infinity when no particle is within reach.
+  double min_gap = 0;
   /// Owned particles within reach at the last rebuild.
   std::vector<Index> candidates;
 };

@@ -288,14 +288,18 @@ BoxState Simulation::measure_box() {
   // are rounded, so that the result does not depend on the decomposition.
   ExactSum f[8];
   std::int64_t contacts[4];
+  double neg_gap[4];
   for (int k = 0; k < 4; ++k) {
     const auto& w = engine_.walls[static_cast<std::size_t>(idx[k])];
     f[2 * k] = w.force_x;
     f[2 * k + 1] = w.force_y;
     contacts[k] = w.contacts;
+    neg_gap[k] = -w.min_gap;
   }
   comm_.sum(f, 8);
   comm_.sum(contacts, 4);
+  // The gaps only steer a wall that touches nothing (Simulation::servo): reduced only then.
+  if (contacts[0] == 0 || contacts[1] == 0 || contacts[2] == 0 || contacts[3] == 0) comm_.max(neg_gap, 4);
   const auto& W = engine_.walls;
   b.valid = true;
   b.lx = W[static_cast<std::size_t>(box_.right)].px - W[static_cast<std::size_t>(box_.left)].px;
@@ -307,6 +311,7 @@ BoxState Simulation::measure_box() {
     const double push = w.nx != 0.0 ? -w.nx * f[2 * k].value() : -w.ny * f[2 * k + 1].value();
     b.sigma[k] = push / ((k < 2 ? b.ly : b.lx) * t);
     b.contacts[k] = contacts[k];
+    b.gap[k] = -neg_gap[k];
   }
   return b;
 }
@@ -321,13 +326,21 @@ void Simulation::servo(const BoxState& b, const double target[4], const bool act
     // whose contacts act as springs of stiffness kn each (docs/physics.md §7).
     const double stiffness = static_cast<double>(b.contacts[k]) * w.kn;
     const double len = k < 2 ? b.ly : b.lx;
-    double u = vmax;
+    double u;
     if (stiffness > 0) {
       // Proportional term plus a slow integral (time constant kServoIntegralSteps steps) that
       // removes the steady lag of a wall that must keep moving, as in shearing with dilation.
       const double pterm = gain * (target[k] - b.sigma[k]) * len * t / (stiffness * dt);
       servo_integral_[k] = std::clamp(servo_integral_[k] + pterm / kServoIntegralSteps, -vmax, vmax);
       u = pterm + servo_integral_[k];
+    } else {
+      // No contact: close half the gap a step, and arrive at the speed of a wall with one contact,
+      // so that the first touch of a stiff wall overshoots the target force by at most the gain
+      // (approaching at the cap made stiff walls bounce on and off the specimen). No integral
+      // builds up while the wall travels.
+      servo_integral_[k] = 0.0;
+      const double arrive = gain * target[k] * len * t / (w.kn * dt);
+      u = std::isfinite(b.gap[k]) ? 0.5 * std::max(b.gap[k], 0.0) / dt + arrive : vmax;
     }
     u = std::clamp(u, -vmax, vmax);
     w.vx = u * w.nx;
@@ -432,8 +445,9 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g) {
   using K = StageSpec::Kind;
   progress_stage_ = fmt::format("stage {}/{} {}", index + 1, scene_.stages.size(), g.name);
   progress_target_strain_ = g.kind == K::Biaxial ? g.axial_strain : 0.0;
-  if (engine_.model.damping.local_alpha != g.local_damping) {
+  if (engine_.model.damping.local_alpha != g.local_damping || engine_.model.material.mu != g.friction) {
     engine_.model.damping.local_alpha = g.local_damping;
+    engine_.model.material.mu = g.friction;
     engine_.configure(engine_.model);
   }
   if (g.zero_strain && has_box_) {

@@ -36,6 +36,7 @@ struct BoxState {
   double lx = 0, ly = 0;           ///< width and height inside the walls, m
   double sigma[4] = {0, 0, 0, 0};  ///< normal stress on left, right, bottom, top, Pa (> 0 compression)
   std::int64_t contacts[4] = {0, 0, 0, 0};
+  double gap[4] = {0, 0, 0, 0};  ///< smallest gap between each wall and a disk, m (< 0: overlap)
   [[nodiscard]] double sxx() const { return 0.5 * (sigma[0] + sigma[1]); }
   [[nodiscard]] double syy() const { return 0.5 * (sigma[2] + sigma[3]); }
 };

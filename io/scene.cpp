@@ -74,10 +74,10 @@ const std::vector<TableKeys>& schema() {
       {"specimen",
        {"count", "d_min", "d_max", "seed", "width", "void_ratio", "layers", "undercompaction", "compaction_speed",
         "friction", "kn"}},
-      {"stages[]",
-       {"kind",           "name",       "stress",         "stress_x",    "stress_y",  "pressures",  "confining",
-        "strain_rate",    "inertial",   "axial_strain",   "steps",       "Rt",        "Rs",         "stress_tol",
-        "unbalanced_tol", "servo_gain", "max_wall_speed", "check_every", "max_steps", "zero_strain"}},
+      {"stages[]", {"kind",      "name",        "stress",         "stress_x",     "stress_y",       "pressures",
+                    "confining", "strain_rate", "inertial",       "axial_strain", "steps",          "Rt",
+                    "Rs",        "stress_tol",  "unbalanced_tol", "servo_gain",   "max_wall_speed", "check_every",
+                    "max_steps", "zero_strain", "local_damping",  "friction"}},
   };
   return s;
 }
@@ -714,11 +714,12 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
         bond_stage = true;
   double stage_rt_max = 0;
   if (bond_stage)
-    for (const auto& e : root.as_table().at("stages").as_array())
+    for (const auto& e : root.as_table().at("stages").as_array()) {
       if (e.is_table() && e.as_table().count("Rt") && e.as_table().at("Rt").is_floating())
         stage_rt_max = std::max(stage_rt_max, e.as_table().at("Rt").as_floating());
       else if (e.is_table() && e.as_table().count("Rt") && e.as_table().at("Rt").is_integer())
         stage_rt_max = std::max(stage_rt_max, static_cast<double>(e.as_table().at("Rt").as_integer()));
+    }
 
   // [material]
   auto& mat = s.model.material;
@@ -1114,6 +1115,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
       const double scene_alpha = s.model.damping.local_alpha;
       const double def_alpha = servo ? (has_damping_local ? scene_alpha : 0.7) : scene_alpha;
       g.local_damping = t.in_range("local_damping", def_alpha, 0.0, 1.0, false, true);
+      g.friction = t.non_negative("friction", s.model.material.mu);
       switch (g.kind) {
         case K::Consolidate: {
           if (t.has("stress") && (t.has("stress_x") || t.has("stress_y")))

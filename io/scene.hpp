@@ -70,6 +70,7 @@ struct StageSpec {
   std::int64_t max_steps = 5000000;  ///< a stage that has not converged by then stops the run
   bool zero_strain = false;          ///< strains are measured from the start of this stage
   double local_damping = 0.7;        ///< Cundall alpha during the stage (quasi-static stages)
+  double friction = 0.2;             ///< mu of unbonded contacts during the stage (material.mu unless set)
 };
 
 struct Scene {

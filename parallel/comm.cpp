@@ -39,6 +39,11 @@ double Comm::max(double v) const {
   return v;
 }
 
+void Comm::max(double* values, int count) const {
+  if (size_ == 1) return;
+  MPI_Allreduce(MPI_IN_PLACE, values, count, MPI_DOUBLE, MPI_MAX, comm_);
+}
+
 bool Comm::any(bool v) const {
   if (size_ == 1) return v;
   int i = v ? 1 : 0;

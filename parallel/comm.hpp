@@ -40,6 +40,8 @@ class Comm {
   void sum(std::int64_t* values, int count) const;
   /// Maximum over ranks (exact for doubles: max is associative).
   [[nodiscard]] double max(double v) const;
+  /// Element-wise maximum over ranks, in place. \pre called by every rank with the same count.
+  void max(double* values, int count) const;
   /// True on every rank if it is true on any rank.
   [[nodiscard]] bool any(bool v) const;
   void barrier() const;

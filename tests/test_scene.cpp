@@ -593,6 +593,12 @@ TEST_CASE("scene: docs/scene-format.md lists every key, and its complete example
   spit(dir / "scene.toml", scene);
   spit(dir / "pack.csv", csv);
   auto run = std::async(std::launch::async, run_bdem, dir, std::vector<std::string>{"check", "scene.toml"});
+  // The stage keys' example on the specimen example: every key it shows must be accepted.
+  const fs::path dir2 = fresh_dir("doc_example_stages");
+  spit(dir2 / "scene.toml", "[run]\n" + specimen_example + "\n" + stages_example);
+  const Outcome staged_check = run_bdem(dir2, {"check", "scene.toml"});
+  INFO(staged_check.err);
+  CHECK(staged_check.code == 0);
 
   for (const auto& [table, keys] : bdem::scene_keys()) {
     const std::string heading = table.empty()            ? "## Top level"

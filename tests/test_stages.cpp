@@ -63,11 +63,13 @@ Csv stages_csv(const Run& r) {
 }  // namespace
 
 TEST_CASE("servo walls consolidate to the target and hold it without growing oscillation", "[stages]") {
-  // Consolidate, then hold the same stress for 6,000 more steps under servo control.
+  // Consolidate to a steady state (a tight unbalanced-force ratio), then hold the same stress
+  // for 6,000 more steps under servo control.
   const auto r = run_box("stages/servo", box_scene(16, 16, R"(
 [[stages]]
 kind = "consolidate"
 stress = 12.5e3
+unbalanced_tol = 0.001
 
 [[stages]]
 kind = "consolidate"
@@ -248,4 +250,58 @@ steps = 1
     CHECK(std::fabs(s["e"][b] - 0.30) < 0.1);  // a loose bound: 200 disks a layer
   }
   CHECK(std::fabs(box / solid_bands - 1.0 - 0.30) <= 0.005);
+}
+
+TEST_CASE(
+    "a bonded specimen yields in isotropic compression later than the unbonded one, the later the stronger its bonds",
+    "[stages]") {
+  // One loose packing (e = 0.29 after consolidation, held by a preparation friction of 5), bonded
+  // with R_t = 0, 5 and 20 kN/m, compressed isotropically with friction 0.2 (docs/results.md).
+  // Yield: the first pressure at which the void ratio falls 0.01 below its value at bonding.
+  const std::string pressures = "[25e3, 50e3, 100e3, 200e3, 400e3, 800e3, 1.6e6, 3.2e6, 6.4e6]";
+  const double rts[3] = {0.0, 5e3, 20e3};
+  std::vector<std::vector<double>> e(3), m(3);
+  for (int k = 0; k < 3; ++k) {
+    std::ostringstream scene;
+    scene << "[specimen]\ncount = 300\nvoid_ratio = 0.30\nseed = 3\n\n[material]\nstiffness_set = "
+             "\"rod_per_length\"\n\n[run]\ndt_factor = 0.25\n\n[output]\nevery = 5000\n\n[[stages]]\nkind = "
+             "\"consolidate\"\nstress = 12.5e3\nfriction = 5\n";
+    if (rts[k] > 0) scene << "\n[[stages]]\nkind = \"bond\"\nRt = " << num(rts[k]) << "\n";
+    scene << "\n[[stages]]\nkind = \"isotropic\"\npressures = " << pressures << "\n";
+    const auto r = run_scene("stages/yield_" + std::to_string(k), scene.str());
+    INFO(r.err);
+    REQUIRE(r.exit_code == 0);
+    const auto s = stages_csv(r);
+    for (std::size_t i = 0; i < s.rows(); ++i)
+      if (s["stage"][i] == s["stage"][s.rows() - 1]) {  // the isotropic stage's rows
+        e[static_cast<std::size_t>(k)].push_back(s["e"][i]);
+        m[static_cast<std::size_t>(k)].push_back(s["m"][i]);
+      }
+    REQUIRE(e[static_cast<std::size_t>(k)].size() == 9);
+    e[static_cast<std::size_t>(k)].insert(e[static_cast<std::size_t>(k)].begin(), s["e"][0]);  // at bonding
+    m[static_cast<std::size_t>(k)].insert(m[static_cast<std::size_t>(k)].begin(), 0.0);
+  }
+  std::size_t yield[3];
+  for (std::size_t k = 0; k < 3; ++k) {
+    yield[k] = e[k].size();
+    for (std::size_t i = 1; i < e[k].size(); ++i)
+      if (e[k][i] < e[k][0] - 0.01) {
+        yield[k] = i;
+        break;
+      }
+  }
+  CAPTURE(yield[0], yield[1], yield[2]);
+  REQUIRE(yield[2] < e[2].size());  // every specimen yields by 6.4 MPa
+  CHECK(yield[0] < yield[1]);
+  CHECK(yield[1] < yield[2]);
+  for (std::size_t k = 1; k < 3; ++k) {
+    CAPTURE(k, m[k][yield[k] - 1], m[k][yield[k]]);
+    CHECK(m[k][yield[k] - 1] < 0.01);  // bonds hold before yield
+    CHECK(m[k][yield[k]] > 0.05);      // and break at it
+  }
+  // After yield the weaker bonded specimen's curve converges on the unbonded one.
+  const std::size_t before = yield[1] - 1, last = e[0].size() - 1;
+  CAPTURE(e[1][before] - e[0][before], e[1][last] - e[0][last]);
+  CHECK(e[1][before] - e[0][before] > 0.02);
+  CHECK(std::fabs(e[1][last] - e[0][last]) < 0.3 * (e[1][before] - e[0][before]));
 }

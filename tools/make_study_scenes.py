@@ -5,7 +5,12 @@ Isotropic compression: e0 = 0.28, 0.30, 0.32, 0.34 x R_t = 0, 10, 20, 30 kN/m, f
 factors of 1.5 to 7.3 MPa, then 10 MPa, an unloading to 100 kPa and a reloading to 10 MPa.
 Biaxial compression: e0 = 0.28 x R_t = 0, 10, 20 kN/m x sigma_3 = 50, 100 kPa, to 16 % axial
 strain at an inertial number of 1e-3. Every specimen: 5,000 disks of 6-9 mm by multi-layer
-undercompaction, consolidated at 12.5 kPa, bonded (R_s = 1.75 R_t) unless R_t = 0.
+undercompaction, consolidated at 12.5 kPa with a preparation friction of 5 (which holds the loose
+packing at its void ratio; with the study's friction of 0.2 every target collapses to e = 0.25-0.26
+under 12.5 kPa), bonded (R_s = 1.75 R_t) unless R_t = 0, then loaded with friction 0.2. Stiffness:
+the glued-rod table per 0.05 m of bond length (`rod_per_length`, docs/physics.md §4); with the
+table as the stiffness of a contact (`rod`) the e-log p curves are dominated by contact compliance
+(e falls by 0.17 up to 10 MPa before bonds break) and show no bond yield (docs/results.md).
 
 Usage: tools/make_study_scenes.py [OUTDIR]   (default scenes/study)
 """
@@ -27,6 +32,9 @@ void_ratio = {e0}
 layers = 5
 seed = 1
 
+[material]
+stiffness_set = "rod_per_length"
+
 [run]
 dt_factor = 0.25
 
@@ -37,6 +45,7 @@ every = 2000
 kind = "consolidate"
 stress = 12.5e3
 max_wall_speed = 0.5
+friction = 5
 """
 
 
