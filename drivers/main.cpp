@@ -1,18 +1,24 @@
 /// \file main.cpp
-/// bdem command line: `bdem run SCENE`, `bdem check SCENE`, `bdem --version`.
+/// bdem command line: `bdem run SCENE`, `bdem check SCENE`, `bdem info FILE`, `bdem --version`.
 ///
-/// Exit codes: 0 success; 2 bad input (scene, options, output folder), one line on stderr;
-/// 3 the run stopped on a numerical check; 4 a load stage did not converge (state saved);
+/// Exit codes: 0 success; 2 bad input (scene, options, output folder, checkpoint), one line on
+/// stderr; 3 the run stopped on a numerical check; 4 a load stage did not converge (state
+/// saved); 75 stopped by SIGTERM or SIGINT after writing a checkpoint (continue with --resume);
 /// 1 any other failure.
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
+#include <regex>
 
 #include "bdem/version.hpp"
 #include "drivers/simulation.hpp"
+#include "io/checkpoint.hpp"
+#include "io/h5.hpp"
 #include "io/scene.hpp"
+#include "io/snapshot.hpp"
 #include "parallel/comm.hpp"
 
 namespace {
@@ -33,6 +39,52 @@ int fail_alone(const bdem::Comm& comm, int code, const std::string& msg) {
   return code;
 }
 
+/// The checkpoint to continue from: FILE itself, or the newest checkpoint of a run folder.
+std::string find_checkpoint(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::is_directory(path, ec)) {
+    if (!fs::exists(path, ec)) throw bdem::CheckpointError(fmt::format("--restart {}: no such file or folder", path));
+    return path;
+  }
+  const fs::path dir =
+      fs::is_directory(fs::path(path) / "checkpoints", ec) ? fs::path(path) / "checkpoints" : fs::path(path);
+  const std::regex re("ckpt_([0-9]{10})\\.h5");
+  std::string best;
+  for (const auto& f : fs::directory_iterator(dir, ec)) {
+    const std::string name = f.path().filename().string();
+    if (std::regex_match(name, re) && name > fs::path(best).filename().string()) best = f.path().string();
+  }
+  if (best.empty()) throw bdem::CheckpointError(fmt::format("{}: no checkpoint (ckpt_*.h5) in {}", path, dir.string()));
+  return best;
+}
+
+/// `bdem info FILE`: what a checkpoint or snapshot holds.
+int info(const bdem::Comm& comm, const std::string& path) {
+  try {
+    const auto i = bdem::read_checkpoint_info(path, comm);
+    if (comm.root())
+      fmt::print(
+          "{}: bdem checkpoint, schema version {}, written by bdem {} on {} rank(s)\n"
+          "  step {}, time {:.9g} s, stage {}\n  particles {}, contacts {}, bonds {}, walls {}\n  scene {}\n",
+          path, i.schema_version, i.bdem_version, i.ranks, i.step, i.time, i.stage.empty() ? "-" : i.stage, i.particles,
+          i.contacts, i.bonds, i.walls, i.scene_path);
+    return 0;
+  } catch (const bdem::CheckpointError& e) {
+    const std::string why = e.what();
+    if (why.find("not a bdem checkpoint") == std::string::npos) return fail(comm, 2, why);
+  }
+  try {
+    const auto s = bdem::read_snapshot_entry(path, comm);
+    if (comm.root())
+      fmt::print("{}: bdem snapshot, step {}, time {:.9g} s\n  particles {}, contacts {}\n", path, s.step, s.time,
+                 s.particles, s.contacts);
+    return 0;
+  } catch (const bdem::h5::Error& e) {
+    return fail(comm, 2, fmt::format("{}: neither a bdem checkpoint nor a snapshot ({})", path, e.what()));
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -45,7 +97,8 @@ int main(int argc, char** argv) {
 
   std::string scene_path, out_dir = "out";
   std::vector<std::string> sets;
-  bool overwrite = false, quiet = false, unstable_dt = false;
+  bool overwrite = false, quiet = false, unstable_dt = false, force = false, resume = false;
+  std::string restart, info_path;
 
   auto* run = app.add_subcommand("run", "run a scene");
   run->add_option("scene", scene_path, "scene file (TOML)")->required();
@@ -55,11 +108,23 @@ int main(int argc, char** argv) {
   run->add_flag("--quiet,-q", quiet, "no summary line");
   run->add_flag("--allow-unstable-dt", unstable_dt,
                 "accept a run.dt above the critical time step (for stability studies; the run may diverge)");
+  auto* restart_opt = run->add_option(
+      "--restart", restart,
+      "continue from a checkpoint: a file, or a run folder (its newest checkpoint); outputs go to that run's "
+      "folder unless --out is given");
+  run->add_flag("--resume", resume, "continue the run in the --out folder from its newest checkpoint")
+      ->excludes(restart_opt);
+  run->add_flag("--force", force,
+                "continue although the scene changed since the checkpoint, where the change leaves the results alone "
+                "([output], [checkpoint], [parallel])");
 
   auto* check = app.add_subcommand("check", "validate a scene and print its resolved parameters");
   check->add_option("scene", scene_path, "scene file (TOML)")->required();
   check->add_option("--set", sets, "override a scene key (repeatable)");
   check->add_flag("--allow-unstable-dt", unstable_dt, "accept a run.dt above the critical time step");
+
+  auto* info_cmd = app.add_subcommand("info", "print what a checkpoint or snapshot file holds");
+  info_cmd->add_option("file", info_path, "checkpoint or snapshot (HDF5)")->required();
 
   try {
     app.parse(argc, argv);
@@ -73,6 +138,8 @@ int main(int argc, char** argv) {
     return fail(comm, 2, e.what() + std::string(" (see bdem --help)"));
   }
 
+  if (*info_cmd) return info(comm, info_path);
+
   try {
     const bdem::Scene scene = bdem::load_scene(scene_path, sets, unstable_dt);
     if (unstable_dt && scene.model.dt > scene.critical.dt && comm.root())
@@ -82,8 +149,19 @@ int main(int argc, char** argv) {
       if (comm.root()) std::cout << bdem::describe(scene);
       return 0;
     }
+    std::string from;
+    if (resume) from = find_checkpoint(out_dir);
+    if (!restart.empty()) {
+      from = find_checkpoint(restart);
+      // Outputs continue in the run folder the checkpoint belongs to, unless --out says where.
+      if (run->count("--out") == 0) {
+        const auto dir = std::filesystem::path(from).parent_path();
+        out_dir = (dir.filename() == "checkpoints" ? dir.parent_path() : dir).string();
+        if (out_dir.empty()) out_dir = ".";
+      }
+    }
     bdem::Simulation sim(scene, comm);
-    sim.run({out_dir, overwrite, quiet});
+    sim.run({out_dir, overwrite, quiet, from, force});
   } catch (const bdem::SceneError& e) {
     return fail(comm, 2, e.what());
   } catch (const bdem::OutputError& e) {
@@ -92,6 +170,10 @@ int main(int argc, char** argv) {
     return fail_alone(comm, 3, e.what());
   } catch (const bdem::StageError& e) {
     return fail(comm, 4, e.what());
+  } catch (const bdem::Interrupted& e) {
+    return fail(comm, 75, e.what());
+  } catch (const bdem::CheckpointError& e) {
+    return fail(comm, 2, e.what());
   } catch (const std::exception& e) {
     return fail_alone(comm, 1, e.what());
   }

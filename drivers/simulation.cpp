@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <map>
 #include <unordered_set>
 
 #include "bdem/version.hpp"
@@ -16,6 +17,9 @@
 namespace bdem {
 
 namespace {
+/// The outputs a continued run appends to (their lengths are in every checkpoint).
+const char* const kOutputFiles[] = {"history.csv", "particles.csv", "pairs.csv", "breakage.csv", "stages.csv"};
+
 /// State of one traced particle, sent to rank 0.
 struct TraceParticle {
   Gid id;
@@ -90,16 +94,10 @@ void Simulation::setup() {
   // step (servo-controlled stages, and the macroscopic state stamped on breakage rows).
   box_every_step_ = has_box_ && (!scene_.stages.empty() || scene_.bonds_possible);
   {
-    ExactSum area, dsum;
-    double dmin = std::numeric_limits<double>::infinity();
-    for (const auto& q : disks) {
-      area.add(M_PI * q.r * q.r);
-      dsum.add(2.0 * q.r);
-      dmin = std::min(dmin, 2.0 * q.r);
-    }
-    solid_area_ = area.value();
-    d_mean_ = dsum.value() / static_cast<double>(disks.size());
-    d_min_ = dmin;
+    std::vector<double> radii;
+    radii.reserve(disks.size());
+    for (const auto& q : disks) radii.push_back(q.r);
+    set_sizes(radii);
   }
   std::vector<PairKey> to_bond = scene_.bond_pairs;
   if (scene_.bond_all_contacts) {
@@ -116,6 +114,23 @@ void Simulation::setup() {
     ly0_ = box_state_.ly;
   }
 
+  set_traced_ids();
+}
+
+void Simulation::set_sizes(const std::vector<double>& radii) {
+  ExactSum area, dsum;
+  double dmin = std::numeric_limits<double>::infinity();
+  for (const double r : radii) {
+    area.add(M_PI * r * r);
+    dsum.add(2.0 * r);
+    dmin = std::min(dmin, 2.0 * r);
+  }
+  solid_area_ = area.value();
+  d_mean_ = dsum.value() / static_cast<double>(radii.size());
+  d_min_ = dmin;
+}
+
+void Simulation::set_traced_ids() {
   traced_ids_ = scene_.trace_particles;
   for (const auto& k : scene_.trace_pairs) {
     traced_ids_.push_back(k.lo);
@@ -360,7 +375,18 @@ void Simulation::advance() {
   // ghost lists, which include the pair-table build) is timed for summary.json.
   const auto c0 = std::chrono::steady_clock::now();
   domain_.update_ghosts(engine_);
-  const bool rebuild = comm_.any(engine_.needs_rebuild(d2));
+  // One reduction carries the rebuild decision, a stop request (SIGTERM/SIGINT on any rank) and
+  // rank 0's wall clock saying a timed checkpoint is due, so that every rank acts at the same step.
+  int bits = engine_.needs_rebuild(d2) ? 1 : 0;
+  if (stop_signal() != 0) bits |= 2;
+  if (comm_.root() && scene_.checkpoint.seconds > 0 &&
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - last_checkpoint_time_).count() >=
+          scene_.checkpoint.seconds)
+    bits |= 4;
+  bits = comm_.any_bits(bits);
+  const bool rebuild = (bits & 1) != 0;
+  if (bits & 2) stop_requested_ = true;
+  if (bits & 4) checkpoint_due_ = true;
   const auto c1 = std::chrono::steady_clock::now();
   if (rebuild) domain_.rebuild(engine_);
   const auto c2 = std::chrono::steady_clock::now();
@@ -441,7 +467,7 @@ void Simulation::stage_failed(const StageSpec& g, double target, const BoxState&
                   g.where, g.name, target, g.max_steps, 100 * worst, unbalanced, out_dir_));
 }
 
-void Simulation::run_stage(std::size_t index, const StageSpec& g) {
+void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
   using K = StageSpec::Kind;
   progress_stage_ = fmt::format("stage {}/{} {}", index + 1, scene_.stages.size(), g.name);
   progress_target_strain_ = g.kind == K::Biaxial ? g.axial_strain : 0.0;
@@ -450,39 +476,58 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g) {
     engine_.model.material.mu = g.friction;
     engine_.configure(engine_.model);
   }
-  if (g.zero_strain && has_box_) {
-    lx0_ = box_state_.lx;
-    ly0_ = box_state_.ly;
+  // A resumed stage continues from the cursor of its checkpoint; a new one starts at its top.
+  if (!resume) {
+    cursor_ = Cursor{static_cast<std::int64_t>(index), 0, 0, 1, 0, 0};
+    if (g.zero_strain && has_box_) {
+      lx0_ = box_state_.lx;
+      ly0_ = box_state_.ly;
+    }
   }
   const double vmax = g.max_wall_speed > 0 ? g.max_wall_speed : 1e-4 * d_min_ / scene_.model.dt;
-  auto equilibrate = [&](const double target[4], double report) {
+  // The end of a stage, or of one pressure of an isotropic stage: the next position of the
+  // protocol is where a checkpoint written now resumes.
+  auto stage_point = [&](std::int64_t next_stage, std::int64_t next_sub) {
+    cursor_ = Cursor{next_stage, next_sub, 0, next_stage == static_cast<std::int64_t>(index) ? 1 : 0, 0, 0};
+    if (scene_.snapshot_stage_end) snapshot();
+    if (scene_.checkpoint.stage_end) checkpoint();
+  };
+  auto equilibrate = [&](const double target[4], double report, std::int64_t next_stage, std::int64_t next_sub) {
     const bool all[4] = {true, true, true, true};
-    for (std::int64_t n = 1;; ++n) {
+    for (std::int64_t n = cursor_.n + 1;; ++n) {
       servo(box_state_, target, all, g.servo_gain, vmax);
       advance();
-      if (n % g.check_every != 0) continue;
-      const Stats st = gather_stats();
-      bool ok = st.unbalanced <= g.unbalanced_tol;
-      for (int k = 0; k < 4; ++k) ok = ok && std::fabs(box_state_.sigma[k] - target[k]) <= g.stress_tol * target[k];
-      if (ok) break;
-      if (n >= g.max_steps) {
-        stop_walls();
-        stage_failed(g, report, box_state_, st.unbalanced);
+      cursor_.n = n;
+      if (n % g.check_every == 0) {
+        const Stats st = gather_stats();
+        bool ok = st.unbalanced <= g.unbalanced_tol;
+        for (int k = 0; k < 4; ++k) ok = ok && std::fabs(box_state_.sigma[k] - target[k]) <= g.stress_tol * target[k];
+        if (ok) break;
+        if (n >= g.max_steps) {
+          stop_walls();
+          stage_failed(g, report, box_state_, st.unbalanced);
+        }
       }
+      poll();
     }
     stop_walls();
     record_stage(index, g, report);
+    stage_point(next_stage, next_sub);
   };
+  const auto next = static_cast<std::int64_t>(index) + 1;
   switch (g.kind) {
     case K::Consolidate: {
       const double target[4] = {g.stress_x, g.stress_x, g.stress_y, g.stress_y};
-      equilibrate(target, g.stress_y);
+      equilibrate(target, g.stress_y, next, 0);
       break;
     }
     case K::Isotropic:
-      for (const double p : g.pressures) {
+      for (auto i = static_cast<std::size_t>(cursor_.sub); i < g.pressures.size(); ++i) {
+        const double p = g.pressures[i];
         const double target[4] = {p, p, p, p};
-        equilibrate(target, p);
+        const bool last = i + 1 == g.pressures.size();
+        equilibrate(target, p, last ? next : static_cast<std::int64_t>(index),
+                    last ? 0 : static_cast<std::int64_t>(i + 1));
       }
       break;
     case K::Bond: {
@@ -496,28 +541,38 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g) {
       comm_.sum(&bonds_formed_, 1);
       engine_.compute_forces(0.0, step_);  // same positions: forces now include the bond law
       record_stage(index, g, engine_.model.bond.Rt);
+      stage_point(next, 0);
       break;
     }
     case K::Biaxial: {
-      const double h0 = box_state_.ly;
-      strain_rate_ = g.strain_rate > 0
-                         ? g.strain_rate
-                         : g.inertial / (d_mean_ * std::sqrt(scene_.model.material.density / g.confining));
-      const double v = 0.5 * strain_rate_ * h0;
-      // The side walls must keep up with the dilation the shearing drives: cap at four times the
-      // lateral speed of an isochoric deformation unless the stage sets its own cap.
-      const double vside = g.max_wall_speed > 0 ? g.max_wall_speed : std::max(vmax, 4.0 * strain_rate_ * box_state_.lx);
+      if (!resume) {
+        strain_rate_ = g.strain_rate > 0
+                           ? g.strain_rate
+                           : g.inertial / (d_mean_ * std::sqrt(scene_.model.material.density / g.confining));
+        cursor_.h0 = box_state_.ly;
+        // The side walls must keep up with the dilation the shearing drives: cap at four times the
+        // lateral speed of an isochoric deformation unless the stage sets its own cap.
+        cursor_.vside = g.max_wall_speed > 0 ? g.max_wall_speed : std::max(vmax, 4.0 * strain_rate_ * box_state_.lx);
+      }
+      const double v = 0.5 * strain_rate_ * cursor_.h0;
       auto& top = engine_.walls[static_cast<std::size_t>(box_.top)];
       auto& bottom = engine_.walls[static_cast<std::size_t>(box_.bottom)];
       const double target[4] = {g.confining, g.confining, 0, 0};
       const bool sides[4] = {true, true, false, false};
       const double h_end = ly0_ * (1.0 - g.axial_strain);
-      for (std::int64_t n = 1;; ++n) {
+      for (std::int64_t n = cursor_.n + 1;; ++n) {
         top.vx = bottom.vx = 0.0;
         top.vy = -v;
         bottom.vy = v;
-        servo(box_state_, target, sides, g.servo_gain, vside);
+        servo(box_state_, target, sides, g.servo_gain, cursor_.vside);
         advance();
+        cursor_.n = n;
+        const double eps_a = (ly0_ - box_state_.ly) / ly0_;
+        while (next_snapshot_strain_ < scene_.snapshot_strains.size() &&
+               eps_a >= scene_.snapshot_strains[next_snapshot_strain_]) {
+          ++next_snapshot_strain_;
+          snapshot();
+        }
         if (box_state_.ly <= h_end) break;
         if (n >= g.max_steps) {
           stop_walls();
@@ -526,15 +581,22 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g) {
                           "state saved in {}; raise max_steps or the strain rate",
                           g.where, g.name, -(box_state_.ly - ly0_) / ly0_, g.axial_strain, g.max_steps, out_dir_));
         }
+        poll();
       }
       stop_walls();
       record_stage(index, g, g.confining);
       strain_rate_ = 0;
+      stage_point(next, 0);
       break;
     }
     case K::Run:
-      for (std::int64_t n = 0; n < g.steps; ++n) advance();
+      for (std::int64_t n = cursor_.n + 1; n <= g.steps; ++n) {
+        advance();
+        cursor_.n = n;
+        if (n < g.steps) poll();
+      }
       record_stage(index, g, 0.0);
+      stage_point(next, 0);
       break;
   }
 }
@@ -546,11 +608,20 @@ void Simulation::run(const RunOptions& opt) {
   // A progress line on rank 0, only when its output is a terminal.
   progress_ = comm_.root() && !opt.quiet && isatty(fileno(stdout));
   progress_last_ = std::chrono::steady_clock::now();
+  last_checkpoint_time_ = progress_last_;
+  const bool resume = !opt.restart.empty();
+  // From here on SIGTERM and SIGINT stop the run at the next step with a checkpoint.
+  install_stop_handlers();
   // The output folder is checked before any work, so a refused run leaves it untouched.
   int dir_ok = 1;
   std::string dir_error;
   if (comm_.root()) try {
-      prepare_output_dir(opt.out_dir, opt.overwrite);
+      if (resume) {
+        if (!fs::is_directory(opt.out_dir))
+          throw OutputError(fmt::format("--out {}: the folder of the run to continue does not exist", opt.out_dir));
+      } else {
+        prepare_output_dir(opt.out_dir, opt.overwrite);
+      }
     } catch (const OutputError& e) {
       dir_ok = 0;
       dir_error = e.what();
@@ -559,7 +630,21 @@ void Simulation::run(const RunOptions& opt) {
   if (!dir_ok) throw OutputError(comm_.root() ? dir_error : "output folder refused");
 
   const auto t0 = std::chrono::steady_clock::now();
-  setup();
+  std::map<std::string, std::int64_t> lengths;  // output file sizes at the checkpoint
+  if (resume) {
+    const Checkpoint ck = read_checkpoint(opt.restart, comm_);
+    check_restart_scene(ck.info, opt);
+    restore(ck);
+    for (const auto& name : kOutputFiles) {
+      const std::string key = std::string("len_") + name;
+      lengths[name] = ck.driver.ints.count(key) ? ck.driver.ints.at(key).at(0) : -1;
+    }
+    if (comm_.root() && !opt.quiet)
+      fmt::print("bdem: continuing from {} (step {}, written on {} rank(s))\n", opt.restart, ck.info.step,
+                 ck.info.ranks);
+  } else {
+    setup();
+  }
   if (comm_.root()) {
     const fs::path d(opt.out_dir);
     std::vector<std::string> cols = {"step",
@@ -577,24 +662,39 @@ void Simulation::run(const RunOptions& opt) {
       for (const char* c :
            {"eps_a", "eps_v", "e", "sxx", "syy", "sxy", "wall_sxx", "wall_syy", "p", "q", "C", "Cb", "m", "inertial"})
         cols.emplace_back(c);
-    history_ = CsvFile((d / "history.csv").string(), cols);
+    // A new run creates its files with their headers; a continued run cuts each back to its
+    // length at the checkpoint (dropping what the interrupted run wrote after it) and appends.
+    auto open = [&](CsvFile& f, const std::string& name, const std::vector<std::string>& columns) {
+      const std::string path = (d / name).string();
+      if (!resume) {
+        f = CsvFile(path, columns);
+        return;
+      }
+      const auto len = lengths.at(name);
+      if (len < 0) throw CheckpointError(fmt::format("{}: the checkpoint does not record {}", opt.restart, name));
+      f = CsvFile::resume(path, len);
+    };
+    open(history_, "history.csv", cols);
     if (!scene_.trace_particles.empty())
-      particles_ = CsvFile((d / "particles.csv").string(),
-                           {"step", "time", "id", "x", "y", "vx", "vy", "omega", "fx", "fy", "torque"});
+      open(particles_, "particles.csv", {"step", "time", "id", "x", "y", "vx", "vy", "omega", "fx", "fy", "torque"});
     if (!scene_.trace_pairs.empty())
-      pairs_ = CsvFile((d / "pairs.csv").string(), {"step", "time", "id1", "id2", "un", "us", "fn", "fs", "bonded"});
+      open(pairs_, "pairs.csv", {"step", "time", "id1", "id2", "un", "us", "fn", "fs", "bonded"});
     if (scene_.bonds_possible)
-      breakage_ = CsvFile((d / "breakage.csv").string(),
-                          {"step", "eps_a", "p", "q", "id1", "id2", "x", "y", "mode", "fn", "fs"});
+      open(breakage_, "breakage.csv", {"step", "eps_a", "p", "q", "id1", "id2", "x", "y", "mode", "fn", "fs"});
     if (!scene_.stages.empty())
-      stages_ = CsvFile((d / "stages.csv").string(),
-                        {"stage", "kind", "target", "p", "q", "e", "eps_v", "C", "Cb", "m", "broken_tension",
-                         "broken_tension_shear", "broken_compression_shear", "steps"});
+      open(stages_, "stages.csv",
+           {"stage", "kind", "target", "p", "q", "e", "eps_v", "C", "Cb", "m", "broken_tension", "broken_tension_shear",
+            "broken_compression_shear", "steps"});
     write_file_atomic((d / "scene.resolved.toml").string(), scene_.resolved);
   }
   traces_ = !scene_.trace_particles.empty() || !scene_.trace_pairs.empty();
-  write_history(0, gather_stats());
-  if (traces_) write_traces(0);
+  if (resume) {
+    snapshots_resume();
+  } else {
+    write_history(0, gather_stats());
+    if (traces_) write_traces(0);
+    if (scene_.snapshot_every > 0) snapshot();
+  }
 
   const auto t_loop = std::chrono::steady_clock::now();
   auto finish_outputs = [&] {
@@ -609,9 +709,13 @@ void Simulation::run(const RunOptions& opt) {
   };
   try {
     if (scene_.stages.empty()) {
-      while (step_ < scene_.steps) advance();
+      while (step_ < scene_.steps) {
+        advance();
+        if (step_ < scene_.steps) poll();
+      }
     } else {
-      for (std::size_t k = 0; k < scene_.stages.size(); ++k) run_stage(k, scene_.stages[k]);
+      for (auto k = static_cast<std::size_t>(cursor_.stage); k < scene_.stages.size(); ++k)
+        run_stage(k, scene_.stages[k], resume && static_cast<std::int64_t>(k) == resumed_stage_ && resumed_started_);
     }
   } catch (const StageError&) {
     finish_outputs();
@@ -619,7 +723,6 @@ void Simulation::run(const RunOptions& opt) {
   }
   const auto t_end = std::chrono::steady_clock::now();
   finish_outputs();
-
   std::int64_t totals[2] = {static_cast<std::int64_t>(engine_.particles.n_owned()), engine_.counts.bonds_formed};
   comm_.sum(totals, 2);
   const double secs = std::chrono::duration<double>(t_end - t0).count();

@@ -11,8 +11,10 @@
 #include "core/engine.hpp"
 #include "core/measures.hpp"
 #include "drivers/specimen.hpp"
+#include "io/checkpoint.hpp"
 #include "io/output.hpp"
 #include "io/scene.hpp"
+#include "io/snapshot.hpp"
 #include "parallel/comm.hpp"
 #include "parallel/domain.hpp"
 
@@ -22,6 +24,14 @@ struct RunOptions {
   std::string out_dir = "out";
   bool overwrite = false;
   bool quiet = false;
+  std::string restart;  ///< checkpoint file to continue from ("" for a new run)
+  bool force = false;   ///< continue although the scene changed in [output], [checkpoint] or [parallel]
+};
+
+/// The run stopped on SIGTERM or SIGINT after writing a checkpoint (exit code 75).
+class Interrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 /// A load stage did not reach equilibrium within its step budget: the run stops, state saved.
@@ -71,7 +81,25 @@ class Simulation {
   BoxState measure_box();
   void servo(const BoxState& b, const double target[4], const bool active[4], double gain, double vmax);
   void stop_walls();
-  void run_stage(std::size_t index, const StageSpec& g);
+  void run_stage(std::size_t index, const StageSpec& g, bool resume);
+  /// End of a step loop's iteration: timed and periodic checkpoints and snapshots, and a stop
+  /// request. Collective (every rank reaches it at the same step).
+  void poll();
+  /// Writes a checkpoint of the current state, resuming at cursor_. Collective.
+  void checkpoint();
+  /// Writes an HDF5 snapshot and the XDMF index. Collective.
+  void snapshot();
+  /// Re-reads the snapshot index of a continued run, dropping snapshots after the checkpoint.
+  void snapshots_resume();
+  /// Refuses a checkpoint of another scene (unless only safe keys changed and opt.force).
+  void check_restart_scene(const CheckpointInfo& info, const RunOptions& opt) const;
+  /// Sets up the engine, domain and driver state from a checkpoint instead of setup().
+  void restore(const Checkpoint& ck);
+  /// Sum of disk areas, mean and smallest diameter (exact sums: the same from any source order).
+  void set_sizes(const std::vector<double>& radii);
+  void set_traced_ids();
+  static void install_stop_handlers();
+  static int stop_signal();
   void record_stage(std::size_t index, const StageSpec& g, double target);
   [[noreturn]] void stage_failed(const StageSpec& g, double target, const BoxState& b, double unbalanced);
   std::string history_row(std::int64_t step, const Stats& st);
@@ -110,6 +138,20 @@ class Simulation {
   static constexpr double kServoIntegralSteps = 500.0;
   double servo_integral_[4] = {0, 0, 0, 0};  ///< integral term of each servo wall, m/s
   std::int64_t bonds_formed_ = 0;            ///< N_0 over all ranks
+
+  /// Position in the protocol: the stage, the pressure of an isotropic stage, the steps done in
+  /// the current loop, whether the stage's set-up has run, and a biaxial stage's wall speeds.
+  struct Cursor {
+    std::int64_t stage = 0, sub = 0, n = 0, started = 0;
+    double h0 = 0, vside = 0;
+  };
+  Cursor cursor_;
+  std::int64_t resumed_stage_ = -1;
+  bool resumed_started_ = false;
+  bool stop_requested_ = false, checkpoint_due_ = false;
+  std::chrono::steady_clock::time_point last_checkpoint_time_;
+  std::size_t next_snapshot_strain_ = 0;
+  std::vector<SnapshotEntry> snapshots_;  ///< the snapshots written, for the XDMF index
 
   std::vector<Gid> traced_ids_;  ///< particles whose state rank 0 needs for traces
   /// A break event with the macroscopic state of its step (from the walls), for breakage.csv.

@@ -38,6 +38,26 @@ void CsvFile::flush() {
   if (f_ && std::fflush(f_) != 0) throw OutputError(fmt::format("cannot write {}: {}", path_, std::strerror(errno)));
 }
 
+std::int64_t CsvFile::tell() const { return f_ ? static_cast<std::int64_t>(std::ftell(f_)) : -1; }
+
+CsvFile CsvFile::resume(const std::string& path, std::int64_t length) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (ec) throw OutputError(fmt::format("cannot continue {}: {}", path, ec.message()));
+  if (static_cast<std::int64_t>(size) < length)
+    throw OutputError(fmt::format("cannot continue {}: it holds {} bytes, fewer than the {} it had at the checkpoint",
+                                  path, size, length));
+  fs::resize_file(path, static_cast<std::uintmax_t>(length), ec);
+  if (ec) throw OutputError(fmt::format("cannot continue {}: {}", path, ec.message()));
+  CsvFile f;
+  f.f_ = std::fopen(path.c_str(), "r+");
+  if (!f.f_ || std::fseek(f.f_, 0, SEEK_END) != 0)
+    throw OutputError(fmt::format("cannot continue {}: {}", path, std::strerror(errno)));
+  f.path_ = path;
+  return f;
+}
+
 void prepare_output_dir(const std::string& dir, bool overwrite) {
   namespace fs = std::filesystem;
   std::error_code ec;

@@ -4,6 +4,7 @@
 ///
 /// Numbers are written in the shortest form that reads back to the same double, so two runs
 /// that agree bit for bit give byte-identical files. Files are written by one writer (rank 0).
+#include <cstdint>
 #include <cstdio>
 #include <stdexcept>
 #include <string>
@@ -33,6 +34,11 @@ class CsvFile {
   /// Writes one row; the fields are already formatted.
   void row(const std::string& line);
   void flush();
+  /// Bytes written so far (after flush()).
+  [[nodiscard]] std::int64_t tell() const;
+  /// Reopens a file written before, cut back to its first `length` bytes, for appending.
+  /// Throws OutputError if the file is missing or shorter than `length`.
+  static CsvFile resume(const std::string& path, std::int64_t length);
 
  private:
   std::FILE* f_ = nullptr;

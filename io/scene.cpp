@@ -59,8 +59,8 @@ struct TableKeys {
 const std::vector<TableKeys>& schema() {
   static const std::vector<TableKeys> s = {
       {"",
-       {"material", "bond", "damping", "particles", "packing", "box", "walls", "run", "output", "parallel", "stages",
-        "specimen"}},
+       {"material", "bond", "damping", "particles", "packing", "box", "walls", "run", "output", "checkpoint",
+        "parallel", "stages", "specimen"}},
       {"material", {"stiffness_set", "density", "thickness", "kn", "ks", "mu"}},
       {"bond", {"knc", "knt", "ks", "Rt", "Rs", "n", "all_contacts", "pairs"}},
       {"damping", {"local", "normal", "shear", "clip_normal"}},
@@ -69,7 +69,10 @@ const std::vector<TableKeys>& schema() {
       {"box", {"xmin", "xmax", "ymin", "ymax", "kn"}},
       {"walls[]", {"name", "point", "normal", "velocity", "kn", "encloses"}},
       {"run", {"gravity", "dt", "dt_factor", "steps", "duration", "skin"}},
-      {"output", {"every", "trace_every", "trace_particles", "trace_pairs", "final_state"}},
+      {"output",
+       {"every", "trace_every", "trace_particles", "trace_pairs", "final_state", "snapshot_every", "snapshot_stage_end",
+        "snapshot_strains"}},
+      {"checkpoint", {"every", "seconds", "stage_end", "keep"}},
       {"parallel", {"repartition", "imbalance", "blocks_per_rank"}},
       {"specimen",
        {"count", "d_min", "d_max", "seed", "width", "void_ratio", "layers", "undercompaction", "compaction_speed",
@@ -1169,6 +1172,19 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
     s.output_every = t->integer("every", s.output_every, 1, kMaxSteps);
     s.trace_every = t->integer("trace_every", 0, 1, kMaxSteps);
     s.final_state = t->boolean("final_state", false);
+    s.snapshot_every = t->integer("snapshot_every", 0, 0, kMaxSteps);
+    s.snapshot_stage_end = t->boolean("snapshot_stage_end", false);
+    if (const auto* arr = t->array("snapshot_strains")) {
+      std::size_t k = 0;
+      for (const auto& e : *arr) {
+        const std::string name = fmt::format("snapshot_strains[{}]", k++);
+        if (!(e.is_floating() || e.is_integer())) t->fail(e, name, "expected a number (axial strain)");
+        const double v = e.is_floating() ? e.as_floating() : static_cast<double>(e.as_integer());
+        if (!(v > 0 && v < 1)) t->fail(e, name, fmt::format("expected 0 < strain < 1, got {}", v));
+        if (!s.snapshot_strains.empty() && v <= s.snapshot_strains.back()) t->fail(e, name, "strains must increase");
+        s.snapshot_strains.push_back(v);
+      }
+    }
     if (const auto* arr = t->array("trace_particles")) {
       std::map<Gid, const toml::value*> seen;
       std::size_t k = 0;
@@ -1200,6 +1216,14 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
   }
   if (s.trace_every == 0) s.trace_every = s.output_every;
 
+  // [checkpoint]
+  if (auto t = top.table("checkpoint")) {
+    s.checkpoint.every = t->integer("every", 0, 0, kMaxSteps);
+    s.checkpoint.seconds = t->non_negative("seconds", s.checkpoint.seconds);
+    s.checkpoint.stage_end = t->boolean("stage_end", s.checkpoint.stage_end);
+    s.checkpoint.keep = t->integer("keep", s.checkpoint.keep, 1, 1000000);
+  }
+
   // [parallel]
   if (auto t = top.table("parallel")) {
     s.parallel.repartition = t->boolean("repartition", s.parallel.repartition);
@@ -1212,6 +1236,52 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
   os << root;
   s.resolved = os.str();
   return s;
+}
+
+namespace {
+/// First differing key below `path` (dotted, arrays as [k]), or "".
+std::string first_difference(const toml::value& a, const toml::value& b, const std::string& path) {
+  if (a.is_table() && b.is_table()) {
+    std::set<std::string> keys;
+    for (const auto& [k, v] : a.as_table()) keys.insert(k);
+    for (const auto& [k, v] : b.as_table()) keys.insert(k);
+    for (const auto& k : keys) {
+      const std::string sub = path.empty() ? k : path + "." + k;
+      const bool ina = a.as_table().count(k) != 0, inb = b.as_table().count(k) != 0;
+      if (ina != inb) return sub;
+      if (auto d = first_difference(a.as_table().at(k), b.as_table().at(k), sub); !d.empty()) return d;
+    }
+    return "";
+  }
+  if (a.is_array() && b.is_array()) {
+    const auto &x = a.as_array(), &y = b.as_array();
+    for (std::size_t k = 0; k < std::max(x.size(), y.size()); ++k) {
+      const std::string sub = fmt::format("{}[{}]", path, k);
+      if (k >= x.size() || k >= y.size()) return sub;
+      if (auto d = first_difference(x[k], y[k], sub); !d.empty()) return d;
+    }
+    return "";
+  }
+  return a == b ? "" : (path.empty() ? std::string("(top level)") : path);
+}
+}  // namespace
+
+SceneChange compare_scenes(const std::string& a, const std::string& b) {
+  std::istringstream sa(a), sb(b);
+  const toml::value ta = toml::parse(sa, "checkpoint scene"), tb = toml::parse(sb, "scene");
+  SceneChange c;
+  const std::set<std::string> safe = {"output", "checkpoint", "parallel"};
+  std::set<std::string> keys;
+  for (const auto& [k, v] : ta.as_table()) keys.insert(k);
+  for (const auto& [k, v] : tb.as_table()) keys.insert(k);
+  for (const auto& k : keys) {
+    const bool ina = ta.as_table().count(k) != 0, inb = tb.as_table().count(k) != 0;
+    std::string d = ina != inb ? k : first_difference(ta.as_table().at(k), tb.as_table().at(k), k);
+    if (d.empty()) continue;
+    auto& slot = safe.count(k) ? c.safe : c.unsafe;
+    if (slot.empty()) slot = d;
+  }
+  return c;
 }
 
 std::string describe(const Scene& s) {

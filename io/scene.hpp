@@ -94,6 +94,21 @@ struct Scene {
   std::vector<Gid> trace_particles;  ///< particles.csv
   std::vector<PairKey> trace_pairs;  ///< pairs.csv
   bool final_state = false;          ///< write final.csv (every particle, by id) at the end
+  /// HDF5 snapshots (docs/snapshots.md): every N steps (0: none), at the end of every stage, and
+  /// where a biaxial stage passes these axial strains.
+  std::int64_t snapshot_every = 0;
+  bool snapshot_stage_end = false;
+  std::vector<double> snapshot_strains;
+
+  /// Checkpoints (docs/restart.md): every N steps (0: none), every T seconds of wall time (0:
+  /// none), at the end of every stage (and of every pressure of an isotropic stage); the newest
+  /// `keep` are kept.
+  struct Checkpointing {
+    std::int64_t every = 0;
+    double seconds = 3600;
+    bool stage_end = true;
+    std::int64_t keep = 2;
+  } checkpoint;
 
   ParallelSettings parallel;
 
@@ -130,6 +145,14 @@ inline Wall to_wall(const WallSpec& w) {
   wall.kn = w.kn;
   return wall;
 }
+
+/// How two resolved scenes (Scene::resolved) differ: the first dotted key that differs outside
+/// [output], [checkpoint] and [parallel] (a change of the physics or the protocol), and the first
+/// that differs inside them (a change that leaves the results alone). Empty: no such difference.
+struct SceneChange {
+  std::string unsafe, safe;
+};
+SceneChange compare_scenes(const std::string& a, const std::string& b);
 
 /// Multi-line, human-readable listing of the resolved parameters (bdem check).
 std::string describe(const Scene& s);

@@ -44,6 +44,12 @@ void Comm::max(double* values, int count) const {
   MPI_Allreduce(MPI_IN_PLACE, values, count, MPI_DOUBLE, MPI_MAX, comm_);
 }
 
+int Comm::any_bits(int bits) const {
+  if (size_ == 1) return bits;
+  MPI_Allreduce(MPI_IN_PLACE, &bits, 1, MPI_INT, MPI_BOR, comm_);
+  return bits;
+}
+
 bool Comm::any(bool v) const {
   if (size_ == 1) return v;
   int i = v ? 1 : 0;

@@ -44,6 +44,8 @@ class Comm {
   void max(double* values, int count) const;
   /// True on every rank if it is true on any rank.
   [[nodiscard]] bool any(bool v) const;
+  /// Bitwise OR over ranks.
+  [[nodiscard]] int any_bits(int bits) const;
   void barrier() const;
 
   /// Personalised all-to-all of trivially copyable records: send[r] goes to rank r; the result

@@ -72,4 +72,15 @@ endforeach()
 
 # tools/figures.py on the miniature study programme (tools/dev installs numpy and matplotlib).
 add_test(NAME figures COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_figures.sh $<TARGET_FILE:bdem> ${CMAKE_CURRENT_BINARY_DIR}/tmp/figures)
-set_tests_properties(figures PROPERTIES TIMEOUT 300)
+set_tests_properties(figures PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+
+# Checkpoints and exact restart (tests/test_restart.sh): rank counts, signals, refusals, snapshots.
+foreach(mode ranks signals refusals snapshots)
+  add_test(NAME restart_${mode} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_restart.sh $<TARGET_FILE:bdem>
+    ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_BINARY_DIR}/tmp/restart_${mode} ${mode})
+  set_tests_properties(restart_${mode} PROPERTIES ENVIRONMENT "${BDEM_MPI_ENV}" TIMEOUT 600 PROCESSORS 2)
+endforeach()
+
+# The Python side of snapshots (tools/check_snapshots.py, tools/figures.py) on synthetic files.
+add_test(NAME snapshots_py COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_snapshots_py.sh ${CMAKE_CURRENT_BINARY_DIR}/tmp/snapshots_py)
+set_tests_properties(snapshots_py PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)

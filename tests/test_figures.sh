@@ -51,17 +51,8 @@ run ucm_c50 "$work/ucm_c50.toml"
 run ucm_c200 "$work/ucm_c200.toml"
 run ucm_iso "$work/ucm_iso.toml"
 
-png() {  # png DIR NAME...: each exists, is non-empty and is a PNG
-  local d=$1 x
-  shift
-  for x in "$@"; do
-    [ -s "$d/$x" ] || fail "$d/$x missing or empty"
-    [ "$(head -c 4 "$d/$x" | tail -c 3)" = PNG ] || fail "$d/$x is not a PNG"
-  done
-}
-has() {  # has FILE PATTERN: FILE has a line matching the extended regex PATTERN
-  grep -Eq -- "$2" "$1" || fail "$1 has no line matching: $2"
-}
+# shellcheck source=figure_checks.sh
+. "$(dirname "$0")/figure_checks.sh"
 
 # 1. One run: default folder OUTDIR/figures.
 "$py" "$figures" "$work/ucm" > "$work/figures_ucm.log" || { cat "$work/figures_ucm.log"; fail "figures.py ucm"; }

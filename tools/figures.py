@@ -2,6 +2,7 @@
 """Draws the study's figures from bdem output folders (docs/figures.md).
 
 Usage: /usr/bin/python3 tools/figures.py OUTDIR [OUTDIR ...] [--out FIGDIR] [--rate-step 0.002]
+                                        [--snapshot-strains 0.02,0.05,0.16] [--dpi 150]
 
 Reads history.csv, stages.csv, breakage.csv, final.csv, specimen.csv and scene.resolved.toml
 of each run, draws what their data support (isotropic compression, biaxial curves, breakage
@@ -9,10 +10,17 @@ rate, strength envelope, broken-bond map), skips the rest with a one-line note, 
 number it derives and writes them to FIGDIR/summary.txt. FIGDIR defaults to OUTDIR/figures for
 one run and to <common parent of the runs>/figures for several.
 
-Needs only the standard library, numpy and matplotlib (Agg backend): use Debian's /usr/bin/python3.
+From the HDF5 snapshots OUTDIR/snapshots/*.h5 (docs/snapshots.md) it also draws, for chosen
+snapshots, the force chains with the broken-bond map over them (force_chains_STEP.png) and the
+particle velocity field, whole and relative to the best affine field (velocity_STEP.png). The
+snapshots are all files, or, when they carry eps_a, those nearest to --snapshot-strains.
+
+Needs the standard library, numpy and matplotlib (Agg backend), and h5py for the snapshot
+figures (skipped without it): use Debian's /usr/bin/python3.
 """
 import argparse
 import csv
+import glob
 import math
 import os
 import re
@@ -23,14 +31,19 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.collections import PatchCollection  # noqa: E402
+from matplotlib.collections import LineCollection, PatchCollection  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.patches import Circle  # noqa: E402
+from matplotlib.patches import Circle, Rectangle  # noqa: E402
 
 try:
     import tomllib
 except ImportError:  # Python < 3.11: scene metadata is optional
     tomllib = None
+
+try:
+    import h5py
+except ImportError:  # the snapshot figures are skipped
+    h5py = None
 
 MODE_NAMES = {1: "tension", 2: "tension-shear", 3: "compression-shear"}
 MODE_STYLE = {1: ("tab:red", "o"), 2: ("tab:orange", "^"), 3: ("tab:blue", "s")}
@@ -114,6 +127,7 @@ class Run:
         self.breakage = read_csv(os.path.join(path, "breakage.csv"))
         self.final = read_csv(os.path.join(path, "final.csv"))
         self.specimen = read_csv(os.path.join(path, "specimen.csv"))
+        self.snapshots = sorted(glob.glob(os.path.join(path, "snapshots", "*.h5")))
         self.scene = read_scene(os.path.join(path, "scene.resolved.toml")) or {}
         self.thickness = float(self.scene.get("material", {}).get("thickness", 1.0))
         self.e0 = self.scene.get("specimen", {}).get("void_ratio")  # target void ratio of a generated specimen
@@ -340,12 +354,109 @@ def envelope_fit(p, q):
 
 
 # ----------------------------------------------------------------------------------------------
+# Snapshots (HDF5, docs/snapshots.md).
+
+
+def attr_value(v):
+    """An HDF5 attribute as a Python value: strings decoded, one-element arrays as scalars."""
+    if isinstance(v, np.ndarray) and v.size == 1 and v.dtype.kind in "SUOifu":
+        v = v.reshape(-1)[0]
+    if isinstance(v, (bytes, np.bytes_)):
+        return v.decode("utf-8", "replace")
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
+
+
+def snapshot_meta(path):
+    """The root attributes of a snapshot that choose it: dict(path, step, time, eps_a (or None),
+    stage), or None if the file cannot be read."""
+    try:
+        with h5py.File(path, "r") as f:
+            a = {k: attr_value(f.attrs[k]) for k in f.attrs}
+    except OSError:
+        return None
+    step = a.get("step")
+    if not isinstance(step, int):
+        m = re.search(r"(\d+)\.h5$", os.path.basename(path))
+        step = int(m.group(1)) if m else -1
+    eps = a.get("eps_a")
+    return {"path": path, "step": step, "time": a.get("time"),
+            "eps_a": float(eps) if isinstance(eps, (int, float)) else None, "stage": str(a.get("stage", ""))}
+
+
+def choose_snapshots(meta, strains):
+    """The snapshots to draw: all of them (strains None, or a snapshot without eps_a), else for
+    each strain the one nearest to it in eps_a, among the snapshots of biaxial stages if there
+    are any. Returns [(meta, [strains it is nearest to])] in step order, each snapshot once."""
+    if strains is None or any(m["eps_a"] is None for m in meta):
+        return [(m, []) for m in sorted(meta, key=lambda m: m["step"])]
+    pool = [m for m in meta if "biaxial" in m["stage"].lower()] or meta
+    chosen = {}
+    for target in strains:
+        best = min(pool, key=lambda m: (abs(m["eps_a"] - target), m["step"]))
+        chosen.setdefault(best["step"], (best, []))[1].append(target)
+    return [chosen[k] for k in sorted(chosen)]
+
+
+def read_snapshot(path):
+    """The fields of one snapshot the figures use, with contacts and bonds as pairs of particle
+    rows. Returns a dict, or a string saying why the file could not be used."""
+    try:
+        with h5py.File(path, "r") as f:
+            a = {k: attr_value(f.attrs[k]) for k in f.attrs}
+            s = {"attrs": a,
+                 "id": f["particles/id"][()],
+                 "x": f["particles/position"][()],
+                 "r": f["particles/radius"][()],
+                 "v": f["particles/velocity"][()][:, :2],
+                 "index": f["contacts/index"][()].reshape(-1, 2),
+                 "fn": f["contacts/fn"][()],
+                 "bonded": f["contacts/bonded"][()]}
+            if "bonds" in f:
+                s["bond_id"] = f["bonds/id"][()].reshape(-1, 2)
+                s["bond_state"] = f["bonds/state"][()]
+    except (OSError, KeyError, IndexError, ValueError) as err:
+        return f"{path}: {err}"
+    n = len(s["id"])
+    if len(s["x"]) != n or len(s["r"]) != n or len(s["v"]) != n:
+        return f"{path}: particle tables of different lengths"
+    if len(s["index"]) and (s["index"].min() < 0 or s["index"].max() >= n):
+        return f"{path}: /contacts/index outside the particle rows"
+    if "bond_id" in s:  # bond ids to particle rows (ids are in increasing order)
+        rows = np.searchsorted(s["id"], s["bond_id"]).clip(0, max(n - 1, 0))
+        known = (s["id"][rows] == s["bond_id"]).all(axis=1) if n else np.zeros(len(rows), dtype=bool)
+        s["bond_rows"] = rows[known]
+        s["bond_state"] = s["bond_state"][known]
+        s["bonds_unknown"] = int((~known).sum())
+    box = a.get("box")
+    s["box"] = np.asarray(box, dtype=float) if isinstance(box, np.ndarray) and box.shape == (4,) else None
+    return s
+
+
+def rms_speed(v):
+    """Root mean square of |v| over the rows of v."""
+    return float(np.sqrt(np.mean(np.sum(v**2, axis=1)))) if len(v) else 0.0
+
+
+def affine_fit(x, v):
+    """Least-squares affine velocity field v = a + L x over the particles. Returns (a, L) with
+    L[i, j] = dv_i/dx_j, or None with fewer than three particles not on one line."""
+    A = np.column_stack([np.ones(len(x)), x])
+    if len(x) < 3 or np.linalg.matrix_rank(A) < 3:
+        return None
+    coef, *_ = np.linalg.lstsq(A, v, rcond=None)
+    return coef[0], coef[1:].T
+
+
+# ----------------------------------------------------------------------------------------------
 # Figures.
 
 
 class Figures:
-    def __init__(self, runs, figdir, rep, rate_step, dpi):
+    def __init__(self, runs, figdir, rep, rate_step, dpi, snapshot_strains=None):
         self.runs = runs
+        self.snapshot_strains = snapshot_strains  # None: every snapshot
         self.dir = figdir
         self.rep = rep
         self.rate_step = rate_step
@@ -750,6 +861,175 @@ class Figures:
                 ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=3, title="failure mode")
             self.save(fig, self.per_run_name("broken_bonds_map", run))
 
+    # -- 7, 8. snapshots: force chains and broken bonds, velocity field -----------------------
+    def snapshot_figures(self):
+        what = "force chains, particle velocity field"
+        if h5py is None:
+            self.rep.skip(what, "h5py is not installed (Debian: apt-get install python3-h5py)")
+            return
+        for run in self.runs:
+            if not run.snapshots:
+                self.rep.skip(f"{what} [{run.tag}]", f"no snapshots ({os.path.join(run.path, 'snapshots', '*.h5')})")
+                continue
+            meta = []
+            for path in run.snapshots:
+                m = snapshot_meta(path)
+                if m is None:
+                    self.rep.note(f"[{run.tag}] {path}: not a readable HDF5 file, left out")
+                else:
+                    meta.append(m)
+            if not meta:
+                self.rep.skip(f"{what} [{run.tag}]", "no readable snapshot")
+                continue
+            chosen = choose_snapshots(meta, self.snapshot_strains)
+            if chosen[0][1]:
+                how = "nearest in eps_a to " + ", ".join(pct(e) for e in self.snapshot_strains)
+            else:
+                how = "all files" + ("" if self.snapshot_strains is None else ", which have no eps_a")
+            self.rep.out(f"== snapshots [{run.tag}]: {len(chosen)} of {len(meta)} ({how})")
+            for m, targets in chosen:
+                s = read_snapshot(m["path"])
+                if isinstance(s, str):
+                    self.rep.note(f"[{run.tag}] snapshot left out: {s}")
+                    continue
+                s["step"], s["eps_a"], s["time"] = m["step"], m["eps_a"], m["time"]
+                t = f"[{run.tag}] snapshot step {m['step']}"
+                state = []
+                if isinstance(m["time"], float):
+                    state.append(f"t = {m['time']:.6g} s")
+                if m["stage"]:
+                    state.append(f"stage {m['stage']}")
+                if m["eps_a"] is not None:
+                    state.append(f"eps_a = {pct(m['eps_a'])}")
+                if targets:
+                    state.append("nearest to " + ", ".join(pct(e) for e in targets))
+                s["title"] = f"step {m['step']}"
+                if m["eps_a"] is not None:
+                    s["title"] += f", ε_a = {100 * m['eps_a']:.3g} %"
+                self.rep.out(f"{t} ({'; '.join(state)}): {len(s['id'])} disks, {len(s['fn'])} contacts")
+                self._force_chains(run, s, t)
+                self._velocity(run, s, t)
+
+    def _snapshot_name(self, base, run, step):
+        return f"{base}_{run.tag}_{step:010d}.png" if self.multi else f"{base}_{step:010d}.png"
+
+    def _snapshot_axes(self, ax, s):
+        """Faint disks, the walls' box, equal aspect, limits and labels in mm."""
+        x, r = s["x"] * 1e3, s["r"] * 1e3
+        disks = [Circle((a, b), c) for (a, b), c in zip(x, r)]
+        ax.add_collection(PatchCollection(disks, facecolor="none", edgecolor="0.85", linewidth=0.3, zorder=0))
+        lo = np.min(x - r[:, None], axis=0) if len(x) else np.zeros(2)
+        hi = np.max(x + r[:, None], axis=0) if len(x) else np.ones(2)
+        if s["box"] is not None:
+            b = s["box"] * 1e3
+            ax.add_patch(Rectangle((b[0], b[1]), b[2] - b[0], b[3] - b[1], fill=False, edgecolor="k", lw=1.0,
+                                   zorder=1))
+            lo, hi = np.minimum(lo, b[:2]), np.maximum(hi, b[2:])
+        pad = 0.03 * float(np.max(hi - lo))
+        ax.set_xlim(lo[0] - pad, hi[0] + pad)
+        ax.set_ylim(lo[1] - pad, hi[1] + pad)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("y (mm)")
+
+    def _points_per_mm(self, fig, ax):
+        """Length of one mm of the data in points, once the aspect is applied."""
+        ax.apply_aspect()
+        width_pt = ax.get_window_extent().width * 72.0 / fig.dpi
+        return width_pt / float(np.diff(ax.get_xlim())[0])
+
+    def _chains(self, ax, s, lw_max, faded=False):
+        """Contact segments between centres, width proportional to |fn| (the largest lw_max):
+        compression (fn > 0) and tension in intact bonds (fn < 0). Returns (n comp, n tension, fmax)."""
+        fn, idx = s["fn"], s["index"]
+        comp = fn > 0
+        tens = (fn < 0) & (s["bonded"] == 1)
+        drawn = comp | tens
+        fmax = float(np.max(np.abs(fn[drawn]))) if drawn.any() else 0.0
+        if fmax > 0:
+            seg = s["x"][idx] * 1e3  # M x 2 (ends) x 2 (x, y)
+            for sel, col in ((comp, "0.7" if faded else "k"), (tens, "#f2a0a0" if faded else "tab:red")):
+                if sel.any():
+                    ax.add_collection(LineCollection(seg[sel], linewidths=lw_max * np.abs(fn[sel]) / fmax,
+                                                     colors=col, capstyle="round", zorder=2))
+        return int(comp.sum()), int(tens.sum()), fmax
+
+    def _force_chains(self, run, s, t):
+        has_bonds = "bond_rows" in s
+        fig, axes = plt.subplots(1, 2 if has_bonds else 1, figsize=(13 if has_bonds else 6.5, 6.5), squeeze=False)
+        axes = axes[0]
+        for ax in axes:
+            self._snapshot_axes(ax, s)
+        d_mm = 2e3 * float(np.mean(s["r"])) if len(s["r"]) else 1.0
+        lw_max = float(np.clip(0.6 * d_mm * self._points_per_mm(fig, axes[0]), 0.8, 8.0))
+        ncomp, ntens, fmax = self._chains(axes[0], s, lw_max)
+        handles = [Line2D([], [], color="k", lw=lw_max, label=f"compression ({ncomp}), width ∝ f_n")]
+        if has_bonds or ntens:
+            handles.append(Line2D([], [], color="tab:red", lw=lw_max / 2, label=f"tension in bonds ({ntens})"))
+        axes[0].legend(handles=handles, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2,
+                       title=f"largest |f_n| = {fmax:.4g} N")
+        axes[0].set_title(f"{run.label}\nforce chains, {s['title']}")
+        line = (f"{t}: force chains: {ncomp} contacts in compression, {ntens} bonds in tension, "
+                f"largest |fn| = {fmax:.6g} N")
+        if fmax == 0:
+            self.rep.note(f"{t}: no contact carries a normal force")
+        if has_bonds:
+            ax = axes[1]
+            self._chains(ax, s, lw_max, faded=True)
+            rows, st = s["bond_rows"], s["bond_state"]
+            mid = 0.5 * (s["x"][rows[:, 0]] + s["x"][rows[:, 1]]) * 1e3 if len(rows) else np.zeros((0, 2))
+            intact = st == 0
+            ax.plot(mid[intact, 0], mid[intact, 1], ".", ms=2, color="0.6", alpha=0.6, ls="none",
+                    label=f"intact ({int(intact.sum())})")
+            counts = {}
+            for mode, (col, mk) in MODE_STYLE.items():
+                sel = st == mode
+                counts[mode] = int(sel.sum())
+                if sel.any():
+                    ax.plot(mid[sel, 0], mid[sel, 1], mk, ms=4, color=col, mec="k", mew=0.3, ls="none",
+                            label=f"{MODE_NAMES[mode]} ({counts[mode]})")
+            ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=4, title="bonds")
+            ax.set_title(f"{run.label}\nbroken bonds over the force chains, {s['title']}")
+            line += (f"; bonds: {int(intact.sum())} intact, {int((~intact).sum())} broken ("
+                     + ", ".join(f"{MODE_NAMES[k]} {counts[k]}" for k in MODE_STYLE) + ")")
+            if s["bonds_unknown"]:
+                self.rep.note(f"{t}: {s['bonds_unknown']} bonds name particles not in the snapshot, not drawn")
+        self.rep.out(line)
+        self.save(fig, self._snapshot_name("force_chains", run, s["step"]))
+
+    def _velocity(self, run, s, t):
+        x, v = s["x"], s["v"]
+        fit = affine_fit(x, v)
+        panels = [("velocity", v)]
+        if fit is not None:
+            a, L = fit
+            vrel = v - (a + x @ L.T)
+            panels.append(("velocity relative to the affine fit v = a + L x", vrel))
+            self.rep.out(f"{t}: velocity: rms |v| = {rms_speed(v) * 1e3:.4g} mm/s; affine fit L = [[{L[0, 0]:.4g}, "
+                         f"{L[0, 1]:.4g}], [{L[1, 0]:.4g}, {L[1, 1]:.4g}]] 1/s (dvx/dx, dvx/dy; dvy/dx, dvy/dy), "
+                         f"a = ({a[0] * 1e3:.4g}, {a[1] * 1e3:.4g}) mm/s; "
+                         f"rms |v - (a + L x)| = {rms_speed(vrel) * 1e3:.4g} mm/s")
+        else:
+            self.rep.note(f"{t}: too few disks for an affine fit of the velocity; one panel only")
+        fig, axes = plt.subplots(1, len(panels), figsize=(6.8 * len(panels), 6.5), squeeze=False)
+        d_mm = 2e3 * float(np.mean(s["r"])) if len(s["r"]) else 1.0
+        for ax, (name, u) in zip(axes[0], panels):
+            self._snapshot_axes(ax, s)
+            mag = np.hypot(u[:, 0], u[:, 1]) * 1e3  # mm/s
+            vref = float(np.percentile(mag, 98)) if len(mag) else 0.0
+            if vref > 0:
+                # An arrow of the 98th-percentile speed is 1.5 mean diameters long.
+                q = ax.quiver(x[:, 0] * 1e3, x[:, 1] * 1e3, u[:, 0] * 1e3, u[:, 1] * 1e3, mag, cmap="viridis",
+                              angles="xy", scale_units="xy", scale=vref / (1.5 * d_mm), width=0.003, zorder=3)
+                key = float(f"{vref:.1g}")
+                ax.quiverkey(q, 0.88, 1.015, key, f"{key:g} mm/s", labelpos="W", coordinates="axes",
+                             fontproperties={"size": 7})
+                fig.colorbar(q, ax=ax, shrink=0.7, label="speed (mm/s)")
+            else:
+                self.rep.note(f"{t}: {name}: all zero, no arrows")
+            ax.set_title(f"{run.label}\n{name}, {s['title']}", fontsize=9, pad=14)
+        self.save(fig, self._snapshot_name("velocity", run, s["step"]))
+
 
 # ----------------------------------------------------------------------------------------------
 
@@ -769,8 +1049,20 @@ def main(argv=None):
                     help="figure folder (default OUTDIR/figures for one run, <common parent>/figures for several)")
     ap.add_argument("--rate-step", type=float, default=0.002,
                     help="axial-strain increment of the breakage rate (default 0.002 = 0.2 %%)")
+    ap.add_argument("--snapshot-strains", default="0.02,0.05,0.16", metavar="E1,E2,...",
+                    help="axial strains whose nearest snapshots are drawn, when the snapshots carry eps_a "
+                         "(default 0.02,0.05,0.16); 'all' draws every snapshot")
     ap.add_argument("--dpi", type=int, default=150)
     a = ap.parse_args(argv)
+    strains = None
+    if a.snapshot_strains.strip().lower() != "all":
+        try:
+            strains = [float(e) for e in a.snapshot_strains.split(",")]
+        except ValueError:
+            strains = []
+        if not strains or not all(math.isfinite(e) for e in strains):
+            print("figures.py: --snapshot-strains must be 'all' or numbers separated by commas", file=sys.stderr)
+            return 2
     for d in a.outdirs:
         if not os.path.isdir(d):
             print(f"figures.py: {d}: not a folder", file=sys.stderr)
@@ -794,14 +1086,13 @@ def main(argv=None):
             rep.note(f"[{run.tag}] no history.csv")
         elif "q" not in run.history:
             rep.note(f"[{run.tag}] history.csv has no wall-box columns (no box of four walls)")
-    figs = Figures(runs, figdir, rep, a.rate_step, a.dpi)
+    figs = Figures(runs, figdir, rep, a.rate_step, a.dpi, strains)
     figs.specimen()
     figs.isotropic()
     figs.biaxial()
     figs.envelope()
     figs.bond_maps()
-    rep.skip("force chains, particle velocity field",
-             "need contact and particle snapshots, which bdem does not write yet")
+    figs.snapshot_figures()
     summary = os.path.join(figdir, "summary.txt")
     rep.out(f"wrote {summary}")
     rep.write(summary)

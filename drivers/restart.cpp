@@ -1,0 +1,273 @@
+// Checkpoints, restart, snapshots and stop signals of a run (docs/restart.md, docs/snapshots.md).
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <csignal>
+#include <filesystem>
+#include <limits>
+#include <regex>
+
+#include "drivers/simulation.hpp"
+#include "io/snapshot.hpp"
+
+namespace bdem {
+
+namespace {
+
+volatile std::sig_atomic_t g_stop_signal = 0;
+
+extern "C" void on_stop_signal(int sig) { g_stop_signal = sig; }
+
+namespace fs = std::filesystem;
+
+/// Files of OUT/DIR named PREFIX + 10-digit step + ".h5", by step.
+std::vector<std::pair<std::int64_t, fs::path>> numbered(const fs::path& dir, const std::string& prefix) {
+  std::vector<std::pair<std::int64_t, fs::path>> out;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return out;
+  const std::regex re(prefix + "([0-9]{10})\\.h5");
+  for (const auto& f : fs::directory_iterator(dir, ec)) {
+    std::smatch m;
+    const std::string name = f.path().filename().string();
+    if (std::regex_match(name, m, re)) out.emplace_back(std::stoll(m[1].str()), f.path());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace
+
+void Simulation::install_stop_handlers() {
+  g_stop_signal = 0;
+  std::signal(SIGTERM, on_stop_signal);
+  std::signal(SIGINT, on_stop_signal);
+}
+
+int Simulation::stop_signal() { return g_stop_signal; }
+
+void Simulation::poll() {
+  if (scene_.snapshot_every > 0 && step_ % scene_.snapshot_every == 0) snapshot();
+  const bool periodic = scene_.checkpoint.every > 0 && step_ % scene_.checkpoint.every == 0;
+  if (periodic || checkpoint_due_ || stop_requested_) checkpoint();
+  if (stop_requested_)
+    throw Interrupted(
+        fmt::format("stopped by a signal at step {}; checkpoint written in {}/checkpoints; continue "
+                    "with: bdem run {} --out {} --resume",
+                    step_, out_dir_, scene_.path, out_dir_));
+}
+
+void Simulation::checkpoint() {
+  checkpoint_due_ = false;
+  last_checkpoint_time_ = std::chrono::steady_clock::now();
+  flush_events();
+  // Output files as they stand now: a continued run cuts them back to these lengths.
+  std::map<std::string, CsvFile*> files = {{"history.csv", &history_},
+                                           {"particles.csv", &particles_},
+                                           {"pairs.csv", &pairs_},
+                                           {"breakage.csv", &breakage_},
+                                           {"stages.csv", &stages_}};
+  std::vector<std::int64_t> len;
+  for (auto& [name, f] : files) {
+    if (f->open()) f->flush();
+    len.push_back(f->open() ? f->tell() : -1);
+  }
+  comm_.broadcast(len);
+  DriverState d;
+  std::size_t k = 0;
+  for (auto& [name, f] : files) d.ints["len_" + name] = {len[k++]};
+  d.ints["step"] = {step_};
+  d.ints["last_history_step"] = {last_history_step_};
+  d.ints["bonds_formed"] = {bonds_formed_};
+  d.ints["cursor"] = {cursor_.stage, cursor_.sub, cursor_.n, cursor_.started};
+  d.ints["next_snapshot_strain"] = {static_cast<std::int64_t>(next_snapshot_strain_)};
+  const BoxState& b = box_state_;
+  d.ints["box_contacts"] = {b.contacts[0], b.contacts[1], b.contacts[2], b.contacts[3], b.valid ? 1 : 0};
+  d.reals["box"] = {b.lx, b.ly, b.sigma[0], b.sigma[1], b.sigma[2], b.sigma[3], b.gap[0], b.gap[1], b.gap[2], b.gap[3]};
+  d.reals["strain_reference"] = {lx0_, ly0_};
+  d.reals["strain_rate"] = {strain_rate_};
+  d.reals["servo_integral"] = {servo_integral_[0], servo_integral_[1], servo_integral_[2], servo_integral_[3]};
+  d.reals["cursor"] = {cursor_.h0, cursor_.vside};
+  const auto& m = engine_.model;
+  d.reals["model"] = {m.material.mu, m.damping.local_alpha, m.bond.Rt, m.bond.Rs};
+  CheckpointInfo info;
+  info.step = step_;
+  info.time = static_cast<double>(step_) * scene_.model.dt;
+  info.stage = cursor_.stage < static_cast<std::int64_t>(scene_.stages.size())
+                   ? scene_.stages[static_cast<std::size_t>(cursor_.stage)].name
+                   : (scene_.stages.empty() ? "" : "end");
+  info.scene_path = scene_.path;
+  info.scene = scene_.resolved;
+  const fs::path dir = fs::path(out_dir_) / "checkpoints";
+  if (comm_.root()) fs::create_directories(dir);
+  comm_.barrier();
+  const fs::path file = dir / fmt::format("ckpt_{:010d}.h5", step_);
+  write_checkpoint(file.string(), engine_, comm_, info, d);
+  // Keep the newest `keep` checkpoints.
+  if (comm_.root()) {
+    auto all = numbered(dir, "ckpt_");
+    const auto keep = static_cast<std::size_t>(scene_.checkpoint.keep);
+    for (std::size_t i = 0; i + keep < all.size(); ++i) {
+      std::error_code ec;
+      fs::remove(all[i].second, ec);
+    }
+  }
+  comm_.barrier();
+}
+
+void Simulation::snapshot() {
+  SnapshotMeta m;
+  m.step = step_;
+  m.time = static_cast<double>(step_) * scene_.model.dt;
+  m.stage = scene_.stages.empty() || cursor_.stage >= static_cast<std::int64_t>(scene_.stages.size())
+                ? "run"
+                : scene_.stages[static_cast<std::size_t>(cursor_.stage)].name;
+  if (has_box_) {
+    if (!box_every_step_) box_state_ = measure_box();
+    const BoxState& b = box_state_;
+    m.has_box = true;
+    const double area = b.lx * b.ly, area0 = lx0_ * ly0_;
+    m.eps_a = (ly0_ - b.ly) / ly0_;
+    m.eps_v = (area0 - area) / area0;
+    m.e = (area - solid_area_) / solid_area_;
+    m.p = 0.5 * (b.syy() + b.sxx());
+    m.q = 0.5 * (b.syy() - b.sxx());
+    const auto& W = engine_.walls;
+    m.box[0] = W[static_cast<std::size_t>(box_.left)].px;
+    m.box[1] = W[static_cast<std::size_t>(box_.bottom)].py;
+    m.box[2] = W[static_cast<std::size_t>(box_.right)].px;
+    m.box[3] = W[static_cast<std::size_t>(box_.top)].py;
+  }
+  const fs::path dir = fs::path(out_dir_) / "snapshots";
+  if (comm_.root()) fs::create_directories(dir);
+  comm_.barrier();
+  const auto entry = write_snapshot((dir / fmt::format("snap_{:010d}.h5", step_)).string(), engine_, comm_, m);
+  if (!snapshots_.empty() && snapshots_.back().step == entry.step) snapshots_.pop_back();  // rewritten
+  snapshots_.push_back(entry);
+  if (comm_.root())
+    write_file_atomic((fs::path(out_dir_) / "snapshots.xdmf").string(), snapshots_xdmf(snapshots_, "snapshots"));
+}
+
+void Simulation::snapshots_resume() {
+  // Files an interrupted write left under their temporary names are of no use.
+  if (comm_.root())
+    for (const char* sub : {"checkpoints", "snapshots"}) {
+      std::error_code ec;
+      const fs::path d = fs::path(out_dir_) / sub;
+      if (!fs::is_directory(d, ec)) continue;
+      for (const auto& f : fs::directory_iterator(d, ec))
+        if (f.path().extension() == ".tmp") fs::remove(f.path(), ec);
+    }
+  snapshots_.clear();
+  const fs::path dir = fs::path(out_dir_) / "snapshots";
+  auto all = numbered(dir, "snap_");
+  int any = 0;
+  for (const auto& [step, path] : all) {
+    if (step > step_) {
+      comm_.barrier();
+      if (comm_.root()) fs::remove(path);
+      any = 1;
+      continue;
+    }
+    try {
+      snapshots_.push_back(read_snapshot_entry(path.string(), comm_));
+    } catch (const std::exception&) {
+      // A snapshot the interrupted run did not finish is rewritten when the run passes it again.
+    }
+  }
+  if (comm_.root() && (any || !snapshots_.empty()))
+    write_file_atomic((fs::path(out_dir_) / "snapshots.xdmf").string(), snapshots_xdmf(snapshots_, "snapshots"));
+}
+
+void Simulation::check_restart_scene(const CheckpointInfo& info, const RunOptions& opt) const {
+  if (info.scene == scene_.resolved) return;
+  const SceneChange c = compare_scenes(info.scene, scene_.resolved);
+  if (!c.unsafe.empty())
+    throw CheckpointError(
+        fmt::format("{}: written for another scene: '{}' differs from {} (the checkpoint's scene was "
+                    "{}); a restart must use the scene the checkpoint was written for",
+                    opt.restart, c.unsafe, scene_.path, info.scene_path));
+  if (!opt.force)
+    throw CheckpointError(
+        fmt::format("{}: the scene changed in '{}' since the checkpoint; this change leaves the "
+                    "results alone, give --force to continue with it",
+                    opt.restart, c.safe));
+}
+
+void Simulation::restore(const Checkpoint& ck) {
+  const auto& d = ck.driver;
+  auto ints = [&](const std::string& k, std::size_t n) -> const std::vector<std::int64_t>& {
+    auto it = d.ints.find(k);
+    if (it == d.ints.end() || it->second.size() != n)
+      throw CheckpointError(fmt::format("the checkpoint's driver state lacks {}", k));
+    return it->second;
+  };
+  auto reals = [&](const std::string& k, std::size_t n) -> const std::vector<double>& {
+    auto it = d.reals.find(k);
+    if (it == d.reals.end() || it->second.size() != n)
+      throw CheckpointError(fmt::format("the checkpoint's driver state lacks {}", k));
+    return it->second;
+  };
+  ModelParams model = scene_.model;
+  const auto& mv = reals("model", 4);
+  model.material.mu = mv[0];
+  model.damping.local_alpha = mv[1];
+  model.bond.Rt = mv[2];
+  model.bond.Rs = mv[3];
+  engine_.configure(model);
+  for (const auto& w : scene_.walls) engine_.walls.push_back(to_wall(w));
+  double rmax = 0.0;
+  std::vector<double> gx, gy;
+  for (const auto& r : ck.particles) {
+    rmax = std::max(rmax, r.r);
+    gx.push_back(r.x);
+    gy.push_back(r.y);
+  }
+  if (ck.walls.size() != engine_.walls.size())
+    throw CheckpointError(
+        fmt::format("the checkpoint has {} walls, the scene {}", ck.walls.size(), engine_.walls.size()));
+  for (const auto& w : ck.walls) {
+    gx.push_back(w.px);
+    gy.push_back(w.py);
+  }
+  domain_.initial_partition(gx, gy, 2.0 * rmax + scene_.model.skin, ck.particles.size());
+  restore_engine(ck, engine_, comm_, [&](double x, double y) { return domain_.owner(x, y) == comm_.rank(); });
+  domain_.rebuild(engine_);
+  box_ = find_wall_box(engine_.walls);
+  has_box_ = box_.complete();
+  box_every_step_ = has_box_ && (!scene_.stages.empty() || scene_.bonds_possible);
+  {
+    std::vector<double> radii;
+    radii.reserve(ck.particles.size());
+    for (const auto& q : ck.particles) radii.push_back(q.r);
+    set_sizes(radii);
+  }
+  step_ = ints("step", 1)[0];
+  if (step_ != ck.info.step) throw CheckpointError("the checkpoint's step and driver state disagree");
+  last_history_step_ = ints("last_history_step", 1)[0];
+  bonds_formed_ = ints("bonds_formed", 1)[0];
+  const auto& cur = ints("cursor", 4);
+  const auto& curr = reals("cursor", 2);
+  cursor_ = Cursor{cur[0], cur[1], cur[2], cur[3], curr[0], curr[1]};
+  resumed_stage_ = cursor_.stage;
+  resumed_started_ = cursor_.started != 0;
+  next_snapshot_strain_ = static_cast<std::size_t>(ints("next_snapshot_strain", 1)[0]);
+  const auto& bc = ints("box_contacts", 5);
+  const auto& bx = reals("box", 10);
+  box_state_.valid = bc[4] != 0;
+  box_state_.lx = bx[0];
+  box_state_.ly = bx[1];
+  for (int k = 0; k < 4; ++k) {
+    box_state_.contacts[k] = bc[static_cast<std::size_t>(k)];
+    box_state_.sigma[k] = bx[static_cast<std::size_t>(2 + k)];
+    box_state_.gap[k] = bx[static_cast<std::size_t>(6 + k)];
+  }
+  const auto& sr = reals("strain_reference", 2);
+  lx0_ = sr[0];
+  ly0_ = sr[1];
+  strain_rate_ = reals("strain_rate", 1)[0];
+  const auto& si = reals("servo_integral", 4);
+  for (int k = 0; k < 4; ++k) servo_integral_[k] = si[static_cast<std::size_t>(k)];
+  set_traced_ids();
+}
+
+}  // namespace bdem

@@ -1,0 +1,374 @@
+#include "io/checkpoint.hpp"
+
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+
+#include "bdem/version.hpp"
+#include "io/global_order.hpp"
+#include "io/h5.hpp"
+
+namespace bdem {
+
+namespace {
+
+constexpr const char* kSchema = "bdem-checkpoint";
+constexpr int kParticleFields = 11;  // r, x, y, vx, vy, omega, theta, m, fx, fy, torque
+
+struct PairRow {
+  PairKey key;
+  double us, fn, fs;
+  std::uint8_t flags;
+};
+
+struct BondRow {
+  PairKey key;
+  BreakMode state;
+};
+
+/// Makes the file's bytes durable before the rename publishes it.
+void sync_path(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+}
+
+template <class T>
+void write_pairs(const h5::File& f, const std::string& group, const GlobalBlock<T>& b) {
+  std::vector<std::int64_t> ids;
+  ids.reserve(2 * b.rows.size());
+  for (const auto& r : b.rows) {
+    ids.push_back(static_cast<std::int64_t>(r.key.lo));
+    ids.push_back(static_cast<std::int64_t>(r.key.hi));
+  }
+  f.write_rows(group + "/id", ids.data(), b.rows.size(), b.offset, b.total, 2);
+}
+
+std::vector<PairKey> read_pairs(const h5::File& f, const std::string& name) {
+  std::vector<std::uint64_t> dims;
+  const auto ids = f.read<std::int64_t>(name, &dims);
+  if (dims.size() != 2 || dims[1] != 2)
+    throw h5::Error(fmt::format("{}: {} is not a table of id pairs", f.path(), name));
+  std::vector<PairKey> keys(dims[0]);
+  for (std::size_t k = 0; k < keys.size(); ++k)
+    keys[k] = {static_cast<Gid>(ids[2 * k]), static_cast<Gid>(ids[2 * k + 1])};
+  return keys;
+}
+
+void expect_rows(const h5::File& f, const std::string& name, const std::vector<std::uint64_t>& dims, std::uint64_t n,
+                 std::uint64_t cols) {
+  const bool ok = cols ? (dims.size() == 2 && dims[0] == n && dims[1] == cols) : (dims.size() == 1 && dims[0] == n);
+  if (!ok) throw h5::Error(fmt::format("{}: {} has the wrong shape", f.path(), name));
+}
+
+CheckpointInfo read_attributes(const h5::File& f) {
+  CheckpointInfo info;
+  if (!f.has_attr("schema") || f.attr_string("schema") != kSchema)
+    throw h5::Error(fmt::format("{}: not a bdem checkpoint (no schema attribute '{}')", f.path(), kSchema));
+  info.schema_version = f.attr_int("schema_version");
+  if (info.schema_version != CheckpointInfo::kSchemaVersion)
+    throw h5::Error(fmt::format("{}: checkpoint schema version {}, but this bdem ({}) reads version {}", f.path(),
+                                info.schema_version, kVersion, CheckpointInfo::kSchemaVersion));
+  info.bdem_version = f.attr_string("bdem_version");
+  info.step = f.attr_int("step");
+  info.time = f.attr_doubles("time").at(0);
+  info.ranks = f.attr_int("ranks");
+  info.stage = f.attr_string("stage");
+  info.scene_path = f.attr_string("scene_path");
+  info.scene = f.attr_string("scene");
+  const auto sizes = f.attr_ints("sizes");
+  if (sizes.size() != 4) throw h5::Error(fmt::format("{}: attribute sizes is damaged", f.path()));
+  info.particles = static_cast<std::uint64_t>(sizes[0]);
+  info.contacts = static_cast<std::uint64_t>(sizes[1]);
+  info.bonds = static_cast<std::uint64_t>(sizes[2]);
+  info.walls = static_cast<std::uint64_t>(sizes[3]);
+  return info;
+}
+
+}  // namespace
+
+void write_checkpoint(const std::string& path, const Engine& e, const Comm& comm, CheckpointInfo info,
+                      const DriverState& driver) {
+  const auto& p = e.particles;
+  const std::size_t n = p.n_owned();
+  // Particles, in id order.
+  std::vector<ParticleRecord> mine;
+  mine.reserve(n);
+  for (std::size_t k = 0; k < n; ++k) mine.push_back(p.record(k));
+  const auto parts = to_global_order(
+      std::move(mine), comm, [](const ParticleRecord& r) { return r.id; },
+      [](const ParticleRecord& a, const ParticleRecord& b) { return a.id < b.id; });
+  // Pair history: rows whose lower id is owned here, with any state worth keeping.
+  const auto& c = e.contacts;
+  std::vector<PairRow> pairs;
+  for (std::size_t k = 0; k < c.size(); ++k)
+    if (c.i[k] < n && (c.us[k] != 0.0 || c.flags[k] != 0 || c.fn[k] != 0.0 || c.fs[k] != 0.0))
+      pairs.push_back({c.key[k], c.us[k], c.fn[k], c.fs[k], c.flags[k]});
+  const auto prow = to_global_order(
+      std::move(pairs), comm, [](const PairRow& r) { return r.key.lo; },
+      [](const PairRow& a, const PairRow& b) { return a.key < b.key; });
+  // Bond registry: entries whose lower id is owned here (a shared entry is on two ranks).
+  std::vector<Gid> owned(p.id.begin(), p.id.begin() + static_cast<std::ptrdiff_t>(n));
+  std::sort(owned.begin(), owned.end());
+  std::vector<BondRow> bonds;
+  for (std::size_t k = 0; k < e.bonds.size(); ++k)
+    if (std::binary_search(owned.begin(), owned.end(), e.bonds.key[k].lo))
+      bonds.push_back({e.bonds.key[k], e.bonds.state[k]});
+  const auto brow = to_global_order(
+      std::move(bonds), comm, [](const BondRow& r) { return r.key.lo; },
+      [](const BondRow& a, const BondRow& b) { return a.key < b.key; });
+  // Walls: the force sums, contact counts and gaps of all ranks combined.
+  const std::size_t nw = e.walls.size();
+  std::vector<ExactSum> wf(2 * nw);
+  std::vector<std::int64_t> wc(nw);
+  std::vector<double> neg_gap(nw);
+  for (std::size_t w = 0; w < nw; ++w) {
+    wf[2 * w] = e.walls[w].force_x;
+    wf[2 * w + 1] = e.walls[w].force_y;
+    wc[w] = e.walls[w].contacts;
+    neg_gap[w] = -e.walls[w].min_gap;
+  }
+  if (nw) {
+    comm.sum(wf.data(), static_cast<int>(2 * nw));
+    comm.sum(wc.data(), static_cast<int>(nw));
+    comm.max(neg_gap.data(), static_cast<int>(nw));
+  }
+  std::int64_t counts[5] = {e.counts.bonds_formed, e.counts.broken[0], e.counts.broken[1], e.counts.broken[2],
+                            e.counts.broken[3]};
+  comm.sum(counts, 5);
+
+  info.schema_version = CheckpointInfo::kSchemaVersion;
+  info.bdem_version = kVersion;
+  info.ranks = comm.size();
+  info.particles = parts.total;
+  info.contacts = prow.total;
+  info.bonds = brow.total;
+  info.walls = nw;
+
+  const std::string tmp = path + ".tmp";
+  try {
+    auto f = h5::File::create(tmp, comm.raw());
+    f.attr("schema", std::string(kSchema));
+    f.attr("schema_version", info.schema_version);
+    f.attr("bdem_version", info.bdem_version);
+    f.attr("step", info.step);
+    f.attr("time", std::vector<double>{info.time});
+    f.attr("ranks", info.ranks);
+    f.attr("stage", info.stage);
+    f.attr("scene_path", info.scene_path);
+    f.attr("scene", info.scene);
+    f.attr("sizes", std::vector<std::int64_t>{static_cast<std::int64_t>(info.particles),
+                                              static_cast<std::int64_t>(info.contacts),
+                                              static_cast<std::int64_t>(info.bonds), static_cast<std::int64_t>(nw)});
+    f.group("/particles");
+    {
+      std::vector<std::int64_t> id;
+      std::vector<double> st;
+      std::vector<std::uint8_t> motion;
+      id.reserve(parts.rows.size());
+      st.reserve(kParticleFields * parts.rows.size());
+      for (const auto& r : parts.rows) {
+        id.push_back(static_cast<std::int64_t>(r.id));
+        st.insert(st.end(), {r.r, r.x, r.y, r.vx, r.vy, r.w, r.theta, r.m, r.fx, r.fy, r.tq});
+        motion.push_back(static_cast<std::uint8_t>(r.motion));
+      }
+      f.write_rows("/particles/id", id.data(), id.size(), parts.offset, parts.total);
+      f.write_rows("/particles/state", st.data(), id.size(), parts.offset, parts.total, kParticleFields);
+      f.write_rows("/particles/motion", motion.data(), id.size(), parts.offset, parts.total);
+    }
+    f.group("/contacts");
+    {
+      write_pairs(f, "/contacts", prow);
+      std::vector<double> st;
+      std::vector<std::uint8_t> flags;
+      for (const auto& r : prow.rows) {
+        st.insert(st.end(), {r.us, r.fn, r.fs});
+        flags.push_back(r.flags);
+      }
+      f.write_rows("/contacts/state", st.data(), prow.rows.size(), prow.offset, prow.total, 3);
+      f.write_rows("/contacts/flags", flags.data(), prow.rows.size(), prow.offset, prow.total);
+    }
+    f.group("/bonds");
+    {
+      write_pairs(f, "/bonds", brow);
+      std::vector<std::uint8_t> st;
+      for (const auto& r : brow.rows) st.push_back(static_cast<std::uint8_t>(r.state));
+      f.write_rows("/bonds/state", st.data(), brow.rows.size(), brow.offset, brow.total);
+    }
+    f.group("/walls");
+    {
+      std::vector<double> st;
+      std::vector<std::int64_t> words(nw * 2 * ExactSum::kWords);
+      for (std::size_t w = 0; w < nw; ++w) {
+        const auto& x = e.walls[w];
+        st.insert(st.end(), {x.px, x.py, x.vx, x.vy, -neg_gap[w]});
+        wf[2 * w].to_words(&words[(2 * w) * ExactSum::kWords]);
+        wf[2 * w + 1].to_words(&words[(2 * w + 1) * ExactSum::kWords]);
+      }
+      f.write_all("/walls/state", st, 5);
+      f.write_all("/walls/contacts", wc);
+      f.write_all("/walls/force", words, 2 * ExactSum::kWords);
+    }
+    f.group("/engine");
+    f.write_all("/engine/counts", std::vector<std::int64_t>(counts, counts + 5));
+    f.group("/driver");
+    for (const auto& [name, v] : driver.reals) f.write_all("/driver/real_" + name, v);
+    for (const auto& [name, v] : driver.ints) f.write_all("/driver/int_" + name, v);
+    for (const auto& [name, v] : driver.strings) f.attr(name, v, "/driver");
+    f.close();
+  } catch (const h5::Error& err) {
+    throw CheckpointError(fmt::format("checkpoint {}: {}", path, err.what()));
+  }
+  int ok = 1;
+  if (comm.root()) {
+    sync_path(tmp);
+    std::error_code ec;
+    std::filesystem::rename(tmp, path, ec);
+    if (ec) ok = 0;
+    sync_path(std::filesystem::path(path).parent_path().string());
+  }
+  MPI_Bcast(&ok, 1, MPI_INT, 0, comm.raw());
+  if (!ok) throw CheckpointError(fmt::format("checkpoint {}: cannot rename {} to it", path, tmp));
+}
+
+CheckpointInfo read_checkpoint_info(const std::string& path, const Comm& comm) {
+  try {
+    auto f = h5::File::open(path, comm.raw());
+    return read_attributes(f);
+  } catch (const h5::Error& err) {
+    throw CheckpointError(err.what());
+  }
+}
+
+Checkpoint read_checkpoint(const std::string& path, const Comm& comm) {
+  Checkpoint c;
+  try {
+    auto f = h5::File::open(path, comm.raw());
+    c.info = read_attributes(f);
+    std::vector<std::uint64_t> dims;
+    const auto id = f.read<std::int64_t>("/particles/id", &dims);
+    expect_rows(f, "/particles/id", dims, c.info.particles, 0);
+    const auto st = f.read<double>("/particles/state", &dims);
+    expect_rows(f, "/particles/state", dims, c.info.particles, kParticleFields);
+    const auto motion = f.read<std::uint8_t>("/particles/motion", &dims);
+    expect_rows(f, "/particles/motion", dims, c.info.particles, 0);
+    c.particles.resize(id.size());
+    for (std::size_t k = 0; k < id.size(); ++k) {
+      const double* s = &st[kParticleFields * k];
+      c.particles[k] = {
+          static_cast<Gid>(id[k]),       s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10],
+          static_cast<Motion>(motion[k])};
+    }
+    const auto keys = read_pairs(f, "/contacts/id");
+    if (keys.size() != c.info.contacts) throw h5::Error(fmt::format("{}: /contacts/id has the wrong shape", path));
+    const auto cs = f.read<double>("/contacts/state", &dims);
+    expect_rows(f, "/contacts/state", dims, c.info.contacts, 3);
+    const auto flags = f.read<std::uint8_t>("/contacts/flags", &dims);
+    expect_rows(f, "/contacts/flags", dims, c.info.contacts, 0);
+    c.history.resize(keys.size());
+    for (std::size_t k = 0; k < keys.size(); ++k) c.history[k] = {keys[k], cs[3 * k], flags[k]};
+    c.bond_keys = read_pairs(f, "/bonds/id");
+    if (c.bond_keys.size() != c.info.bonds) throw h5::Error(fmt::format("{}: /bonds/id has the wrong shape", path));
+    const auto bs = f.read<std::uint8_t>("/bonds/state", &dims);
+    expect_rows(f, "/bonds/state", dims, c.info.bonds, 0);
+    for (const auto s : bs) c.bond_states.push_back(static_cast<BreakMode>(s));
+    const auto ws = f.read<double>("/walls/state", &dims);
+    expect_rows(f, "/walls/state", dims, c.info.walls, 5);
+    const auto wc = f.read<std::int64_t>("/walls/contacts", &dims);
+    expect_rows(f, "/walls/contacts", dims, c.info.walls, 0);
+    const auto words = f.read<std::int64_t>("/walls/force", &dims);
+    expect_rows(f, "/walls/force", dims, c.info.walls, 2 * ExactSum::kWords);
+    for (std::size_t w = 0; w < c.info.walls; ++w) {
+      WallRecord r{ws[5 * w], ws[5 * w + 1], ws[5 * w + 2], ws[5 * w + 3], ws[5 * w + 4], wc[w], {}, {}};
+      std::copy_n(&words[(2 * w) * ExactSum::kWords], ExactSum::kWords, r.force_x);
+      std::copy_n(&words[(2 * w + 1) * ExactSum::kWords], ExactSum::kWords, r.force_y);
+      c.walls.push_back(r);
+    }
+    const auto counts = f.read<std::int64_t>("/engine/counts", &dims);
+    expect_rows(f, "/engine/counts", dims, 5, 0);
+    c.counts.bonds_formed = counts[0];
+    for (int m = 0; m < 4; ++m) c.counts.broken[m] = counts[static_cast<std::size_t>(1 + m)];
+    // Driver arrays: every dataset of /driver, by name.
+    hid_t g = H5Gopen2(f.id(), "/driver", H5P_DEFAULT);
+    if (g < 0) throw h5::Error(fmt::format("{}: no /driver group", path));
+    H5G_info_t gi;
+    H5Gget_info(g, &gi);
+    std::vector<std::string> names;
+    for (hsize_t k = 0; k < gi.nlinks; ++k) {
+      char buf[256];
+      if (H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, k, buf, sizeof buf, H5P_DEFAULT) > 0)
+        names.emplace_back(buf);
+    }
+    H5Gclose(g);
+    for (const auto& name : names) {
+      if (name.rfind("real_", 0) == 0) c.driver.reals[name.substr(5)] = f.read<double>("/driver/" + name);
+      if (name.rfind("int_", 0) == 0) c.driver.ints[name.substr(4)] = f.read<std::int64_t>("/driver/" + name);
+    }
+    const hid_t obj = H5Oopen(f.id(), "/driver", H5P_DEFAULT);
+    H5O_info_t oi;
+    H5Oget_info(obj, &oi);
+    for (hsize_t k = 0; k < oi.num_attrs; ++k) {
+      char buf[256];
+      if (H5Aget_name_by_idx(obj, ".", H5_INDEX_NAME, H5_ITER_INC, k, buf, sizeof buf, H5P_DEFAULT) > 0)
+        c.driver.strings[buf] = f.attr_string(buf, "/driver");
+    }
+    H5Oclose(obj);
+  } catch (const h5::Error& err) {
+    throw CheckpointError(err.what());
+  }
+  return c;
+}
+
+void restore_engine(const Checkpoint& c, Engine& e, const Comm& comm, const std::function<bool(double, double)>& owns) {
+  auto& p = e.particles;
+  std::vector<Gid> owned;
+  for (const auto& r : c.particles)
+    if (owns(r.x, r.y)) {
+      p.add_owned(r);
+      owned.push_back(r.id);
+    }
+  std::sort(owned.begin(), owned.end());  // c.particles is in id order already; kept for clarity
+  auto mine = [&](const PairKey& k) {
+    return std::binary_search(owned.begin(), owned.end(), k.lo) || std::binary_search(owned.begin(), owned.end(), k.hi);
+  };
+  std::vector<ContactStore::HistoryRow> rows;
+  for (const auto& r : c.history)
+    if (mine(r.key)) rows.push_back(r);
+  e.contacts.import_history(std::move(rows));
+  std::vector<PairKey> keys;
+  std::vector<BreakMode> states;
+  for (std::size_t k = 0; k < c.bond_keys.size(); ++k)
+    if (mine(c.bond_keys[k])) {
+      keys.push_back(c.bond_keys[k]);
+      states.push_back(c.bond_states[k]);
+    }
+  e.bonds.import(keys, states);
+  if (c.walls.size() != e.walls.size())
+    throw CheckpointError(fmt::format("the checkpoint has {} walls, the scene {}", c.walls.size(), e.walls.size()));
+  for (std::size_t w = 0; w < e.walls.size(); ++w) {
+    auto& x = e.walls[w];
+    const auto& r = c.walls[w];
+    x.px = r.px;
+    x.py = r.py;
+    x.vx = r.vx;
+    x.vy = r.vy;
+    // The combined results of the last evaluation sit on rank 0; the driver only sums them.
+    x.force_x = comm.root() ? ExactSum::from_words(r.force_x) : ExactSum{};
+    x.force_y = comm.root() ? ExactSum::from_words(r.force_y) : ExactSum{};
+    x.contacts = comm.root() ? r.contacts : 0;
+    x.min_gap = comm.root() ? r.min_gap : std::numeric_limits<double>::infinity();
+  }
+  e.counts = LocalCounts{};
+  if (comm.root()) {
+    e.counts.bonds_formed = c.counts.bonds_formed;
+    for (int m = 0; m < 4; ++m) e.counts.broken[m] = c.counts.broken[m];
+  }
+}
+
+}  // namespace bdem

@@ -1,0 +1,203 @@
+#!/usr/bin/env bash
+# Checkpoints and restart through the command line, on the miniature study programme
+# (tests/scenes/ucm_biaxial.toml: specimen, consolidation, bonding, isotropic, biaxial with bond
+# breakage). A continued run must give byte-identical outputs to the uninterrupted one.
+#
+# Usage: test_restart.sh BDEM MPIEXEC WORKDIR MODE
+#   ranks      reference on 1 rank with a checkpoint every 500 steps (and one without checkpoints,
+#              which must give the same outputs); then continue from a checkpoint in the biaxial
+#              stage with bonds breaking, for 1->1, 2->2, 1->2, 2->3 and 4->1 ranks
+#   signals    SIGTERM: a checkpoint and exit code 75, then --resume; kill -9 at random moments
+#              (checkpoints every 100 steps, so that some kills land in a write), resumed until done
+#   refusals   a truncated file, a flipped byte, another schema version, another scene, and a
+#              changed output setting without --force: each refused with its message
+#   snapshots  HDF5 snapshots and XDMF on 1 and 2 ranks: tools/check_snapshots.py passes, the two
+#              runs' snapshots hold the same bytes, and a continued run rewrites the index
+set -euo pipefail
+bdem=$1
+mpiexec=$2
+work=$3
+mode=$4
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(dirname "$here")
+scene="$here/scenes/ucm_biaxial.toml"
+py=/usr/bin/python3
+outputs="history.csv breakage.csv particles.csv stages.csv final.csv specimen.csv"
+
+rm -rf "$work"
+mkdir -p "$work"
+cd "$work"
+
+fail() {
+  echo "FAIL: $*" >&2
+  exit 1
+}
+run1() { "$bdem" run "$scene" -q "$@"; }
+runp() {
+  local np=$1
+  shift
+  "$mpiexec" -n "$np" "$bdem" run "$scene" -q "$@"
+}
+same() {  # same REF DIR: every output byte-identical
+  for f in $outputs; do
+    cmp -s "$1/$f" "$2/$f" || fail "$2/$f differs from $1/$f"
+  done
+}
+ck() { printf '%s/checkpoints/ckpt_%010d.h5' "$1" "$2"; }
+
+case "$mode" in
+ranks)
+  every=(--set checkpoint.every=500 --set checkpoint.keep=1000)
+  run1 --out plain
+  run1 --out ref "${every[@]}"
+  same plain ref # writing checkpoints changes nothing
+  # A checkpoint in the biaxial stage with bonds breaking before and after it.
+  biax_start=$(awk -F, '$2 == "isotropic" {print $14}' ref/stages.csv)
+  steps=$(tail -n +2 ref/breakage.csv | cut -d, -f1 | sort -n)
+  [ -n "$steps" ] || fail "no bond broke in the reference run"
+  median=$(echo "$steps" | awk '{a[NR] = $1} END {print a[int((NR + 1) / 2)]}')
+  at=$((median / 500 * 500))
+  [ "$at" -gt "$biax_start" ] || fail "no checkpoint between the biaxial start ($biax_start) and the median breakage ($median)"
+  before=$(echo "$steps" | awk -v s="$at" '$1 <= s' | wc -l)
+  after=$(echo "$steps" | awk -v s="$at" '$1 > s' | wc -l)
+  [ "$before" -gt 0 ] && [ "$after" -gt 0 ] || fail "breakage not in progress at step $at ($before before, $after after)"
+  echo "continuing from step $at: $before bonds broken before it, $after after"
+  runp 2 --out ref2 "${every[@]}"
+  same ref ref2
+  runp 4 --out ref4 "${every[@]}"
+  same ref ref4
+  for case in "1 1 ref" "2 2 ref2" "1 2 ref" "2 3 ref2" "4 1 ref4"; do
+    read -r from to src <<<"$case"
+    dir="c${from}to${to}"
+    cp -r "$src" "$dir"
+    if [ "$to" = 1 ]; then run1 --restart "$(ck "$dir" "$at")" "${every[@]}"; else runp "$to" --restart "$(ck "$dir" "$at")" "${every[@]}"; fi
+    same ref "$dir"
+    echo "restart $from -> $to ranks: outputs identical"
+  done
+  # The short form: the newest checkpoint of the folder (the end of the last stage).
+  cp -r ref resumed
+  run1 --out resumed --resume "${every[@]}"
+  same ref resumed
+  ;;
+signals)
+  run1 --out ref
+  # SIGTERM once the step loop runs: checkpoint, exit 75, then resume.
+  "$bdem" run "$scene" -q --out term & # the binary itself, so that the signal reaches it
+  pid=$!
+  for _ in $(seq 200); do
+    [ -f term/history.csv ] && [ "$(wc -l <term/history.csv)" -gt 10 ] && break
+    sleep 0.05
+  done
+  kill -TERM "$pid"
+  code=0
+  wait "$pid" || code=$?
+  [ "$code" = 75 ] || fail "SIGTERM: exit code $code, expected 75"
+  ls term/checkpoints/ckpt_*.h5 >/dev/null || fail "SIGTERM: no checkpoint written"
+  run1 --out term --resume
+  same ref term
+  echo "SIGTERM: checkpoint, exit 75, resumed to identical outputs"
+  # kill -9 at random moments, checkpoints every 100 steps; resume until the run completes.
+  opts=(--set checkpoint.every=100 --set checkpoint.keep=2)
+  RANDOM=7
+  for trial in 1 2 3; do
+    dir="kill$trial"
+    kills=0
+    started=0
+    while :; do
+      if [ "$started" = 0 ]; then
+        "$bdem" run "$scene" -q --out "$dir" --overwrite "${opts[@]}" &
+      else
+        "$bdem" run "$scene" -q --out "$dir" --resume "${opts[@]}" &
+      fi
+      pid=$!
+      started=1
+      if [ "$kills" -lt 2 ]; then
+        sleep "$((RANDOM % 2)).$((RANDOM % 10))$((RANDOM % 10))"
+        if kill -0 "$pid" 2>/dev/null; then
+          kill -9 "$pid" 2>/dev/null || true
+          wait "$pid" 2>/dev/null || true
+          kills=$((kills + 1))
+          newest=$(ls "$dir"/checkpoints/ckpt_*.h5 2>/dev/null | tail -1 || true)
+          partial=$(ls "$dir"/checkpoints/*.tmp 2>/dev/null | wc -l || true)
+          echo "trial $trial: killed; newest checkpoint ${newest:-none}, $partial unfinished write(s) left"
+          [ -n "$newest" ] || started=0 # killed before the first checkpoint
+          continue
+        fi
+      fi
+      wait "$pid" || fail "kill -9 trial $trial: the continued run failed"
+      break
+    done
+    same ref "$dir"
+    echo "kill -9 trial $trial: $kills kill(s), outputs identical after resuming"
+  done
+  ;;
+refusals)
+  run1 --out ref --set checkpoint.every=2000
+  last=$(ls ref/checkpoints/ckpt_*.h5 | tail -1)
+  expect() {  # expect PATTERN ARGS...: the run must exit 2 with one line matching PATTERN
+    local pattern=$1
+    shift
+    local code=0
+    "$bdem" run "$@" -q 2>err.txt || code=$?
+    [ "$code" = 2 ] || fail "$*: exit code $code, expected 2"
+    [ "$(wc -l <err.txt)" = 1 ] || fail "$*: expected one line on stderr, got: $(cat err.txt)"
+    grep -q -- "$pattern" err.txt || fail "$*: message '$(cat err.txt)' lacks '$pattern'"
+    echo "refused: $(cat err.txt)"
+  }
+  cp "$last" trunc.h5
+  truncate -s $(($(stat -c %s trunc.h5) / 2)) trunc.h5
+  expect "truncated or damaged" "$scene" --restart trunc.h5 --out ref --set checkpoint.every=2000
+  "$py" - "$last" <<'EOF'
+import shutil, sys
+import h5py
+src = sys.argv[1]
+shutil.copy(src, "flip.h5")
+with h5py.File("flip.h5", "r") as f:
+    off = f["/particles/state"].id.get_chunk_info(0).byte_offset
+b = bytearray(open("flip.h5", "rb").read())
+b[off + 1000] ^= 0x10
+open("flip.h5", "wb").write(bytes(b))
+shutil.copy(src, "version.h5")
+with h5py.File("version.h5", "r+") as f:
+    f.attrs.modify("schema_version", 2)
+EOF
+  expect "fails its checksum" "$scene" --restart flip.h5 --out ref --set checkpoint.every=2000
+  expect "schema version 2" "$scene" --restart version.h5 --out ref --set checkpoint.every=2000
+  sed 's/^Rt = 5e3/Rt = 6e3/' "$scene" >other.toml
+  expect "another scene: 'stages\[1\].Rt'" other.toml --restart "$last" --out ref --set checkpoint.every=2000
+  expect "give --force" "$scene" --restart "$last" --out ref --set checkpoint.every=1000
+  "$bdem" run "$scene" -q --restart "$last" --out ref --set checkpoint.every=1000 --force ||
+    fail "--force refused a change of [checkpoint]"
+  "$bdem" info "$last" | grep -q "bdem checkpoint, schema version 1" || fail "bdem info"
+  ;;
+snapshots)
+  snap=(--set output.snapshot_strains=[0.01,0.02] --set output.snapshot_stage_end=true --set checkpoint.every=1000
+    --set checkpoint.keep=1000)
+  run1 --out s1 "${snap[@]}"
+  runp 2 --out s2 "${snap[@]}"
+  same s1 s2
+  "$py" "$root/tools/check_snapshots.py" s1
+  "$py" "$root/tools/check_snapshots.py" s2
+  n=0
+  for f in s1/snapshots/*.h5; do
+    "$py" "$root/tools/compare_h5.py" "$f" "s2/snapshots/$(basename "$f")" --ignore-attr ranks || fail "snapshot $f"
+    n=$((n + 1))
+  done
+  [ "$n" -ge 5 ] || fail "expected at least 5 snapshots (3 stage ends, 2 strains), found $n"
+  # A continued run drops the snapshots after its checkpoint and writes them again.
+  cp -r s1 s3
+  biax_start=$(awk -F, '$2 == "isotropic" {print $14}' s1/stages.csv)
+  at=$(ck s3 $(((biax_start / 1000 + 1) * 1000)))
+  "$mpiexec" -n 2 "$bdem" run "$scene" -q --restart "$at" "${snap[@]}"
+  "$py" "$root/tools/check_snapshots.py" s3
+  cmp -s s1/snapshots.xdmf s3/snapshots.xdmf || fail "the continued run's XDMF index differs"
+  for f in s1/snapshots/*.h5; do
+    "$py" "$root/tools/compare_h5.py" "$f" "s3/snapshots/$(basename "$f")" --ignore-attr ranks || fail "snapshot $f"
+  done
+  "$bdem" info "$(ls s1/snapshots/*.h5 | head -1)" | grep -q "bdem snapshot" || fail "bdem info on a snapshot"
+  ;;
+*)
+  fail "unknown mode $mode"
+  ;;
+esac
+echo "PASS ($mode)"
