@@ -57,6 +57,7 @@ void Simulation::poll() {
 }
 
 void Simulation::checkpoint() {
+  const auto t0 = std::chrono::steady_clock::now();
   checkpoint_due_ = false;
   last_checkpoint_time_ = std::chrono::steady_clock::now();
   flush_events();
@@ -112,9 +113,12 @@ void Simulation::checkpoint() {
     }
   }
   comm_.barrier();
+  checkpoint_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ++checkpoints_written_;
 }
 
 void Simulation::snapshot() {
+  const auto t0 = std::chrono::steady_clock::now();
   SnapshotMeta m;
   m.step = step_;
   m.time = static_cast<double>(step_) * scene_.model.dt;
@@ -145,6 +149,7 @@ void Simulation::snapshot() {
   snapshots_.push_back(entry);
   if (comm_.root())
     write_file_atomic((fs::path(out_dir_) / "snapshots.xdmf").string(), snapshots_xdmf(snapshots_, "snapshots"));
+  snapshot_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 void Simulation::snapshots_resume() {

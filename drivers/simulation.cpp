@@ -632,9 +632,11 @@ void Simulation::run(const RunOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   std::map<std::string, std::int64_t> lengths;  // output file sizes at the checkpoint
   if (resume) {
+    const auto r0 = std::chrono::steady_clock::now();
     const Checkpoint ck = read_checkpoint(opt.restart, comm_);
     check_restart_scene(ck.info, opt);
     restore(ck);
+    restart_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
     for (const auto& name : kOutputFiles) {
       const std::string key = std::string("len_") + name;
       lengths[name] = ck.driver.ints.count(key) ? ck.driver.ints.at(key).at(0) : -1;
@@ -736,9 +738,12 @@ void Simulation::run(const RunOptions& opt) {
         "  \"steps\": {},\n  \"wall_seconds\": {:.6f},\n  \"step_loop_seconds\": {:.6f},\n"
         "  \"particle_steps_per_second\": {:.6g},\n  \"dt\": {},\n  \"critical_dt\": {},\n"
         "  \"neighbour_rebuilds\": {},\n  \"repartitions\": {},\n  \"bonds_formed\": {},\n"
-        "  \"ghost_exchange_seconds\": {:.6f},\n  \"rebuild_seconds\": {:.6f}\n}}\n",
+        "  \"ghost_exchange_seconds\": {:.6f},\n  \"rebuild_seconds\": {:.6f},\n"
+        "  \"checkpoints_written\": {},\n  \"checkpoint_seconds\": {:.6f},\n  \"restart_read_seconds\": {:.6f},\n"
+        "  \"snapshot_seconds\": {:.6f}\n}}\n",
         kVersion, scene_.path, comm_.size(), totals[0], step_, secs, loop_secs, rate, scene_.model.dt,
-        scene_.critical.dt, engine_.rebuilds(), domain_.repartitions(), totals[1], comm_seconds_, rebuild_seconds_);
+        scene_.critical.dt, engine_.rebuilds(), domain_.repartitions(), totals[1], comm_seconds_, rebuild_seconds_,
+        checkpoints_written_, checkpoint_seconds_, restart_seconds_, snapshot_seconds_);
     write_file_atomic((fs::path(opt.out_dir) / "summary.json").string(), json);
     if (progress_) std::fprintf(stdout, "\r%-100s\r", "");
     if (!opt.quiet)

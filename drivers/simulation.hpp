@@ -151,6 +151,10 @@ class Simulation {
   bool stop_requested_ = false, checkpoint_due_ = false;
   std::chrono::steady_clock::time_point last_checkpoint_time_;
   std::size_t next_snapshot_strain_ = 0;
+  double checkpoint_seconds_ = 0;  ///< wall time spent writing checkpoints, s
+  std::int64_t checkpoints_written_ = 0;
+  double restart_seconds_ = 0;            ///< wall time of reading the checkpoint and rebuilding the state, s
+  double snapshot_seconds_ = 0;           ///< wall time spent writing snapshots, s
   std::vector<SnapshotEntry> snapshots_;  ///< the snapshots written, for the XDMF index
 
   std::vector<Gid> traced_ids_;  ///< particles whose state rank 0 needs for traces

@@ -42,8 +42,9 @@ endif()
 
 # MPI tests: one executable, run at 1, 2, 3 and 4 ranks (oversubscribed on small machines);
 # its main reduces the result over ranks, so a failure on any rank fails the test.
-add_executable(bdem_mpi_tests mpi/mpi_main.cpp mpi/test_mpi_domain.cpp)
+add_executable(bdem_mpi_tests mpi/mpi_main.cpp mpi/test_mpi_domain.cpp mpi/test_mpi_io.cpp)
 target_link_libraries(bdem_mpi_tests PRIVATE bdem_drivers Catch2::Catch2)
+target_compile_definitions(bdem_mpi_tests PRIVATE BDEM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
 set(BDEM_MPI_ENV
   "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMPI_MCA_pml=ob1;OMPI_MCA_btl=self,vader;OMPI_MCA_mpi_yield_when_idle=1")
 foreach(np 1 2 3 4)
