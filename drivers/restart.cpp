@@ -46,7 +46,6 @@ void Simulation::install_stop_handlers() {
 int Simulation::stop_signal() { return g_stop_signal; }
 
 void Simulation::poll() {
-  if (scene_.snapshot_every > 0 && step_ % scene_.snapshot_every == 0) snapshot();
   const bool periodic = scene_.checkpoint.every > 0 && step_ % scene_.checkpoint.every == 0;
   if (periodic || checkpoint_due_ || stop_requested_) checkpoint();
   if (stop_requested_)

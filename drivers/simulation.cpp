@@ -218,6 +218,7 @@ void Simulation::write_history(std::int64_t step, const Stats& st) {
   last_history_step_ = step;
   if (!history_.open()) return;
   history_.row(history_row(step, st));
+  history_.flush();
 }
 
 void Simulation::write_traces(std::int64_t step) {
@@ -264,6 +265,8 @@ void Simulation::write_traces(std::int64_t step) {
       }
       pairs_.row(fmt::format("{},{},{},{},{},{},{},{},{}", step, t, key.lo, key.hi, r.un, r.us, r.fn, r.fs, r.bonded));
     }
+  particles_.flush();
+  pairs_.flush();
 }
 
 void Simulation::flush_events() {
@@ -411,6 +414,7 @@ void Simulation::advance() {
     write_history(step_, st);
   }
   if (traces_ && step_ % scene_.trace_every == 0) write_traces(step_);
+  if (scene_.snapshot_every > 0 && step_ % scene_.snapshot_every == 0) snapshot();
   if (progress_ && (step_ & 63) == 0) show_progress();
 }
 

@@ -18,8 +18,9 @@ class OutputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// A CSV file with a fixed header, written line by line and flushed at every line so that a
-/// crash loses at most the line being written.
+/// A CSV file with a fixed header, written line by line; the writer flushes it after each output
+/// step, so that a crash loses at most the step being written (and a run continued from a
+/// checkpoint cuts it back to its length at the checkpoint).
 class CsvFile {
  public:
   CsvFile() = default;
