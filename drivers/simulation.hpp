@@ -82,7 +82,8 @@ class Simulation {
   void servo(const BoxState& b, const double target[4], const bool active[4], double gain, double vmax);
   void stop_walls();
   void run_stage(std::size_t index, const StageSpec& g, bool resume);
-  /// End of a step loop's iteration: timed and periodic checkpoints, and a stop request. Collective (every rank reaches it at the same step).
+  /// End of a step loop's iteration: timed and periodic checkpoints, and a stop request. Collective (every rank reaches
+  /// it at the same step).
   void poll();
   /// Writes a checkpoint of the current state, resuming at cursor_. Collective.
   void checkpoint();
