@@ -29,7 +29,7 @@ double Engine::kick_drift() {
   const double a = model.damping.local_alpha;
   auto& p = particles;
   const std::size_t n = p.n_owned();
-  double max_d2 = 0.0;
+  double max_d2 = 0.0, sum_d2 = 0.0;  // the sum turns NaN or infinite if any position does
   for (std::size_t k = 0; k < n; ++k) {
     if (p.motion[k] == Motion::Free) {
       double fx = p.fx[k], fy = p.fy[k], tq = p.tq[k];
@@ -46,14 +46,29 @@ double Engine::kick_drift() {
     p.y[k] += dt * p.vy[k];
     p.theta[k] += dt * p.w[k];
     const double dx = p.x[k] - p.x_ref[k], dy = p.y[k] - p.y_ref[k];
-    max_d2 = std::max(max_d2, dx * dx + dy * dy);
+    const double d2 = dx * dx + dy * dy;
+    max_d2 = std::max(max_d2, d2);
+    sum_d2 += d2;
   }
   for (auto& w : walls) {
     w.px += dt * w.vx;
     w.py += dt * w.vy;
     w.moved += dt * std::hypot(w.vx, w.vy);
   }
-  return max_d2;
+  return std::isfinite(sum_d2) ? max_d2 : std::numeric_limits<double>::quiet_NaN();
+}
+
+std::vector<Gid> Engine::runaway() const {
+  const auto& p = particles;
+  std::vector<Gid> bad;
+  for (std::size_t k = 0; k < p.n_owned(); ++k) {
+    const double dx = p.x[k] - p.x_ref[k], dy = p.y[k] - p.y_ref[k];
+    if (!std::isfinite(dx * dx + dy * dy) || !std::isfinite(p.vx[k]) || !std::isfinite(p.vy[k]) ||
+        !std::isfinite(p.w[k]))
+      bad.push_back(p.id[k]);
+  }
+  std::sort(bad.begin(), bad.end());
+  return bad;
 }
 
 void Engine::kick() {

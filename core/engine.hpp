@@ -31,6 +31,13 @@ class InstabilityError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// An instability every rank has learnt of at the same step (through a reduction): the run can
+/// stop on all ranks together, with its outputs up to that step written.
+class DivergedError : public InstabilityError {
+ public:
+  using InstabilityError::InstabilityError;
+};
+
 /// Model constants of a run, fixed for a stage.
 struct ModelParams {
   MaterialParams material;
@@ -65,9 +72,15 @@ class Engine {
   void configure(const ModelParams& m);
 
   /// First half kick and drift: v(t) -> v(t+dt/2), x(t) -> x(t+dt), walls moved.
-  /// \return the largest squared displacement of an owned disk since the last rebuild, m^2.
+  /// \return the largest squared displacement of an owned disk since the last rebuild, m^2, or
+  ///         NaN if a disk has run away: its position is not finite, or so far away that the
+  ///         squared displacement overflows (checked every step, at the cost of one addition
+  ///         per disk).
   double kick_drift();
 
+  /// Ids of the owned disks that have run away (as kick_drift detects it) or whose velocity or
+  /// spin is not finite, sorted.
+  [[nodiscard]] std::vector<Gid> runaway() const;
   /// Second half kick: v(t+dt/2) -> v(t+dt) with F(t+dt).
   void kick();
 

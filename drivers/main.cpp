@@ -40,11 +40,14 @@ int fail_alone(const bdem::Comm& comm, int code, const std::string& msg) {
 }
 
 /// The checkpoint to continue from: FILE itself, or the newest checkpoint of a run folder.
-std::string find_checkpoint(const std::string& path) {
+std::string find_checkpoint(const std::string& path, const std::string& option) {
   namespace fs = std::filesystem;
   std::error_code ec;
   if (!fs::is_directory(path, ec)) {
-    if (!fs::exists(path, ec)) throw bdem::CheckpointError(fmt::format("--restart {}: no such file or folder", path));
+    if (!fs::exists(path, ec)) throw bdem::CheckpointError(fmt::format("{} {}: no such file or folder", option, path));
+    if (option != "--restart")
+      throw bdem::CheckpointError(
+          fmt::format("{} {}: not a folder (--resume continues the run in --out)", option, path));
     return path;
   }
   const fs::path dir =
@@ -150,9 +153,9 @@ int main(int argc, char** argv) {
       return 0;
     }
     std::string from;
-    if (resume) from = find_checkpoint(out_dir);
+    if (resume) from = find_checkpoint(out_dir, "--out");
     if (!restart.empty()) {
-      from = find_checkpoint(restart);
+      from = find_checkpoint(restart, "--restart");
       // Outputs continue in the run folder the checkpoint belongs to, unless --out says where.
       if (run->count("--out") == 0) {
         const auto dir = std::filesystem::path(from).parent_path();
@@ -166,6 +169,8 @@ int main(int argc, char** argv) {
     return fail(comm, 2, e.what());
   } catch (const bdem::OutputError& e) {
     return fail(comm, 2, e.what());
+  } catch (const bdem::DivergedError& e) {
+    return fail(comm, 3, e.what());  // every rank stopped together
   } catch (const bdem::InstabilityError& e) {
     return fail_alone(comm, 3, e.what());
   } catch (const bdem::StageError& e) {

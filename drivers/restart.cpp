@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <csignal>
 #include <filesystem>
+#include <fstream>
+#include <functional>
 #include <limits>
 #include <regex>
 
@@ -37,6 +39,61 @@ std::vector<std::pair<std::int64_t, fs::path>> numbered(const fs::path& dir, con
 
 }  // namespace
 
+void Simulation::on_root(const std::function<void()>& f) const {
+  int kind = 0;  // 0 ok, 1 OutputError, 2 CheckpointError, 3 other
+  std::string msg;
+  if (comm_.root()) try {
+      f();
+    } catch (const OutputError& e) {
+      kind = 1;
+      msg = e.what();
+    } catch (const CheckpointError& e) {
+      kind = 2;
+      msg = e.what();
+    } catch (const std::exception& e) {
+      kind = 3;
+      msg = e.what();
+    }
+  MPI_Bcast(&kind, 1, MPI_INT, 0, comm_.raw());
+  if (kind == 0) return;
+  std::vector<char> text(msg.begin(), msg.end());
+  comm_.broadcast(text);
+  msg.assign(text.begin(), text.end());
+  if (kind == 1) throw OutputError(msg);
+  if (kind == 2) throw CheckpointError(msg);
+  throw std::runtime_error(msg);
+}
+
+void Simulation::check_run_folder(const Checkpoint& ck, const RunOptions& opt) const {
+  // The folder must hold the run the checkpoint belongs to (or its continuation with --force).
+  const fs::path d(opt.out_dir);
+  std::ifstream in(d / "scene.resolved.toml");
+  const std::string here((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (!in.good() && here.empty())
+    throw CheckpointError(fmt::format("--out {}: no scene.resolved.toml: not the folder of the run {} belongs to",
+                                      opt.out_dir, opt.restart));
+  if (here != ck.info.scene && !(opt.force && here == scene_.resolved))
+    throw CheckpointError(
+        fmt::format("--out {}: holds the outputs of another run (its scene.resolved.toml is not "
+                    "the scene of {})",
+                    opt.out_dir, opt.restart));
+  // Every output the checkpoint records must be there, at least as long as it was, before any
+  // file is cut back.
+  for (const auto& [key, v] : ck.driver.ints) {
+    if (key.rfind("len_", 0) != 0 || v.empty() || v[0] < 0) continue;
+    const fs::path f = d / key.substr(4);
+    std::error_code ec;
+    const auto size = fs::file_size(f, ec);
+    if (ec)
+      throw CheckpointError(fmt::format("cannot continue in {}: {} is missing", opt.out_dir, f.filename().string()));
+    if (static_cast<std::int64_t>(size) < v[0])
+      throw CheckpointError(
+          fmt::format("cannot continue in {}: {} holds {} bytes, fewer than the {} it had at the "
+                      "checkpoint",
+                      opt.out_dir, f.filename().string(), size, v[0]));
+  }
+}
+
 void Simulation::install_stop_handlers() {
   g_stop_signal = 0;
   std::signal(SIGTERM, on_stop_signal);
@@ -68,7 +125,7 @@ void Simulation::checkpoint() {
                                            {"stages.csv", &stages_}};
   std::vector<std::int64_t> len;
   for (auto& [name, f] : files) {
-    if (f->open()) f->flush();
+    if (f->open()) f->sync();
     len.push_back(f->open() ? f->tell() : -1);
   }
   comm_.broadcast(len);
@@ -80,6 +137,7 @@ void Simulation::checkpoint() {
   d.ints["bonds_formed"] = {bonds_formed_};
   d.ints["cursor"] = {cursor_.stage, cursor_.sub, cursor_.n, cursor_.started};
   d.ints["next_snapshot_strain"] = {static_cast<std::int64_t>(next_snapshot_strain_)};
+  d.reals["snapshot_strains"] = scene_.snapshot_strains;
   const BoxState& b = box_state_;
   d.ints["box_contacts"] = {b.contacts[0], b.contacts[1], b.contacts[2], b.contacts[3], b.valid ? 1 : 0};
   d.reals["box"] = {b.lx, b.ly, b.sigma[0], b.sigma[1], b.sigma[2], b.sigma[3], b.gap[0], b.gap[1], b.gap[2], b.gap[3]};
@@ -98,20 +156,18 @@ void Simulation::checkpoint() {
   info.scene_path = scene_.path;
   info.scene = scene_.resolved;
   const fs::path dir = fs::path(out_dir_) / "checkpoints";
-  if (comm_.root()) fs::create_directories(dir);
-  comm_.barrier();
+  on_root([&] { fs::create_directories(dir); });
   const fs::path file = dir / fmt::format("ckpt_{:010d}.h5", step_);
   write_checkpoint(file.string(), engine_, comm_, info, d);
   // Keep the newest `keep` checkpoints.
-  if (comm_.root()) {
+  on_root([&] {
     auto all = numbered(dir, "ckpt_");
     const auto keep = static_cast<std::size_t>(scene_.checkpoint.keep);
     for (std::size_t i = 0; i + keep < all.size(); ++i) {
       std::error_code ec;
       fs::remove(all[i].second, ec);
     }
-  }
-  comm_.barrier();
+  });
   checkpoint_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ++checkpoints_written_;
 }
@@ -141,19 +197,21 @@ void Simulation::snapshot() {
     m.box[3] = W[static_cast<std::size_t>(box_.top)].py;
   }
   const fs::path dir = fs::path(out_dir_) / "snapshots";
-  if (comm_.root()) fs::create_directories(dir);
-  comm_.barrier();
+  on_root([&] { fs::create_directories(dir); });
   const auto entry = write_snapshot((dir / fmt::format("snap_{:010d}.h5", step_)).string(), engine_, comm_, m);
   if (!snapshots_.empty() && snapshots_.back().step == entry.step) snapshots_.pop_back();  // rewritten
   snapshots_.push_back(entry);
-  if (comm_.root())
+  on_root([&] {
     write_file_atomic((fs::path(out_dir_) / "snapshots.xdmf").string(), snapshots_xdmf(snapshots_, "snapshots"));
+  });
   snapshot_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 void Simulation::snapshots_resume() {
-  // Files an interrupted write left under their temporary names are of no use.
-  if (comm_.root())
+  // Rank 0 tidies the folder: files an interrupted write left under their temporary names, and
+  // the checkpoints and snapshots after this one (the continued run writes them again), go.
+  std::vector<std::int64_t> kept;  // steps of the snapshots that stay
+  on_root([&] {
     for (const char* sub : {"checkpoints", "snapshots"}) {
       std::error_code ec;
       const fs::path d = fs::path(out_dir_) / sub;
@@ -161,30 +219,40 @@ void Simulation::snapshots_resume() {
       for (const auto& f : fs::directory_iterator(d, ec))
         if (f.path().extension() == ".tmp") fs::remove(f.path(), ec);
     }
-  snapshots_.clear();
-  const fs::path dir = fs::path(out_dir_) / "snapshots";
-  auto all = numbered(dir, "snap_");
-  int any = 0;
-  for (const auto& [step, path] : all) {
-    if (step > step_) {
-      comm_.barrier();
-      if (comm_.root()) fs::remove(path);
-      any = 1;
-      continue;
+    for (const auto& [step, path] : numbered(fs::path(out_dir_) / "checkpoints", "ckpt_"))
+      if (step > step_) fs::remove(path);
+    for (const auto& [step, path] : numbered(fs::path(out_dir_) / "snapshots", "snap_")) {
+      if (step > step_)
+        fs::remove(path);
+      else
+        kept.push_back(step);
     }
+  });
+  comm_.broadcast(kept);
+  snapshots_.clear();
+  for (const auto step : kept) {
+    const auto path = fs::path(out_dir_) / "snapshots" / fmt::format("snap_{:010d}.h5", step);
     try {
       snapshots_.push_back(read_snapshot_entry(path.string(), comm_));
     } catch (const std::exception&) {
       // A snapshot the interrupted run did not finish is rewritten when the run passes it again.
     }
   }
-  if (comm_.root() && (any || !snapshots_.empty()))
-    write_file_atomic((fs::path(out_dir_) / "snapshots.xdmf").string(), snapshots_xdmf(snapshots_, "snapshots"));
+  on_root([&] {
+    const auto xdmf = fs::path(out_dir_) / "snapshots.xdmf";
+    if (!snapshots_.empty() || fs::exists(xdmf))
+      write_file_atomic(xdmf.string(), snapshots_xdmf(snapshots_, "snapshots"));
+  });
 }
 
 void Simulation::check_restart_scene(const CheckpointInfo& info, const RunOptions& opt) const {
   if (info.scene == scene_.resolved) return;
-  const SceneChange c = compare_scenes(info.scene, scene_.resolved);
+  SceneChange c;
+  try {
+    c = compare_scenes(info.scene, scene_.resolved);
+  } catch (const std::exception&) {
+    throw CheckpointError(fmt::format("{}: its scene attribute cannot be read: the file is damaged", opt.restart));
+  }
   if (!c.unsafe.empty())
     throw CheckpointError(
         fmt::format("{}: written for another scene: '{}' differs from {} (the checkpoint's scene was "
@@ -234,8 +302,9 @@ void Simulation::restore(const Checkpoint& ck) {
     gy.push_back(w.py);
   }
   domain_.initial_partition(gx, gy, 2.0 * rmax + scene_.model.skin, ck.particles.size());
-  restore_engine(ck, engine_, comm_, [&](double x, double y) { return domain_.owner(x, y) == comm_.rank(); });
-  domain_.rebuild(engine_);
+  restore_particles(ck, engine_, comm_, [&](double x, double y) { return domain_.owner(x, y) == comm_.rank(); });
+  domain_.rebuild(engine_);  // migration and ghosts, on an empty pair table
+  restore_pairs(ck, engine_);
   box_ = find_wall_box(engine_.walls);
   has_box_ = box_.complete();
   box_every_step_ = has_box_ && (!scene_.stages.empty() || scene_.bonds_possible);
@@ -271,6 +340,14 @@ void Simulation::restore(const Checkpoint& ck) {
   strain_rate_ = reals("strain_rate", 1)[0];
   const auto& si = reals("servo_integral", 4);
   for (int k = 0; k < 4; ++k) servo_integral_[k] = si[static_cast<std::size_t>(k)];
+  if (const auto it = d.reals.find("snapshot_strains"); it == d.reals.end() || it->second != scene_.snapshot_strains) {
+    // The list changed (--force): the strains the current stage has passed are done.
+    const double eps_a = ly0_ > 0 ? (ly0_ - box_state_.ly) / ly0_ : 0.0;
+    next_snapshot_strain_ = 0;
+    while (next_snapshot_strain_ < scene_.snapshot_strains.size() &&
+           eps_a >= scene_.snapshot_strains[next_snapshot_strain_])
+      ++next_snapshot_strain_;
+  }
   set_traced_ids();
 }
 

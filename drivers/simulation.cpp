@@ -382,6 +382,7 @@ void Simulation::advance() {
   // rank 0's wall clock saying a timed checkpoint is due, so that every rank acts at the same step.
   int bits = engine_.needs_rebuild(d2) ? 1 : 0;
   if (stop_signal() != 0) bits |= 2;
+  if (std::isnan(d2)) bits |= 8;
   if (comm_.root() && scene_.checkpoint.seconds > 0 &&
       std::chrono::duration<double>(std::chrono::steady_clock::now() - last_checkpoint_time_).count() >=
           scene_.checkpoint.seconds)
@@ -390,6 +391,7 @@ void Simulation::advance() {
   const bool rebuild = (bits & 1) != 0;
   if (bits & 2) stop_requested_ = true;
   if (bits & 4) checkpoint_due_ = true;
+  if (bits & 8) diverged("a disk ran away (its position is not finite or beyond any bound)");
   const auto c1 = std::chrono::steady_clock::now();
   if (rebuild) domain_.rebuild(engine_);
   const auto c2 = std::chrono::steady_clock::now();
@@ -407,15 +409,41 @@ void Simulation::advance() {
   if (step_ % scene_.output_every == 0) {
     flush_events();
     const Stats st = gather_stats();
-    if (!std::isfinite(st.ke))
-      throw InstabilityError(fmt::format(
-          "step {}: the kinetic energy is not finite; the time step {:.6g} s may be too large (critical {:.6g} s)",
-          step_, scene_.model.dt, scene_.critical.dt));
+    if (!std::isfinite(st.ke)) diverged("the kinetic energy is not finite");
+    if (st.overlap_max > 0.5 * d_min_)
+      diverged(fmt::format("the largest overlap, {:.4g} m, exceeds half the smallest diameter", st.overlap_max));
     write_history(step_, st);
   }
   if (traces_ && step_ % scene_.trace_every == 0) write_traces(step_);
   if (scene_.snapshot_every > 0 && step_ % scene_.snapshot_every == 0) snapshot();
   if (progress_ && (step_ & 63) == 0) show_progress();
+}
+
+void Simulation::diverged(const std::string& check) {
+  // Which disks: those of every rank, in id order (rank 0 reports the first few).
+  auto bad = comm_.gather(engine_.runaway());
+  std::sort(bad.begin(), bad.end());
+  std::string which;
+  if (!bad.empty()) {
+    which = fmt::format("; disks that ran away or whose velocity is not finite: {}:", bad.size());
+    for (std::size_t k = 0; k < std::min<std::size_t>(bad.size(), 5); ++k) which += fmt::format(" {}", bad[k]);
+    if (bad.size() > 5) which += " ...";
+  }
+  std::string last = "none written";
+  if (comm_.root()) {
+    std::error_code ec;
+    std::string best;
+    const auto dir = std::filesystem::path(out_dir_) / "checkpoints";
+    if (std::filesystem::is_directory(dir, ec))
+      for (const auto& f : std::filesystem::directory_iterator(dir, ec))
+        if (f.path().extension() == ".h5" && f.path().string() > best) best = f.path().string();
+    if (!best.empty()) last = best;
+  }
+  flush_events();
+  throw DivergedError(fmt::format(
+      "step {}: the motion diverged: {}{} (time step {:.6g} s, critical estimate {:.6g} s); history.csv holds "
+      "the state up to step {}; last checkpoint: {}",
+      step_, check, which, scene_.model.dt, scene_.critical.dt, last_history_step_, last));
 }
 
 void Simulation::show_progress() {
@@ -617,21 +645,14 @@ void Simulation::run(const RunOptions& opt) {
   // From here on SIGTERM and SIGINT stop the run at the next step with a checkpoint.
   install_stop_handlers();
   // The output folder is checked before any work, so a refused run leaves it untouched.
-  int dir_ok = 1;
-  std::string dir_error;
-  if (comm_.root()) try {
-      if (resume) {
-        if (!fs::is_directory(opt.out_dir))
-          throw OutputError(fmt::format("--out {}: the folder of the run to continue does not exist", opt.out_dir));
-      } else {
-        prepare_output_dir(opt.out_dir, opt.overwrite);
-      }
-    } catch (const OutputError& e) {
-      dir_ok = 0;
-      dir_error = e.what();
+  on_root([&] {
+    if (resume) {
+      if (!fs::is_directory(opt.out_dir))
+        throw OutputError(fmt::format("--out {}: the folder of the run to continue does not exist", opt.out_dir));
+    } else {
+      prepare_output_dir(opt.out_dir, opt.overwrite);
     }
-  MPI_Bcast(&dir_ok, 1, MPI_INT, 0, comm_.raw());
-  if (!dir_ok) throw OutputError(comm_.root() ? dir_error : "output folder refused");
+  });
 
   const auto t0 = std::chrono::steady_clock::now();
   std::map<std::string, std::int64_t> lengths;  // output file sizes at the checkpoint
@@ -639,6 +660,7 @@ void Simulation::run(const RunOptions& opt) {
     const auto r0 = std::chrono::steady_clock::now();
     const Checkpoint ck = read_checkpoint(opt.restart, comm_);
     check_restart_scene(ck.info, opt);
+    on_root([&] { check_run_folder(ck, opt); });
     restore(ck);
     restart_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
     for (const auto& name : kOutputFiles) {
@@ -651,7 +673,7 @@ void Simulation::run(const RunOptions& opt) {
   } else {
     setup();
   }
-  if (comm_.root()) {
+  on_root([&] {
     const fs::path d(opt.out_dir);
     std::vector<std::string> cols = {"step",
                                      "time",
@@ -670,15 +692,11 @@ void Simulation::run(const RunOptions& opt) {
         cols.emplace_back(c);
     // A new run creates its files with their headers; a continued run cuts each back to its
     // length at the checkpoint (dropping what the interrupted run wrote after it) and appends.
+    // A file the checkpoint does not record (an output that --force added) starts anew.
     auto open = [&](CsvFile& f, const std::string& name, const std::vector<std::string>& columns) {
       const std::string path = (d / name).string();
-      if (!resume) {
-        f = CsvFile(path, columns);
-        return;
-      }
-      const auto len = lengths.at(name);
-      if (len < 0) throw CheckpointError(fmt::format("{}: the checkpoint does not record {}", opt.restart, name));
-      f = CsvFile::resume(path, len);
+      const auto len = resume ? lengths.at(name) : -1;
+      f = len < 0 ? CsvFile(path, columns) : CsvFile::resume(path, len);
     };
     open(history_, "history.csv", cols);
     if (!scene_.trace_particles.empty())
@@ -692,7 +710,7 @@ void Simulation::run(const RunOptions& opt) {
            {"stage", "kind", "target", "p", "q", "e", "eps_v", "C", "Cb", "m", "broken_tension", "broken_tension_shear",
             "broken_compression_shear", "steps"});
     write_file_atomic((d / "scene.resolved.toml").string(), scene_.resolved);
-  }
+  });
   traces_ = !scene_.trace_particles.empty() || !scene_.trace_pairs.empty();
   if (resume) {
     snapshots_resume();
@@ -703,6 +721,8 @@ void Simulation::run(const RunOptions& opt) {
   }
 
   const auto t_loop = std::chrono::steady_clock::now();
+  const std::int64_t first_step = step_;  // a continued run times only its own steps
+  last_checkpoint_time_ = t_loop;         // the wall-time interval counts from here
   auto finish_outputs = [&] {
     // The last step is always recorded, whatever the output interval.
     if (step_ % scene_.output_every != 0 && step_ != last_history_step_) {
@@ -726,6 +746,13 @@ void Simulation::run(const RunOptions& opt) {
   } catch (const StageError&) {
     finish_outputs();
     throw;
+  } catch (const DivergedError&) {
+    // The state is not finite: nothing of it is written; the outputs so far stay as they are.
+    if (comm_.root()) {
+      history_.flush();
+      breakage_.flush();
+    }
+    throw;
   }
   const auto t_end = std::chrono::steady_clock::now();
   finish_outputs();
@@ -736,7 +763,7 @@ void Simulation::run(const RunOptions& opt) {
   if (comm_.root()) {
     history_.flush();
     const double n = static_cast<double>(totals[0]);
-    const double rate = loop_secs > 0 ? n * static_cast<double>(step_) / loop_secs : 0.0;
+    const double rate = loop_secs > 0 ? n * static_cast<double>(step_ - first_step) / loop_secs : 0.0;
     const std::string json = fmt::format(
         "{{\n  \"version\": \"{}\",\n  \"scene\": \"{}\",\n  \"ranks\": {},\n  \"particles\": {},\n"
         "  \"steps\": {},\n  \"wall_seconds\": {:.6f},\n  \"step_loop_seconds\": {:.6f},\n"

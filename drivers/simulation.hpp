@@ -4,6 +4,7 @@
 /// steps it, gathers statistics and writes the outputs on rank 0.
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -98,12 +99,20 @@ class Simulation {
   /// Sum of disk areas, mean and smallest diameter (exact sums: the same from any source order).
   void set_sizes(const std::vector<double>& radii);
   void set_traced_ids();
+  /// Runs f on rank 0 and rethrows its error on every rank, so that a failure there cannot
+  /// leave the other ranks waiting in a collective call. Collective.
+  void on_root(const std::function<void()>& f) const;
+  /// Refuses an --out folder that does not hold the checkpoint's run, or whose outputs are
+  /// shorter than the checkpoint records, before any file is changed. Rank 0.
+  void check_run_folder(const Checkpoint& ck, const RunOptions& opt) const;
   static void install_stop_handlers();
   static int stop_signal();
   void record_stage(std::size_t index, const StageSpec& g, double target);
   [[noreturn]] void stage_failed(const StageSpec& g, double target, const BoxState& b, double unbalanced);
   std::string history_row(std::int64_t step, const Stats& st);
   void show_progress();
+  /// Stops every rank together on a failed numerical check (collective; throws DivergedError).
+  [[noreturn]] void diverged(const std::string& check);
   void write_history(std::int64_t step, const Stats& st);
   void write_traces(std::int64_t step);
   void flush_events();

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -272,7 +273,13 @@ Checkpoint read_checkpoint(const std::string& path, const Comm& comm) {
     const auto flags = f.read<std::uint8_t>("/contacts/flags", &dims);
     expect_rows(f, "/contacts/flags", dims, c.info.contacts, 0);
     c.history.resize(keys.size());
-    for (std::size_t k = 0; k < keys.size(); ++k) c.history[k] = {keys[k], cs[3 * k], flags[k]};
+    c.fn.resize(keys.size());
+    c.fs.resize(keys.size());
+    for (std::size_t k = 0; k < keys.size(); ++k) {
+      c.history[k] = {keys[k], cs[3 * k], flags[k]};
+      c.fn[k] = cs[3 * k + 1];
+      c.fs[k] = cs[3 * k + 2];
+    }
     c.bond_keys = read_pairs(f, "/bonds/id");
     if (c.bond_keys.size() != c.info.bonds) throw h5::Error(fmt::format("{}: /bonds/id has the wrong shape", path));
     const auto bs = f.read<std::uint8_t>("/bonds/state", &dims);
@@ -325,30 +332,11 @@ Checkpoint read_checkpoint(const std::string& path, const Comm& comm) {
   return c;
 }
 
-void restore_engine(const Checkpoint& c, Engine& e, const Comm& comm, const std::function<bool(double, double)>& owns) {
+void restore_particles(const Checkpoint& c, Engine& e, const Comm& comm,
+                       const std::function<bool(double, double)>& owns) {
   auto& p = e.particles;
-  std::vector<Gid> owned;
   for (const auto& r : c.particles)
-    if (owns(r.x, r.y)) {
-      p.add_owned(r);
-      owned.push_back(r.id);
-    }
-  std::sort(owned.begin(), owned.end());  // c.particles is in id order already; kept for clarity
-  auto mine = [&](const PairKey& k) {
-    return std::binary_search(owned.begin(), owned.end(), k.lo) || std::binary_search(owned.begin(), owned.end(), k.hi);
-  };
-  std::vector<ContactStore::HistoryRow> rows;
-  for (const auto& r : c.history)
-    if (mine(r.key)) rows.push_back(r);
-  e.contacts.import_history(std::move(rows));
-  std::vector<PairKey> keys;
-  std::vector<BreakMode> states;
-  for (std::size_t k = 0; k < c.bond_keys.size(); ++k)
-    if (mine(c.bond_keys[k])) {
-      keys.push_back(c.bond_keys[k]);
-      states.push_back(c.bond_states[k]);
-    }
-  e.bonds.import(keys, states);
+    if (owns(r.x, r.y)) p.add_owned(r);
   if (c.walls.size() != e.walls.size())
     throw CheckpointError(fmt::format("the checkpoint has {} walls, the scene {}", c.walls.size(), e.walls.size()));
   for (std::size_t w = 0; w < e.walls.size(); ++w) {
@@ -368,6 +356,48 @@ void restore_engine(const Checkpoint& c, Engine& e, const Comm& comm, const std:
   if (comm.root()) {
     e.counts.bonds_formed = c.counts.bonds_formed;
     for (int m = 0; m < 4; ++m) e.counts.broken[m] = c.counts.broken[m];
+  }
+}
+
+void restore_pairs(const Checkpoint& c, Engine& e) {
+  const auto& p = e.particles;
+  std::vector<Gid> owned(p.id.begin(), p.id.begin() + static_cast<std::ptrdiff_t>(p.n_owned()));
+  std::sort(owned.begin(), owned.end());
+  auto mine = [&](const PairKey& k) {
+    return std::binary_search(owned.begin(), owned.end(), k.lo) || std::binary_search(owned.begin(), owned.end(), k.hi);
+  };
+  std::vector<ContactStore::HistoryRow> rows;
+  for (const auto& r : c.history)
+    if (mine(r.key)) rows.push_back(r);
+  // The table the domain rebuild made holds the same pairs without history: start from the
+  // checkpoint's rows alone (import_history keeps rows already present).
+  e.contacts = ContactStore{};
+  e.contacts.import_history(std::move(rows));
+  std::vector<PairKey> keys;
+  std::vector<BreakMode> states;
+  for (std::size_t k = 0; k < c.bond_keys.size(); ++k)
+    if (mine(c.bond_keys[k])) {
+      keys.push_back(c.bond_keys[k]);
+      states.push_back(c.bond_states[k]);
+    }
+  e.bonds.import(keys, states);
+  e.rebuild();  // the pair table over the current ghosts, with the imported history merged in
+  // The forces of the last evaluation, for outputs (traces, statistics) before the next step.
+  auto& t = e.contacts;
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    const auto it = std::lower_bound(c.history.begin(), c.history.end(), t.key[k],
+                                     [](const ContactStore::HistoryRow& r, const PairKey& key) { return r.key < key; });
+    if (it == c.history.end() || it->key != t.key[k]) continue;
+    const auto row = static_cast<std::size_t>(it - c.history.begin());
+    t.fn[k] = c.fn[row];
+    t.fs[k] = c.fs[row];
+    // The force on j, from the same expressions as the force evaluation (Engine::pair_forces).
+    const Index i = t.i[k], j = t.j[k];
+    const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i];
+    const double d = std::sqrt(dx * dx + dy * dy);
+    const double nx = dx / d, ny = dy / d;
+    t.fxj[k] = t.fn[k] * nx + t.fs[k] * ny;
+    t.fyj[k] = t.fn[k] * ny - t.fs[k] * nx;
   }
 }
 

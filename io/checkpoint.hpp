@@ -60,6 +60,7 @@ struct Checkpoint {
   CheckpointInfo info;
   std::vector<ParticleRecord> particles;          ///< in id order
   std::vector<ContactStore::HistoryRow> history;  ///< in key order
+  std::vector<double> fn, fs;                     ///< forces of the history rows, N
   std::vector<PairKey> bond_keys;                 ///< in key order
   std::vector<BreakMode> bond_states;
   std::vector<WallRecord> walls;  ///< in the engine's wall order
@@ -80,10 +81,17 @@ Checkpoint read_checkpoint(const std::string& path, const Comm& comm);
 /// Reads only the attributes and table sizes (for `bdem info`). Collective.
 CheckpointInfo read_checkpoint_info(const std::string& path, const Comm& comm);
 
-/// Distributes a checkpoint's engine state into `e` for the particles this rank owns:
-/// `owns(x, y)` says whether a position falls in this rank's domain. Walls come in the order of
-/// `e.walls`, which must already hold the scene's walls. Breakage counters go to rank 0 (they
-/// are only ever summed). \post Domain::rebuild (or Engine::rebuild) must run before a step.
-void restore_engine(const Checkpoint& c, Engine& e, const Comm& comm, const std::function<bool(double, double)>& owns);
+/// Restores a checkpoint into `e` in three steps, around the driver's partition and rebuild:
+///  1. restore_particles: the disks this rank owns (`owns(x, y)` says whether a position falls in
+///     its domain), the walls (in the order of `e.walls`, which must already hold the scene's
+///     walls) and the breakage counters (on rank 0: they are only ever summed);
+///  2. (the driver rebuilds the domain: migration, ghosts, an empty pair table);
+///  3. restore_pairs: the pair history and bond registry of the owned disks, merged into a
+///     rebuilt pair table, with the forces of the last evaluation (for outputs written before
+///     the next step).
+/// \post after restore_pairs the engine is ready for the next step.
+void restore_particles(const Checkpoint& c, Engine& e, const Comm& comm,
+                       const std::function<bool(double, double)>& owns);
+void restore_pairs(const Checkpoint& c, Engine& e);
 
 }  // namespace bdem

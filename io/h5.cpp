@@ -127,7 +127,7 @@ void File::write_raw(const std::string& name, hid_t type, std::size_t elem, cons
   Id ds(must(H5Dcreate2(id_, name.c_str(), type, fspace, H5P_DEFAULT, dcpl, H5P_DEFAULT), "cannot create " + name),
         H5Dclose);
   const hsize_t start[2] = {offset, 0}, count[2] = {local_rows, width};
-  const hsize_t one[1] = {1};
+  const hsize_t one[2] = {1, width};
   Id mspace(H5Screate_simple(rank_n, local_rows > 0 ? count : one, nullptr), H5Sclose);
   if (local_rows > 0) {
     must(H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start, nullptr, count, nullptr), "select " + name);

@@ -1,6 +1,7 @@
 #include "io/output.hpp"
 
 #include <fmt/format.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
@@ -38,6 +39,12 @@ void CsvFile::flush() {
   if (f_ && std::fflush(f_) != 0) throw OutputError(fmt::format("cannot write {}: {}", path_, std::strerror(errno)));
 }
 
+void CsvFile::sync() {
+  if (!f_) return;
+  flush();
+  ::fsync(fileno(f_));
+}
+
 std::int64_t CsvFile::tell() const { return f_ ? static_cast<std::int64_t>(std::ftell(f_)) : -1; }
 
 CsvFile CsvFile::resume(const std::string& path, std::int64_t length) {
@@ -72,6 +79,14 @@ void prepare_output_dir(const std::string& dir, bool overwrite) {
                         dir, f));
   fs::create_directories(dir, ec);
   if (ec) throw OutputError(fmt::format("--out {}: cannot create the folder: {}", dir, ec.message()));
+  // The checkpoints and snapshots of an earlier run in the folder belong to that run: a new run
+  // must neither resume from them nor prune its own in their favour.
+  if (overwrite)
+    for (const char* sub : {"checkpoints", "snapshots", "snapshots.xdmf"}) {
+      fs::remove_all(fs::path(dir) / sub, ec);
+      if (ec)
+        throw OutputError(fmt::format("--out {}: cannot remove the earlier run's {}: {}", dir, sub, ec.message()));
+    }
 }
 
 void write_file_atomic(const std::string& path, const std::string& text) {

@@ -35,6 +35,9 @@ class CsvFile {
   /// Writes one row; the fields are already formatted.
   void row(const std::string& line);
   void flush();
+  /// Flushes and asks the operating system to put the bytes on disk (before a checkpoint
+  /// records the file's length).
+  void sync();
   /// Bytes written so far (after flush()).
   [[nodiscard]] std::int64_t tell() const;
   /// Reopens a file written before, cut back to its first `length` bytes, for appending.
@@ -47,7 +50,8 @@ class CsvFile {
 };
 
 /// Prepares an output folder: creates it if needed and refuses one that already holds a run's
-/// outputs unless `overwrite` is set.
+/// outputs unless `overwrite` is set, in which case the earlier run's checkpoints and snapshots
+/// are removed (its other files are replaced as the new run writes them).
 void prepare_output_dir(const std::string& dir, bool overwrite);
 
 /// Writes text to path atomically (write to path.tmp, then rename).

@@ -78,6 +78,25 @@ ranks)
   cp -r ref resumed
   run1 --out resumed --resume "${every[@]}"
   same ref resumed
+  # A small specimen on 4 ranks, re-partitioned at the first rebuild of the continued run, with
+  # pair traces; and a continuation from the end of its last stage, whose only output is the
+  # last trace row (its forces come from the checkpoint).
+  chain="$work/chain.toml"
+  sed 's/^steps = 12000/# steps in the stage below/' "$here/scenes/bonded_chain.toml" >"$chain"
+  printf '\n[[stages]]\nkind = "run"\nsteps = 12345\n' >>"$chain"
+  c_every=(--set checkpoint.every=1000 --set checkpoint.keep=1000)
+  "$bdem" run "$chain" -q --out chain "${c_every[@]}"
+  cp -r chain chain4
+  "$mpiexec" -n 4 "$bdem" run "$chain" -q --restart "$(ck chain4 8000)" "${c_every[@]}"
+  for f in history.csv breakage.csv particles.csv pairs.csv final.csv; do
+    cmp -s "chain/$f" "chain4/$f" || fail "chain 1 -> 4 ranks: $f differs"
+  done
+  cp -r chain chain_end
+  "$bdem" run "$chain" -q --out chain_end --resume "${c_every[@]}"
+  for f in history.csv breakage.csv particles.csv pairs.csv final.csv; do
+    cmp -s "chain/$f" "chain_end/$f" || fail "chain resumed at its end: $f differs"
+  done
+  echo "bonded chain: 1 -> 4 ranks (re-partitioned) and a resume at the end: outputs identical"
   ;;
 signals)
   run1 --out ref
@@ -96,6 +115,22 @@ signals)
   run1 --out term --resume
   same ref term
   echo "SIGTERM: checkpoint, exit 75, resumed to identical outputs"
+  # --overwrite: the earlier run's checkpoints go, so a stop and --resume continue the new run.
+  old_rows=$(wc -l <term/history.csv)
+  "$bdem" run "$scene" -q --out term --overwrite &
+  pid=$!
+  for _ in $(seq 400); do # until the new run has rewritten history.csv and run a while
+    rows=$(wc -l <term/history.csv)
+    [ "$rows" -lt "$old_rows" ] && [ "$rows" -gt 10 ] && break
+    sleep 0.05
+  done
+  kill -TERM "$pid"
+  code=0
+  wait "$pid" || code=$?
+  [ "$code" = 75 ] || fail "SIGTERM after --overwrite: exit code $code, expected 75"
+  run1 --out term --resume
+  same ref term
+  echo "--overwrite, SIGTERM, --resume: identical outputs"
   # kill -9 at random moments, checkpoints every 100 steps; resume until the run completes.
   opts=(--set checkpoint.every=100 --set checkpoint.keep=2)
   RANDOM=7
@@ -169,6 +204,14 @@ EOF
   "$bdem" run "$scene" -q --restart "$last" --out ref --set checkpoint.every=1000 --force ||
     fail "--force refused a change of [checkpoint]"
   "$bdem" info "$last" | grep -q "bdem checkpoint, schema version 1" || fail "bdem info"
+  # Not the folder of the checkpoint's run: refused on every rank (no rank left waiting).
+  mkdir -p empty
+  code=0
+  timeout 120 "$mpiexec" -n 2 "$bdem" run "$scene" -q --restart "$last" --out empty --set checkpoint.every=2000 \
+    2>err.txt || code=$?
+  [ "$code" != 0 ] && [ "$code" != 124 ] || fail "restart into another folder on 2 ranks: exit code $code"
+  grep -q "no scene.resolved.toml" err.txt || fail "restart into another folder: $(cat err.txt)"
+  echo "refused on 2 ranks: $(grep 'bdem:' err.txt | head -1)"
   ;;
 snapshots)
   snap=(--set output.snapshot_strains=[0.01,0.02] --set output.snapshot_stage_end=true --set checkpoint.every=1000

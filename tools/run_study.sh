@@ -3,18 +3,28 @@
 # every figure: each run into OUT/<scene>, the comparisons into OUT/figures_*.
 #   tools/run_study.sh [OUT] [NP]     (default OUT = out/study, NP = 1 rank per run)
 # The 22 runs are independent; on a workstation with C cores, NP = C runs each one on all cores.
+# The wall time of each call is appended to OUT/times.txt (a continued run adds a line).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 out="${1:-$root/out/study}"
 np="${2:-1}"
 bdem="$root/build/release/drivers/bdem"
 mkdir -p "$out"
+# Checkpoints every 10 minutes of wall time: a run stopped midway (SIGTERM, a crash, the end of a
+# batch job) continues from its newest checkpoint when this script is called again.
 for scene in "$root"/scenes/study/*.toml; do
   name="$(basename "${scene%.toml}")"
   if [ -f "$out/$name/summary.json" ]; then echo "done already: $name"; continue; fi
-  echo "running $name"
-  if [ "$np" = 1 ]; then "$bdem" run "$scene" --out "$out/$name" --overwrite -q
-  else mpirun -n "$np" "$bdem" run "$scene" --out "$out/$name" --overwrite -q; fi
+  start=(--overwrite)
+  if ls "$out/$name"/checkpoints/ckpt_*.h5 >/dev/null 2>&1; then
+    echo "continuing $name"
+    start=(--resume)
+  else
+    echo "running $name"
+  fi
+  args=(run "$scene" --out "$out/$name" -q --set checkpoint.seconds=600 "${start[@]}")
+  if [ "$np" = 1 ]; then /usr/bin/time -f "$name %e s" -a -o "$out/times.txt" "$bdem" "${args[@]}"
+  else /usr/bin/time -f "$name %e s" -a -o "$out/times.txt" mpirun -n "$np" "$bdem" "${args[@]}"; fi
 done
 py=/usr/bin/python3
 for e in 28 30 32 34; do $py "$root/tools/figures.py" "$out"/iso_e${e}_rt* --out "$out/figures_iso_e$e"; done
