@@ -30,6 +30,7 @@ double Engine::kick_drift() {
   auto& p = particles;
   const std::size_t n = p.n_owned();
   double max_d2 = 0.0, sum_d2 = 0.0;  // the sum turns NaN or infinite if any position does
+  double max_v2 = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
     if (p.motion[k] == Motion::Free) {
       double fx = p.fx[k], fy = p.fy[k], tq = p.tq[k];
@@ -45,6 +46,7 @@ double Engine::kick_drift() {
     p.x[k] += dt * p.vx[k];
     p.y[k] += dt * p.vy[k];
     p.theta[k] += dt * p.w[k];
+    max_v2 = std::max(max_v2, p.vx[k] * p.vx[k] + p.vy[k] * p.vy[k]);
     const double dx = p.x[k] - p.x_ref[k], dy = p.y[k] - p.y_ref[k];
     const double d2 = dx * dx + dy * dy;
     max_d2 = std::max(max_d2, d2);
@@ -55,17 +57,18 @@ double Engine::kick_drift() {
     w.py += dt * w.vy;
     w.moved += dt * std::hypot(w.vx, w.vy);
   }
+  max_step_ = dt * std::sqrt(max_v2);
   return std::isfinite(sum_d2) ? max_d2 : std::numeric_limits<double>::quiet_NaN();
 }
 
-std::vector<Gid> Engine::runaway() const {
+std::vector<Gid> Engine::runaway(double max_step) const {
   const auto& p = particles;
   std::vector<Gid> bad;
+  const double dt = model.dt;
   for (std::size_t k = 0; k < p.n_owned(); ++k) {
     const double dx = p.x[k] - p.x_ref[k], dy = p.y[k] - p.y_ref[k];
-    if (!std::isfinite(dx * dx + dy * dy) || !std::isfinite(p.vx[k]) || !std::isfinite(p.vy[k]) ||
-        !std::isfinite(p.w[k]))
-      bad.push_back(p.id[k]);
+    const double step = dt * std::sqrt(p.vx[k] * p.vx[k] + p.vy[k] * p.vy[k]);
+    if (!std::isfinite(dx * dx + dy * dy) || !std::isfinite(p.w[k]) || !(step <= max_step)) bad.push_back(p.id[k]);
   }
   std::sort(bad.begin(), bad.end());
   return bad;

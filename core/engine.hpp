@@ -78,9 +78,12 @@ class Engine {
   ///         per disk).
   double kick_drift();
 
-  /// Ids of the owned disks that have run away (as kick_drift detects it) or whose velocity or
-  /// spin is not finite, sorted.
-  [[nodiscard]] std::vector<Gid> runaway() const;
+  /// Largest distance an owned disk moved in the last drift, m. A step longer than half the
+  /// skin can carry a disk into a contact the neighbour list does not hold.
+  [[nodiscard]] double max_step() const { return max_step_; }
+  /// Ids of the owned disks that have run away (as kick_drift detects it), whose spin is not
+  /// finite, or whose velocity would carry them further than `max_step` (m) in a step, sorted.
+  [[nodiscard]] std::vector<Gid> runaway(double max_step) const;
   /// Second half kick: v(t+dt/2) -> v(t+dt) with F(t+dt).
   void kick();
 
@@ -116,6 +119,7 @@ class Engine {
   FrictionalLaw friction_{};
   BondLaw bond_law_{};
   std::int64_t rebuilds_ = 0;
+  double max_step_ = 0.0;
   std::vector<std::pair<PairKey, BreakMode>> broken_here_;
 };
 

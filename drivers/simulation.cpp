@@ -383,6 +383,7 @@ void Simulation::advance() {
   int bits = engine_.needs_rebuild(d2) ? 1 : 0;
   if (stop_signal() != 0) bits |= 2;
   if (std::isnan(d2)) bits |= 8;
+  if (engine_.max_step() > 0.5 * scene_.model.skin) bits |= 16;
   if (comm_.root() && scene_.checkpoint.seconds > 0 &&
       std::chrono::duration<double>(std::chrono::steady_clock::now() - last_checkpoint_time_).count() >=
           scene_.checkpoint.seconds)
@@ -392,6 +393,11 @@ void Simulation::advance() {
   if (bits & 2) stop_requested_ = true;
   if (bits & 4) checkpoint_due_ = true;
   if (bits & 8) diverged("a disk ran away (its position is not finite or beyond any bound)");
+  if (bits & 16)
+    diverged(
+        fmt::format("a disk moved more than half the neighbour skin ({:.4g} m) in one step, so contacts "
+                    "may have been missed: the motion has exploded or dt is too large",
+                    0.5 * scene_.model.skin));
   const auto c1 = std::chrono::steady_clock::now();
   if (rebuild) domain_.rebuild(engine_);
   const auto c2 = std::chrono::steady_clock::now();
@@ -421,11 +427,11 @@ void Simulation::advance() {
 
 void Simulation::diverged(const std::string& check) {
   // Which disks: those of every rank, in id order (rank 0 reports the first few).
-  auto bad = comm_.gather(engine_.runaway());
+  auto bad = comm_.gather(engine_.runaway(0.5 * scene_.model.skin));
   std::sort(bad.begin(), bad.end());
   std::string which;
   if (!bad.empty()) {
-    which = fmt::format("; disks that ran away or whose velocity is not finite: {}:", bad.size());
+    which = fmt::format("; disks that ran away or move more than half the skin a step: {}:", bad.size());
     for (std::size_t k = 0; k < std::min<std::size_t>(bad.size(), 5); ++k) which += fmt::format(" {}", bad[k]);
     if (bad.size() > 5) which += " ...";
   }

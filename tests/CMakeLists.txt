@@ -12,7 +12,8 @@ add_executable(bdem_tests
   test_physics.cpp
   test_physics_energy.cpp
   test_physics_dt.cpp
-  test_stages.cpp)
+  test_stages.cpp
+  test_stability.cpp)
 target_link_libraries(bdem_tests PRIVATE bdem_drivers Catch2::Catch2 fmt::fmt)
 target_compile_definitions(bdem_tests PRIVATE
   BDEM_EXE="$<TARGET_FILE:bdem>"
@@ -55,7 +56,7 @@ endforeach()
 
 # Rank-count independence through the command line: every output byte-identical to one rank,
 # with re-partitioning on (default), off, and forced at every rebuild.
-foreach(scene bonded_chain bonded2000 ucm_biaxial)
+foreach(scene bonded_chain bonded2000 ucm_biaxial corners)
   set(work ${CMAKE_CURRENT_BINARY_DIR}/tmp/ranks_${scene})
   set(cmd ${CMAKE_CURRENT_SOURCE_DIR}/compare_ranks.sh $<TARGET_FILE:bdem> ${MPIEXEC_EXECUTABLE}
       ${CMAKE_CURRENT_SOURCE_DIR}/scenes/${scene}.toml ${work})

@@ -280,12 +280,12 @@ TEST_CASE("dt guard with a normal dashpot takes the minimum over the damped mode
   check_damped_limit("dt_normal_damped", crit, scene, "un");
 }
 
-TEST_CASE("a diverging run stops at the first step a position is not finite, naming the disk and the check",
+TEST_CASE("a diverging run stops at the first step a disk moves more than half the skin, naming the disk",
           "[physics][dt][stability]") {
   // A disk squeezed between two parallel walls (1e-4 m overlap on each side), pushed sideways,
   // at 3 times the critical step of the disk-on-wall mode: the oscillation grows by an order of
-  // magnitude a step until the numbers overflow. history.csv is written only every 1e6 steps, so
-  // only the every-step check can catch it; the trace every step shows the last finite state.
+  // magnitude a step. history.csv is written only every 1e6 steps, so only the every-step checks
+  // can catch it; the trace every step shows the last state before it.
   const double r = 0.003, m = 2650.0 * bdem::testing::kPi * r * r, k = 2.1e8;
   const double dt = 3.0 * 2.0 * std::sqrt(m / (2.0 * k));  // both walls press: stiffness 2k
   const std::string scene = fmt::format(R"([[particles]]
@@ -316,8 +316,8 @@ trace_every = 1
   const auto run = bdem::testing::run_scene("physics/diverge", scene, {"--allow-unstable-dt"});
   CAPTURE(run.err);
   CHECK(run.exit_code == 3);
-  CHECK(run.err.find("the motion diverged: a disk ran away") != std::string::npos);
-  CHECK(run.err.find("whose velocity is not finite: 1: 7") != std::string::npos);
+  CHECK(run.err.find("the motion diverged: a disk moved more than half the neighbour skin") != std::string::npos);
+  CHECK(run.err.find("more than half the skin a step: 1: 7") != std::string::npos);
   // The step named is the one after the last traced (finite) state, and it came early.
   const Csv p = Csv::read(run.out_dir / "particles.csv");
   REQUIRE(p.rows() > 2);
@@ -325,7 +325,7 @@ trace_every = 1
   CHECK(std::isfinite(p["x"][p.rows() - 1]));
   CHECK(std::isfinite(p["vx"][p.rows() - 1]));
   CHECK(run.err.find(fmt::format("step {}: the motion diverged", last + 1)) != std::string::npos);
-  CHECK(last < 2000);
+  CHECK(last < 100);
   // The outputs up to then are kept: history.csv has its header and the row of step 0.
   const Csv h = Csv::read(run.out_dir / "history.csv");
   CHECK(h.rows() == 1);
