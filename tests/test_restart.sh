@@ -100,37 +100,31 @@ ranks)
   ;;
 signals)
   run1 --out ref
-  # SIGTERM once the step loop runs: checkpoint, exit 75, then resume.
-  "$bdem" run "$scene" -q --out term & # the binary itself, so that the signal reaches it
-  pid=$!
-  for _ in $(seq 200); do
-    [ -f term/history.csv ] && [ "$(wc -l <term/history.csv)" -gt 10 ] && break
-    sleep 0.05
-  done
-  kill -TERM "$pid"
-  code=0
-  wait "$pid" || code=$?
-  [ "$code" = 75 ] || fail "SIGTERM: exit code $code, expected 75"
-  ls term/checkpoints/ckpt_*.h5 >/dev/null || fail "SIGTERM: no checkpoint written"
-  run1 --out term --resume
-  same ref term
-  echo "SIGTERM: checkpoint, exit 75, resumed to identical outputs"
+  # term_run WHAT ARGS...: starts the binary itself (so that the signal reaches it), waits until
+  # history.csv has more than 10 rows and fewer than the earlier run's in the folder (if any),
+  # sends SIGTERM, and expects a checkpoint and exit code 75; then resumes.
+  term_run() {
+    local what=$1 old_rows=1000000000 rows code=0
+    shift
+    [ -f term/history.csv ] && old_rows=$(wc -l <term/history.csv)
+    "$bdem" run "$scene" -q --out term "$@" &
+    local pid=$!
+    for _ in $(seq 400); do
+      rows=$(wc -l <term/history.csv 2>/dev/null || echo 0)
+      [ "$rows" -lt "$old_rows" ] && [ "$rows" -gt 10 ] && break
+      sleep 0.05
+    done
+    kill -TERM "$pid"
+    wait "$pid" || code=$?
+    [ "$code" = 75 ] || fail "SIGTERM ($what): exit code $code, expected 75"
+    ls term/checkpoints/ckpt_*.h5 >/dev/null || fail "SIGTERM ($what): no checkpoint written"
+    run1 --out term --resume
+    same ref term
+    echo "SIGTERM ($what): checkpoint, exit 75, resumed to identical outputs"
+  }
+  term_run "new run"
   # --overwrite: the earlier run's checkpoints go, so a stop and --resume continue the new run.
-  old_rows=$(wc -l <term/history.csv)
-  "$bdem" run "$scene" -q --out term --overwrite &
-  pid=$!
-  for _ in $(seq 400); do # until the new run has rewritten history.csv and run a while
-    rows=$(wc -l <term/history.csv)
-    [ "$rows" -lt "$old_rows" ] && [ "$rows" -gt 10 ] && break
-    sleep 0.05
-  done
-  kill -TERM "$pid"
-  code=0
-  wait "$pid" || code=$?
-  [ "$code" = 75 ] || fail "SIGTERM after --overwrite: exit code $code, expected 75"
-  run1 --out term --resume
-  same ref term
-  echo "--overwrite, SIGTERM, --resume: identical outputs"
+  term_run "after --overwrite" --overwrite
   # kill -9 at random moments, checkpoints every 100 steps; resume until the run completes.
   opts=(--set checkpoint.every=100 --set checkpoint.keep=2)
   RANDOM=7
