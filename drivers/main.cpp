@@ -11,7 +11,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-#include <regex>
 
 #include "bdem/version.hpp"
 #include "drivers/simulation.hpp"
@@ -52,14 +51,9 @@ std::string find_checkpoint(const std::string& path, const std::string& option) 
   }
   const fs::path dir =
       fs::is_directory(fs::path(path) / "checkpoints", ec) ? fs::path(path) / "checkpoints" : fs::path(path);
-  const std::regex re("ckpt_([0-9]{10})\\.h5");
-  std::string best;
-  for (const auto& f : fs::directory_iterator(dir, ec)) {
-    const std::string name = f.path().filename().string();
-    if (std::regex_match(name, re) && name > fs::path(best).filename().string()) best = f.path().string();
-  }
-  if (best.empty()) throw bdem::CheckpointError(fmt::format("{}: no checkpoint (ckpt_*.h5) in {}", path, dir.string()));
-  return best;
+  const auto all = bdem::numbered_files(dir, "ckpt_");
+  if (all.empty()) throw bdem::CheckpointError(fmt::format("{}: no checkpoint (ckpt_*.h5) in {}", path, dir.string()));
+  return all.back().second.string();
 }
 
 /// `bdem info FILE`: what a checkpoint or snapshot holds.
@@ -79,9 +73,14 @@ int info(const bdem::Comm& comm, const std::string& path) {
   }
   try {
     const auto s = bdem::read_snapshot_entry(path, comm);
+    const auto f = bdem::h5::File::open(path, comm.raw());
+    const auto sizes = f.attr_ints("sizes");
     if (comm.root())
-      fmt::print("{}: bdem snapshot, step {}, time {:.9g} s\n  particles {}, contacts {}\n", path, s.step, s.time,
-                 s.particles, s.contacts);
+      fmt::print(
+          "{}: bdem snapshot, schema version {}, written by bdem {} on {} rank(s)\n"
+          "  step {}, time {:.9g} s, stage {}\n  particles {}, contacts {}, bonds {}\n",
+          path, f.attr_int("schema_version"), f.attr_string("bdem_version"), f.attr_int("ranks"), s.step, s.time,
+          f.attr_string("stage"), s.particles, s.contacts, sizes.size() > 2 ? sizes[2] : 0);
     return 0;
   } catch (const bdem::h5::Error& e) {
     return fail(comm, 2, fmt::format("{}: neither a bdem checkpoint nor a snapshot ({})", path, e.what()));

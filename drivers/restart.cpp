@@ -22,8 +22,9 @@ extern "C" void on_stop_signal(int sig) { g_stop_signal = sig; }
 
 namespace fs = std::filesystem;
 
-/// Files of OUT/DIR named PREFIX + 10-digit step + ".h5", by step.
-std::vector<std::pair<std::int64_t, fs::path>> numbered(const fs::path& dir, const std::string& prefix) {
+}  // namespace
+
+std::vector<std::pair<std::int64_t, fs::path>> numbered_files(const fs::path& dir, const std::string& prefix) {
   std::vector<std::pair<std::int64_t, fs::path>> out;
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) return out;
@@ -36,8 +37,6 @@ std::vector<std::pair<std::int64_t, fs::path>> numbered(const fs::path& dir, con
   std::sort(out.begin(), out.end());
   return out;
 }
-
-}  // namespace
 
 void Simulation::on_root(const std::function<void()>& f) const {
   int kind = 0;  // 0 ok, 1 OutputError, 2 CheckpointError, 3 other
@@ -161,7 +160,7 @@ void Simulation::checkpoint() {
   write_checkpoint(file.string(), engine_, comm_, info, d);
   // Keep the newest `keep` checkpoints.
   on_root([&] {
-    auto all = numbered(dir, "ckpt_");
+    auto all = numbered_files(dir, "ckpt_");
     const auto keep = static_cast<std::size_t>(scene_.checkpoint.keep);
     for (std::size_t i = 0; i + keep < all.size(); ++i) {
       std::error_code ec;
@@ -219,9 +218,9 @@ void Simulation::snapshots_resume() {
       for (const auto& f : fs::directory_iterator(d, ec))
         if (f.path().extension() == ".tmp") fs::remove(f.path(), ec);
     }
-    for (const auto& [step, path] : numbered(fs::path(out_dir_) / "checkpoints", "ckpt_"))
+    for (const auto& [step, path] : numbered_files(fs::path(out_dir_) / "checkpoints", "ckpt_"))
       if (step > step_) fs::remove(path);
-    for (const auto& [step, path] : numbered(fs::path(out_dir_) / "snapshots", "snap_")) {
+    for (const auto& [step, path] : numbered_files(fs::path(out_dir_) / "snapshots", "snap_")) {
       if (step > step_)
         fs::remove(path);
       else
@@ -287,33 +286,24 @@ void Simulation::restore(const Checkpoint& ck) {
   model.bond.Rs = mv[3];
   engine_.configure(model);
   for (const auto& w : scene_.walls) engine_.walls.push_back(to_wall(w));
-  double rmax = 0.0;
-  std::vector<double> gx, gy;
-  for (const auto& r : ck.particles) {
-    rmax = std::max(rmax, r.r);
-    gx.push_back(r.x);
-    gy.push_back(r.y);
-  }
   if (ck.walls.size() != engine_.walls.size())
     throw CheckpointError(
         fmt::format("the checkpoint has {} walls, the scene {}", ck.walls.size(), engine_.walls.size()));
-  for (const auto& w : ck.walls) {
-    gx.push_back(w.px);
-    gy.push_back(w.py);
+  std::vector<double> x, y, radii, wx, wy;
+  for (const auto& r : ck.particles) {
+    x.push_back(r.x);
+    y.push_back(r.y);
+    radii.push_back(r.r);
   }
-  domain_.initial_partition(gx, gy, 2.0 * rmax + scene_.model.skin, ck.particles.size());
+  for (const auto& w : ck.walls) {
+    wx.push_back(w.px);
+    wy.push_back(w.py);
+  }
+  partition_over(std::move(x), std::move(y), radii, wx, wy);
   restore_particles(ck, engine_, comm_, [&](double x, double y) { return domain_.owner(x, y) == comm_.rank(); });
   domain_.rebuild(engine_);  // migration and ghosts, on an empty pair table
   restore_pairs(ck, engine_);
-  box_ = find_wall_box(engine_.walls);
-  has_box_ = box_.complete();
-  box_every_step_ = has_box_ && (!scene_.stages.empty() || scene_.bonds_possible);
-  {
-    std::vector<double> radii;
-    radii.reserve(ck.particles.size());
-    for (const auto& q : ck.particles) radii.push_back(q.r);
-    set_sizes(radii);
-  }
+  derive_run_constants(radii);
   step_ = ints("step", 1)[0];
   if (step_ != ck.info.step) throw CheckpointError("the checkpoint's step and driver state disagree");
   last_history_step_ = ints("last_history_step", 1)[0];
@@ -348,7 +338,6 @@ void Simulation::restore(const Checkpoint& ck) {
            eps_a >= scene_.snapshot_strains[next_snapshot_strain_])
       ++next_snapshot_strain_;
   }
-  set_traced_ids();
 }
 
 }  // namespace bdem

@@ -63,24 +63,17 @@ void Simulation::setup() {
   const auto& disks = scene_.specimen ? specimen_.particles : scene_.particles;
   auto& p = engine_.particles;
   const auto& mat = scene_.model.material;
-  // The interaction range of a ghost layer: the widest pair reach at a rebuild.
-  double rmax = 0.0;
-  std::vector<double> xs, ys;
-  xs.reserve(disks.size());
-  ys.reserve(disks.size());
+  std::vector<double> x, y, radii, wx, wy;
   for (const auto& s : disks) {
-    rmax = std::max(rmax, s.r);
-    xs.push_back(s.x);
-    ys.push_back(s.y);
+    x.push_back(s.x);
+    y.push_back(s.y);
+    radii.push_back(s.r);
   }
-  // The block grid covers the particles and the walls' anchor points (a box of walls anchored
-  // at its corners is covered whole), so that particles moving inside the box stay on the grid.
-  std::vector<double> gx = xs, gy = ys;
   for (const auto& w : scene_.walls) {
-    gx.push_back(w.px);
-    gy.push_back(w.py);
+    wx.push_back(w.px);
+    wy.push_back(w.py);
   }
-  domain_.initial_partition(gx, gy, 2.0 * rmax + scene_.model.skin, xs.size());
+  partition_over(std::move(x), std::move(y), radii, wx, wy);
   for (const auto& s : disks) {
     if (domain_.owner(s.x, s.y) != comm_.rank()) continue;
     const double mass = mat.density * M_PI * s.r * s.r * mat.thickness;
@@ -88,17 +81,7 @@ void Simulation::setup() {
   }
   for (const auto& w : scene_.walls) engine_.walls.push_back(to_wall(w));
   domain_.rebuild(engine_);
-  box_ = find_wall_box(engine_.walls);
-  has_box_ = box_.complete();
-  // The wall measurements are a collective reduction: every step only where they are used every
-  // step (servo-controlled stages, and the macroscopic state stamped on breakage rows).
-  box_every_step_ = has_box_ && (!scene_.stages.empty() || scene_.bonds_possible);
-  {
-    std::vector<double> radii;
-    radii.reserve(disks.size());
-    for (const auto& q : disks) radii.push_back(q.r);
-    set_sizes(radii);
-  }
+  derive_run_constants(radii);
   std::vector<PairKey> to_bond = scene_.bond_pairs;
   if (scene_.bond_all_contacts) {
     auto t = engine_.touching_pairs();
@@ -113,11 +96,26 @@ void Simulation::setup() {
     lx0_ = box_state_.lx;
     ly0_ = box_state_.ly;
   }
-
-  set_traced_ids();
 }
 
-void Simulation::set_sizes(const std::vector<double>& radii) {
+void Simulation::partition_over(std::vector<double> x, std::vector<double> y, const std::vector<double>& r,
+                                const std::vector<double>& wall_x, const std::vector<double>& wall_y) {
+  // The interaction range of a ghost layer: the widest pair reach at a rebuild. The block grid
+  // covers the particles and the walls' anchor points (a box of walls anchored at its corners is
+  // covered whole), so that particles moving inside the box stay on the grid.
+  const double rmax = r.empty() ? 0.0 : *std::max_element(r.begin(), r.end());
+  const std::size_t n = x.size();
+  x.insert(x.end(), wall_x.begin(), wall_x.end());
+  y.insert(y.end(), wall_y.begin(), wall_y.end());
+  domain_.initial_partition(x, y, 2.0 * rmax + scene_.model.skin, n);
+}
+
+void Simulation::derive_run_constants(const std::vector<double>& radii) {
+  box_ = find_wall_box(engine_.walls);
+  has_box_ = box_.complete();
+  // The wall measurements are a collective reduction: every step only where they are used every
+  // step (servo-controlled stages, and the macroscopic state stamped on breakage rows).
+  box_every_step_ = has_box_ && (!scene_.stages.empty() || scene_.bonds_possible);
   ExactSum area, dsum;
   double dmin = std::numeric_limits<double>::infinity();
   for (const double r : radii) {
@@ -128,6 +126,7 @@ void Simulation::set_sizes(const std::vector<double>& radii) {
   solid_area_ = area.value();
   d_mean_ = dsum.value() / static_cast<double>(radii.size());
   d_min_ = dmin;
+  set_traced_ids();
 }
 
 void Simulation::set_traced_ids() {
@@ -436,15 +435,9 @@ void Simulation::diverged(const std::string& check) {
     if (bad.size() > 5) which += " ...";
   }
   std::string last = "none written";
-  if (comm_.root()) {
-    std::error_code ec;
-    std::string best;
-    const auto dir = std::filesystem::path(out_dir_) / "checkpoints";
-    if (std::filesystem::is_directory(dir, ec))
-      for (const auto& f : std::filesystem::directory_iterator(dir, ec))
-        if (f.path().extension() == ".h5" && f.path().string() > best) best = f.path().string();
-    if (!best.empty()) last = best;
-  }
+  if (comm_.root())
+    if (const auto all = numbered_files(std::filesystem::path(out_dir_) / "checkpoints", "ckpt_"); !all.empty())
+      last = all.back().second.string();
   flush_events();
   throw DivergedError(fmt::format(
       "step {}: the motion diverged: {}{} (time step {:.6g} s, critical estimate {:.6g} s); history.csv holds "

@@ -4,6 +4,7 @@
 /// steps it, gathers statistics and writes the outputs on rank 0.
 #include <chrono>
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <string>
 #include <unordered_map>
@@ -28,6 +29,10 @@ struct RunOptions {
   std::string restart;  ///< checkpoint file to continue from ("" for a new run)
   bool force = false;   ///< continue although the scene changed in [output], [checkpoint] or [parallel]
 };
+
+/// Files DIR/PREFIX<10-digit step>.h5 (checkpoints ckpt_, snapshots snap_), by increasing step.
+std::vector<std::pair<std::int64_t, std::filesystem::path>> numbered_files(const std::filesystem::path& dir,
+                                                                           const std::string& prefix);
 
 /// The run stopped on SIGTERM or SIGINT after writing a checkpoint (exit code 75).
 class Interrupted : public std::runtime_error {
@@ -96,8 +101,14 @@ class Simulation {
   void check_restart_scene(const CheckpointInfo& info, const RunOptions& opt) const;
   /// Sets up the engine, domain and driver state from a checkpoint instead of setup().
   void restore(const Checkpoint& ck);
-  /// Sum of disk areas, mean and smallest diameter (exact sums: the same from any source order).
-  void set_sizes(const std::vector<double>& radii);
+  /// Lays the block grid and the partition over disks at (x, y) with radii r and the walls'
+  /// anchor points. Collective; every rank passes the same values.
+  void partition_over(std::vector<double> x, std::vector<double> y, const std::vector<double>& r,
+                      const std::vector<double>& wall_x, const std::vector<double>& wall_y);
+  /// What follows from the disks and walls once they are in place: the wall box, the sum of disk
+  /// areas, mean and smallest diameter (exact sums: the same from any source order), the traced
+  /// ids.
+  void derive_run_constants(const std::vector<double>& radii);
   void set_traced_ids();
   /// Runs f on rank 0 and rethrows its error on every rank, so that a failure there cannot
   /// leave the other ranks waiting in a collective call. Collective.

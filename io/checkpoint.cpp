@@ -26,11 +26,6 @@ struct PairRow {
   std::uint8_t flags;
 };
 
-struct BondRow {
-  PairKey key;
-  BreakMode state;
-};
-
 /// Makes the file's bytes durable before the rename publishes it.
 void sync_path(const std::string& path) {
   const int fd = ::open(path.c_str(), O_RDONLY);
@@ -38,17 +33,6 @@ void sync_path(const std::string& path) {
     ::fsync(fd);
     ::close(fd);
   }
-}
-
-template <class T>
-void write_pairs(const h5::File& f, const std::string& group, const GlobalBlock<T>& b) {
-  std::vector<std::int64_t> ids;
-  ids.reserve(2 * b.rows.size());
-  for (const auto& r : b.rows) {
-    ids.push_back(static_cast<std::int64_t>(r.key.lo));
-    ids.push_back(static_cast<std::int64_t>(r.key.hi));
-  }
-  f.write_rows(group + "/id", ids.data(), b.rows.size(), b.offset, b.total, 2);
 }
 
 std::vector<PairKey> read_pairs(const h5::File& f, const std::string& name) {
@@ -94,6 +78,19 @@ CheckpointInfo read_attributes(const h5::File& f) {
 
 }  // namespace
 
+GlobalBlock<BondEntry> bonds_in_global_order(const Engine& e, const Comm& comm) {
+  const auto& p = e.particles;
+  std::vector<Gid> owned(p.id.begin(), p.id.begin() + static_cast<std::ptrdiff_t>(p.n_owned()));
+  std::sort(owned.begin(), owned.end());
+  std::vector<BondEntry> bonds;
+  for (std::size_t k = 0; k < e.bonds.size(); ++k)
+    if (std::binary_search(owned.begin(), owned.end(), e.bonds.key[k].lo))
+      bonds.push_back({e.bonds.key[k], e.bonds.state[k]});
+  return to_global_order(
+      std::move(bonds), comm, [](const BondEntry& r) { return r.key.lo; },
+      [](const BondEntry& a, const BondEntry& b) { return a.key < b.key; });
+}
+
 void write_checkpoint(const std::string& path, const Engine& e, const Comm& comm, CheckpointInfo info,
                       const DriverState& driver) {
   const auto& p = e.particles;
@@ -114,16 +111,7 @@ void write_checkpoint(const std::string& path, const Engine& e, const Comm& comm
   const auto prow = to_global_order(
       std::move(pairs), comm, [](const PairRow& r) { return r.key.lo; },
       [](const PairRow& a, const PairRow& b) { return a.key < b.key; });
-  // Bond registry: entries whose lower id is owned here (a shared entry is on two ranks).
-  std::vector<Gid> owned(p.id.begin(), p.id.begin() + static_cast<std::ptrdiff_t>(n));
-  std::sort(owned.begin(), owned.end());
-  std::vector<BondRow> bonds;
-  for (std::size_t k = 0; k < e.bonds.size(); ++k)
-    if (std::binary_search(owned.begin(), owned.end(), e.bonds.key[k].lo))
-      bonds.push_back({e.bonds.key[k], e.bonds.state[k]});
-  const auto brow = to_global_order(
-      std::move(bonds), comm, [](const BondRow& r) { return r.key.lo; },
-      [](const BondRow& a, const BondRow& b) { return a.key < b.key; });
+  const auto brow = bonds_in_global_order(e, comm);
   // Walls: the force sums, contact counts and gaps of all ranks combined.
   const std::size_t nw = e.walls.size();
   std::vector<ExactSum> wf(2 * nw);
@@ -185,7 +173,7 @@ void write_checkpoint(const std::string& path, const Engine& e, const Comm& comm
     }
     f.group("/contacts");
     {
-      write_pairs(f, "/contacts", prow);
+      write_pair_ids(f, "/contacts/id", prow);
       std::vector<double> st;
       std::vector<std::uint8_t> flags;
       for (const auto& r : prow.rows) {
@@ -197,7 +185,7 @@ void write_checkpoint(const std::string& path, const Engine& e, const Comm& comm
     }
     f.group("/bonds");
     {
-      write_pairs(f, "/bonds", brow);
+      write_pair_ids(f, "/bonds/id", brow);
       std::vector<std::uint8_t> st;
       for (const auto& r : brow.rows) st.push_back(static_cast<std::uint8_t>(r.state));
       f.write_rows("/bonds/state", st.data(), brow.rows.size(), brow.offset, brow.total);

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "core/engine.hpp"
+#include "io/global_order.hpp"
 #include "parallel/comm.hpp"
 
 namespace bdem {
@@ -67,6 +68,16 @@ struct Checkpoint {
   LocalCounts counts;             ///< totals over ranks
   DriverState driver;
 };
+
+/// One entry of the bond registry.
+struct BondEntry {
+  PairKey key;
+  BreakMode state;
+};
+
+/// The bond registry in global key order, each entry taken from the owner of its lower id (an
+/// entry shared by two ranks is on both). Collective.
+GlobalBlock<BondEntry> bonds_in_global_order(const Engine& e, const Comm& comm);
 
 /// Writes a checkpoint of `e` to `path` (through `path`.tmp and a rename). Collective.
 /// \pre info.step, time, stage, scene_path and scene are set; the rest is filled in here.

@@ -13,8 +13,11 @@
 #include <algorithm>
 #include <cstdint>
 #include <limits>
+#include <string>
 #include <vector>
 
+#include "core/types.hpp"
+#include "io/h5.hpp"
 #include "parallel/comm.hpp"
 
 namespace bdem {
@@ -64,6 +67,19 @@ GlobalBlock<T> to_global_order(std::vector<T> rows, const Comm& comm, Bucket buc
   out.offset = before;
   out.total = total;
   return out;
+}
+
+/// Writes the id pairs (`key.lo`, `key.hi`) of a block of pair rows as rows of an (total x 2)
+/// int64 table. Collective.
+template <class Row>
+void write_pair_ids(const h5::File& f, const std::string& name, const GlobalBlock<Row>& b) {
+  std::vector<std::int64_t> ids;
+  ids.reserve(2 * b.rows.size());
+  for (const auto& r : b.rows) {
+    ids.push_back(static_cast<std::int64_t>(r.key.lo));
+    ids.push_back(static_cast<std::int64_t>(r.key.hi));
+  }
+  f.write_rows(name, ids.data(), b.rows.size(), b.offset, b.total, 2);
 }
 
 }  // namespace bdem

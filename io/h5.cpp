@@ -183,22 +183,21 @@ void File::attr(const std::string& name, std::int64_t value, const std::string& 
   attr(name, std::vector<std::int64_t>{value}, on);
 }
 
-void File::attr(const std::string& name, const std::vector<double>& value, const std::string& on) const {
+void File::attr_array(const std::string& name, hid_t type, const void* data, std::size_t n,
+                      const std::string& on) const {
   Id obj(must(open_object(id_, on), "open " + on), H5Oclose);
-  const hsize_t n[1] = {value.size()};
-  Id space(value.size() == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, n, nullptr), H5Sclose);
-  Id a(must(H5Acreate2(obj, name.c_str(), H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT), "attribute " + name),
-       H5Aclose);
-  must(H5Awrite(a, H5T_NATIVE_DOUBLE, value.data()), "attribute " + name);
+  const hsize_t dims[1] = {n};
+  Id space(n == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, dims, nullptr), H5Sclose);
+  Id a(must(H5Acreate2(obj, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT), "attribute " + name), H5Aclose);
+  must(H5Awrite(a, type, data), "attribute " + name);
+}
+
+void File::attr(const std::string& name, const std::vector<double>& value, const std::string& on) const {
+  attr_array(name, H5T_NATIVE_DOUBLE, value.data(), value.size(), on);
 }
 
 void File::attr(const std::string& name, const std::vector<std::int64_t>& value, const std::string& on) const {
-  Id obj(must(open_object(id_, on), "open " + on), H5Oclose);
-  const hsize_t n[1] = {value.size()};
-  Id space(value.size() == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, n, nullptr), H5Sclose);
-  Id a(must(H5Acreate2(obj, name.c_str(), H5T_NATIVE_INT64, space, H5P_DEFAULT, H5P_DEFAULT), "attribute " + name),
-       H5Aclose);
-  must(H5Awrite(a, H5T_NATIVE_INT64, value.data()), "attribute " + name);
+  attr_array(name, H5T_NATIVE_INT64, value.data(), value.size(), on);
 }
 
 bool File::has_attr(const std::string& name, const std::string& on) const {
@@ -218,24 +217,23 @@ std::string File::attr_string(const std::string& name, const std::string& on) co
   return s;
 }
 
-std::vector<double> File::attr_doubles(const std::string& name, const std::string& on) const {
+template <class T>
+std::vector<T> File::attr_array(const std::string& name, hid_t type, const std::string& on) const {
   if (!has_attr(name, on)) throw Error(fmt::format("{}: no attribute {}", path_, name));
   Id obj(must(open_object(id_, on), "open " + on), H5Oclose);
   Id a(must(H5Aopen(obj, name.c_str(), H5P_DEFAULT), "attribute " + name), H5Aclose);
   Id space(H5Aget_space(a), H5Sclose);
-  std::vector<double> v(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
-  must(H5Aread(a, H5T_NATIVE_DOUBLE, v.data()), fmt::format("{}: cannot read attribute {}", path_, name));
+  std::vector<T> v(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
+  must(H5Aread(a, type, v.data()), fmt::format("{}: cannot read attribute {}", path_, name));
   return v;
 }
 
+std::vector<double> File::attr_doubles(const std::string& name, const std::string& on) const {
+  return attr_array<double>(name, H5T_NATIVE_DOUBLE, on);
+}
+
 std::vector<std::int64_t> File::attr_ints(const std::string& name, const std::string& on) const {
-  if (!has_attr(name, on)) throw Error(fmt::format("{}: no attribute {}", path_, name));
-  Id obj(must(open_object(id_, on), "open " + on), H5Oclose);
-  Id a(must(H5Aopen(obj, name.c_str(), H5P_DEFAULT), "attribute " + name), H5Aclose);
-  Id space(H5Aget_space(a), H5Sclose);
-  std::vector<std::int64_t> v(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
-  must(H5Aread(a, H5T_NATIVE_INT64, v.data()), fmt::format("{}: cannot read attribute {}", path_, name));
-  return v;
+  return attr_array<std::int64_t>(name, H5T_NATIVE_INT64, on);
 }
 
 std::int64_t File::attr_int(const std::string& name, const std::string& on) const {

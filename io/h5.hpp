@@ -102,6 +102,9 @@ class File {
                  std::uint64_t offset, std::uint64_t total, std::uint64_t cols) const;
   void read_raw(const std::string& name, hid_t type, std::size_t elem, std::vector<char>* out,
                 std::vector<std::uint64_t>* dims) const;
+  void attr_array(const std::string& name, hid_t type, const void* data, std::size_t n, const std::string& on) const;
+  template <class T>
+  std::vector<T> attr_array(const std::string& name, hid_t type, const std::string& on) const;
   hid_t id_ = -1;
   MPI_Comm comm_ = MPI_COMM_NULL;
   std::string path_;

@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "bdem/version.hpp"
+#include "io/checkpoint.hpp"
 #include "io/global_order.hpp"
 #include "io/h5.hpp"
 
@@ -25,11 +26,6 @@ struct ContactRow {
   std::int8_t bonded, mode;
 };
 
-struct BondRow {
-  PairKey key;
-  std::int8_t state;
-};
-
 /// Every rank's block of a globally ordered id list, concatenated on every rank.
 std::vector<Gid> all_ids(const GlobalBlock<PartRow>& b, const Comm& comm) {
   std::vector<Gid> mine;
@@ -38,16 +34,6 @@ std::vector<Gid> all_ids(const GlobalBlock<PartRow>& b, const Comm& comm) {
   auto all = comm.gather(mine);
   comm.broadcast(all);
   return all;
-}
-
-template <class Row>
-void write_ids(const h5::File& f, const std::string& name, const GlobalBlock<Row>& b) {
-  std::vector<std::int64_t> ids;
-  for (const auto& r : b.rows) {
-    ids.push_back(static_cast<std::int64_t>(r.key.lo));
-    ids.push_back(static_cast<std::int64_t>(r.key.hi));
-  }
-  f.write_rows(name, ids.data(), b.rows.size(), b.offset, b.total, 2);
 }
 
 }  // namespace
@@ -84,17 +70,9 @@ SnapshotEntry write_snapshot(const std::string& path, const Engine& e, const Com
   const auto cb = to_global_order(
       std::move(rows), comm, [](const ContactRow& r) { return r.key.lo; },
       [](const ContactRow& a, const ContactRow& b) { return a.key < b.key; });
-  std::vector<Gid> owned(p.id.begin(), p.id.begin() + static_cast<std::ptrdiff_t>(n));
-  std::sort(owned.begin(), owned.end());
-  std::vector<BondRow> bonds;
-  for (std::size_t k = 0; k < e.bonds.size(); ++k)
-    if (std::binary_search(owned.begin(), owned.end(), e.bonds.key[k].lo))
-      bonds.push_back({e.bonds.key[k], static_cast<std::int8_t>(e.bonds.state[k])});
   std::int64_t any_bonds = e.bonds.size() > 0 ? 1 : 0;
   comm.sum(&any_bonds, 1);
-  const auto bb = to_global_order(
-      std::move(bonds), comm, [](const BondRow& r) { return r.key.lo; },
-      [](const BondRow& a, const BondRow& b) { return a.key < b.key; });
+  const auto bb = bonds_in_global_order(e, comm);
   const auto ids = all_ids(pb, comm);
 
   const std::string tmp = path + ".tmp";
@@ -158,7 +136,7 @@ SnapshotEntry write_snapshot(const std::string& path, const Engine& e, const Com
         bonded.push_back(q.bonded);
         mode.push_back(q.mode);
       }
-      write_ids(f, "/contacts/id", cb);
+      write_pair_ids(f, "/contacts/id", cb);
       f.write_rows("/contacts/index", index.data(), ml, cb.offset, cb.total, 2);
       f.write_rows("/contacts/fn", fn.data(), ml, cb.offset, cb.total);
       f.write_rows("/contacts/fs", fs.data(), ml, cb.offset, cb.total);
@@ -168,8 +146,8 @@ SnapshotEntry write_snapshot(const std::string& path, const Engine& e, const Com
     if (any_bonds > 0) {
       f.group("/bonds");
       std::vector<std::int8_t> st;
-      for (const auto& q : bb.rows) st.push_back(q.state);
-      write_ids(f, "/bonds/id", bb);
+      for (const auto& q : bb.rows) st.push_back(static_cast<std::int8_t>(q.state));
+      write_pair_ids(f, "/bonds/id", bb);
       f.write_rows("/bonds/state", st.data(), bb.rows.size(), bb.offset, bb.total);
     }
     f.close();
