@@ -26,6 +26,7 @@ void Engine::configure(const ModelParams& m) {
 
 double Engine::kick_drift() {
   const double dt = model.dt, h = 0.5 * dt;
+  const double spin = model.rotation ? h : 0.0;
   const double a = model.damping.local_alpha;
   auto& p = particles;
   const std::size_t n = p.n_owned();
@@ -41,7 +42,7 @@ double Engine::kick_drift() {
       }
       p.vx[k] += h * fx * p.inv_m[k];
       p.vy[k] += h * fy * p.inv_m[k];
-      p.w[k] += h * tq * p.inv_I[k];
+      p.w[k] += spin * tq * p.inv_I[k];
     }
     p.x[k] += dt * p.vx[k];
     p.y[k] += dt * p.vy[k];
@@ -76,6 +77,7 @@ std::vector<Gid> Engine::runaway(double max_step) const {
 
 void Engine::kick() {
   const double h = 0.5 * model.dt;
+  const double spin = model.rotation ? h : 0.0;
   const double a = model.damping.local_alpha;
   auto& p = particles;
   const std::size_t n = p.n_owned();
@@ -89,7 +91,7 @@ void Engine::kick() {
     }
     p.vx[k] += h * fx * p.inv_m[k];
     p.vy[k] += h * fy * p.inv_m[k];
-    p.w[k] += h * tq * p.inv_I[k];
+    p.w[k] += spin * tq * p.inv_I[k];
   }
 }
 

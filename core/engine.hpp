@@ -46,6 +46,9 @@ struct ModelParams {
   double gx = 0.0, gy = 0.0;  ///< gravity, m/s^2
   double dt = 0.0;            ///< time step, s
   double skin = 0.0;          ///< Verlet skin, m
+  /// Whether free disks turn: false holds every spin at its value (zero, as a stage sets it), so
+  /// that a loose packing under preparation cannot collapse by rolling.
+  bool rotation = true;
 };
 
 /// Counts of one rank (owned contacts and bonds); sum them over ranks as integers.

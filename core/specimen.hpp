@@ -27,6 +27,7 @@ struct SpecimenSpec {
   double undercompaction = 0.0;   ///< U_1 of the bottom layer (see docs/scene-format.md for the default)
   double compaction_speed = 0.2;  ///< speed of the compacting top wall, m/s
   double friction = -1;           ///< friction during generation (< 0: the material's)
+  bool rotation = true;           ///< whether disks turn during generation
 };
 
 /// Counter-based random number in [0, 1) from (seed, k, salt): splitmix64 of the three.

@@ -145,7 +145,7 @@ void Simulation::checkpoint() {
   d.reals["servo_integral"] = {servo_integral_[0], servo_integral_[1], servo_integral_[2], servo_integral_[3]};
   d.reals["cursor"] = {cursor_.h0, cursor_.vside};
   const auto& m = engine_.model;
-  d.reals["model"] = {m.material.mu, m.damping.local_alpha, m.bond.Rt, m.bond.Rs};
+  d.reals["model"] = {m.material.mu, m.damping.local_alpha, m.bond.Rt, m.bond.Rs, m.rotation ? 1.0 : 0.0};
   CheckpointInfo info;
   info.step = step_;
   info.time = static_cast<double>(step_) * scene_.model.dt;
@@ -279,11 +279,16 @@ void Simulation::restore(const Checkpoint& ck) {
     return it->second;
   };
   ModelParams model = scene_.model;
-  const auto& mv = reals("model", 4);
+  // mu, alpha, R_t, R_s and whether disks turn (checkpoints written before stages could hold
+  // rotation lack the last: they turn).
+  const auto mit = d.reals.find("model");
+  const bool has_rotation = mit != d.reals.end() && mit->second.size() == 5;
+  const auto& mv = reals("model", has_rotation ? 5 : 4);
   model.material.mu = mv[0];
   model.damping.local_alpha = mv[1];
   model.bond.Rt = mv[2];
   model.bond.Rs = mv[3];
+  model.rotation = !has_rotation || mv[4] != 0.0;
   engine_.configure(model);
   for (const auto& w : scene_.walls) engine_.walls.push_back(to_wall(w));
   if (ck.walls.size() != engine_.walls.size())

@@ -502,11 +502,16 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
   using K = StageSpec::Kind;
   progress_stage_ = fmt::format("stage {}/{} {}", index + 1, scene_.stages.size(), g.name);
   progress_target_strain_ = g.kind == K::Biaxial ? g.axial_strain : 0.0;
-  if (engine_.model.damping.local_alpha != g.local_damping || engine_.model.material.mu != g.friction) {
+  if (engine_.model.damping.local_alpha != g.local_damping || engine_.model.material.mu != g.friction ||
+      engine_.model.rotation != g.rotation) {
     engine_.model.damping.local_alpha = g.local_damping;
     engine_.model.material.mu = g.friction;
+    engine_.model.rotation = g.rotation;
     engine_.configure(engine_.model);
   }
+  // A stage without rotation holds every spin at zero (a resumed one has them zero already).
+  if (!g.rotation && !resume)
+    for (std::size_t k = 0; k < engine_.particles.n_owned(); ++k) engine_.particles.w[k] = 0.0;
   // A resumed stage continues from the cursor of its checkpoint; a new one starts at its top.
   if (!resume) {
     cursor_ = Cursor{static_cast<std::int64_t>(index), 0, 0, 1, 0, 0};

@@ -90,6 +90,7 @@ GeneratedSpecimen generate_ucm(const SpecimenSpec& spec, const ModelParams& mode
   model.damping.local_alpha = 0.7;  // preparation is quasi-static: damp it hard
   model.gx = model.gy = 0.0;
   if (spec.friction >= 0) model.material.mu = spec.friction;
+  model.rotation = spec.rotation;
   Engine e;
   e.configure(model);
   auto wall = [&](const char* name, double px, double py, double nx, double ny) {

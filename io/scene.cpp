@@ -76,11 +76,11 @@ const std::vector<TableKeys>& schema() {
       {"parallel", {"repartition", "imbalance", "blocks_per_rank"}},
       {"specimen",
        {"count", "d_min", "d_max", "seed", "width", "void_ratio", "layers", "undercompaction", "compaction_speed",
-        "friction", "kn"}},
+        "friction", "rotation", "kn"}},
       {"stages[]", {"kind",      "name",        "stress",         "stress_x",     "stress_y",       "pressures",
                     "confining", "strain_rate", "inertial",       "axial_strain", "steps",          "Rt",
                     "Rs",        "stress_tol",  "unbalanced_tol", "servo_gain",   "max_wall_speed", "check_every",
-                    "max_steps", "zero_strain", "local_damping",  "friction"}},
+                    "max_steps", "zero_strain", "local_damping",  "friction",     "rotation"}},
   };
   return s;
 }
@@ -870,6 +870,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
     sp.undercompaction = t->in_range("undercompaction", sp.undercompaction, 0.0, 1.0, false, true);
     sp.compaction_speed = t->positive("compaction_speed", sp.compaction_speed);
     sp.friction = t->in_range("friction", -1.0, 0.0, 1e3, false, false);
+    sp.rotation = t->boolean("rotation", true);
     if (auto bad = mass_problem(mat, 0.5 * sp.d_min)) t->fail(*t->get("d_min"), "d_min", *bad);
     const double kw = t->positive("kn", mat.kn);
     const auto radii = specimen_radii(sp);
@@ -1119,6 +1120,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
       const double def_alpha = servo ? (has_damping_local ? scene_alpha : 0.7) : scene_alpha;
       g.local_damping = t.in_range("local_damping", def_alpha, 0.0, 1.0, false, true);
       g.friction = t.non_negative("friction", s.model.material.mu);
+      g.rotation = t.boolean("rotation", true);
       switch (g.kind) {
         case K::Consolidate: {
           if (t.has("stress") && (t.has("stress_x") || t.has("stress_y")))

@@ -71,6 +71,7 @@ struct StageSpec {
   bool zero_strain = false;          ///< strains are measured from the start of this stage
   double local_damping = 0.7;        ///< Cundall alpha during the stage (quasi-static stages)
   double friction = 0.2;             ///< mu of unbonded contacts during the stage (material.mu unless set)
+  bool rotation = true;              ///< false: disks do not turn during the stage (spins held at 0)
 };
 
 struct Scene {

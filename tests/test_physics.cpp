@@ -339,3 +339,35 @@ TEST_CASE("a disk sliding on a frictional floor ends up rolling at 2/3 of its in
   CHECK(vx.back() == Approx(2.0 * v0 / 3.0).epsilon(0.01));
   CHECK(om.back() * r == Approx(-vx.back()).epsilon(0.01));
 }
+
+TEST_CASE("a disk that may not turn slides to rest at v0^2 / (2 mu g) on a frictional floor", "[physics][friction]") {
+  // The stage option rotation = false (loose-specimen preparation): the spin stays 0, so the
+  // disk decelerates at mu g until it stops, at t = v0 / (mu g), after v0^2 / (2 mu g).
+  const double R = 50.0, r = 0.01, kn = 1e6, ks = 1e6, mu = 0.5, g = 9.81, v0 = 0.5;
+  const double m = disk_mass(r);
+  const double delta = m * g / kn;
+  const double t_stop = v0 / (mu * g), dt = 2e-5;
+  const auto steps = static_cast<std::int64_t>(1.5 * t_stop / dt);
+  const std::string scene = fmt::format(
+      "particles = [\n"
+      "  {{id = 1, x = 0.0, y = {}, r = {}, motion = \"fixed\"}},\n"
+      "  {{id = 2, x = 0.0, y = {}, r = {}, vx = {}}},\n"
+      "]\n{}"
+      "[damping]\nnormal = 0.3\nshear = 0.3\n"
+      "[run]\ndt = {}\ngravity = [0.0, {}]\n"
+      "[output]\nevery = 100\ntrace_every = 5\ntrace_particles = [2]\n"
+      "[[stages]]\nkind = \"run\"\nsteps = {}\nrotation = false\n",
+      num(-R), num(R), num(r - delta), num(r), num(v0), material(kn, ks, mu), num(dt), num(-g), steps);
+  const auto run = run_scene("physics/no_rotation", scene);
+  REQUIRE(run.exit_code == 0);
+  const Csv p = Csv::read(run.out_dir / "particles.csv");
+  const auto &t = p["time"], &x = p["x"], &vx = p["vx"], &om = p["omega"];
+  REQUIRE(t.back() > 1.4 * t_stop);
+  const auto half = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), 0.5 * t_stop) - t.begin());
+  REQUIRE(half < t.size());
+  CHECK(vx[half] == Approx(v0 - mu * g * t[half]).epsilon(0).margin(0.01 * v0));
+  for (double w : om) REQUIRE(w == 0.0);
+  CAPTURE(vx.back(), x.back());
+  CHECK(std::fabs(vx.back()) < 0.01 * v0);
+  CHECK(x.back() == Approx(v0 * v0 / (2.0 * mu * g)).epsilon(0.02));
+}

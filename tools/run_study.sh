@@ -1,20 +1,22 @@
 #!/usr/bin/env bash
 # Runs the study's whole programme (scenes/study/, see tools/make_study_scenes.py) and draws
 # every figure: each run into OUT/<scene>, the comparisons into OUT/figures_*.
-#   tools/run_study.sh [OUT] [NP]     (default OUT = out/study, NP = 1 rank per run)
-# The 22 runs are independent; on a workstation with C cores, NP = C runs each one on all cores.
+#   tools/run_study.sh [OUT] [NP] [JOBS]   (default OUT = out/study, NP = 1 rank per run, JOBS = 1)
+# The 22 runs are independent: JOBS of them run at once, each on NP ranks (use NP x JOBS = cores).
 # The wall time of each call is appended to OUT/times.txt (a continued run adds a line).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 out="${1:-$root/out/study}"
 np="${2:-1}"
+jobs="${3:-1}"
 bdem="$root/build/release/drivers/bdem"
 mkdir -p "$out"
 # Checkpoints every 10 minutes of wall time: a run stopped midway (SIGTERM, a crash, the end of a
 # batch job) continues from its newest checkpoint when this script is called again.
-for scene in "$root"/scenes/study/*.toml; do
+run_one() {
+  local scene="$1" name start
   name="$(basename "${scene%.toml}")"
-  if [ -f "$out/$name/summary.json" ]; then echo "done already: $name"; continue; fi
+  if [ -f "$out/$name/summary.json" ]; then echo "done already: $name"; return; fi
   start=(--overwrite)
   if ls "$out/$name"/checkpoints/ckpt_*.h5 >/dev/null 2>&1; then
     echo "continuing $name"
@@ -22,10 +24,20 @@ for scene in "$root"/scenes/study/*.toml; do
   else
     echo "running $name"
   fi
-  args=(run "$scene" --out "$out/$name" -q --set checkpoint.seconds=600 "${start[@]}")
+  local args=(run "$scene" --out "$out/$name" -q --set checkpoint.seconds=600 "${start[@]}")
   if [ "$np" = 1 ]; then /usr/bin/time -f "$name %e s" -a -o "$out/times.txt" "$bdem" "${args[@]}"
   else /usr/bin/time -f "$name %e s" -a -o "$out/times.txt" mpirun -n "$np" "$bdem" "${args[@]}"; fi
+}
+# SIGTERM to this script stops every run at a checkpoint (each bdem of this session writes one
+# and exits 75); calling the script again continues them.
+trap 'pkill -TERM -s 0 -x bdem; wait; exit 75' TERM INT
+status=0
+for scene in "$root"/scenes/study/*.toml; do
+  while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n || status=$?; done
+  run_one "$scene" &
 done
+while [ "$(jobs -rp | wc -l)" -gt 0 ]; do wait -n || status=$?; done
+if [ "$status" != 0 ]; then echo "a run failed (exit $status): figures not drawn" >&2; exit "$status"; fi
 py=/usr/bin/python3
 for e in 28 30 32 34; do $py "$root/tools/figures.py" "$out"/iso_e${e}_rt* --out "$out/figures_iso_e$e"; done
 for rt in 0 10 20; do $py "$root/tools/figures.py" "$out"/biax_e28_rt${rt}_s* --out "$out/figures_biax_rt$rt"; done
