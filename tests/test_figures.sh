@@ -42,6 +42,12 @@ awk 'BEGIN { RS = ""; ORS = "\n\n" } !/kind = "biaxial"/' "$scene" |
   sed -e 's/^pressures = \[100e3\]/pressures = [25e3, 50e3, 100e3, 200e3, 400e3, 800e3, 1.6e6, 800e3, 400e3, 800e3, 1.6e6, 3.2e6]/' \
     > "$work/ucm_iso.toml"
 grep -q 'kind = "biaxial"' "$work/ucm_iso.toml" && fail "biaxial stage not removed from the isotropic scene"
+# The same programme from a denser specimen, and from both unbonded: yield against e0 for each R_t.
+grep -q '^void_ratio = 0.30$' "$work/ucm_iso.toml" || fail "$scene no longer has 'void_ratio = 0.30'; update this test"
+sed -e 's/^void_ratio = 0.30$/void_ratio = 0.26/' "$work/ucm_iso.toml" > "$work/ucm_iso26.toml"
+for v in iso iso26; do
+  awk 'BEGIN { RS = ""; ORS = "\n\n" } !/kind = "bond"/' "$work/ucm_$v.toml" > "$work/ucm_${v}_rt0.toml"
+done
 
 run() {  # run NAME SCENE
   "$bdem" run "$2" --out "$work/$1" > "$work/$1.log" 2>&1 || { cat "$work/$1.log"; fail "bdem run $2"; }
@@ -50,6 +56,7 @@ run ucm "$scene"
 run ucm_c50 "$work/ucm_c50.toml"
 run ucm_c200 "$work/ucm_c200.toml"
 run ucm_iso "$work/ucm_iso.toml"
+for v in iso26 iso_rt0 iso26_rt0; do run "ucm_$v" "$work/ucm_$v.toml"; done
 
 # shellcheck source=figure_checks.sh
 . "$(dirname "$0")/figure_checks.sh"
@@ -89,6 +96,24 @@ has "$s" 'branches: loading \(7 pts\), unloading \(3 pts\), reloading \(4 pts\)'
 has "$s" '(primary yield stress p_y = [0-9.e+-]+ kPa)|(no yield point)'
 has "$s" 'bulk modulus before yield K = dp/d eps_v = [0-9.e+-]+ MPa'
 has "$s" '^skip: biaxial curves'
+has "$s" '^skip: yield stress and bulk modulus against initial void ratio: '
+
+# 2b. Isotropic runs of two initial void ratios, bonded and not: yield and K against e0.
+"$py" "$figures" "$work"/ucm_iso "$work"/ucm_iso26 "$work"/ucm_iso_rt0 "$work"/ucm_iso26_rt0 --out "$work/fig_e0" \
+  > "$work/figures_e0.log" || { cat "$work/figures_e0.log"; fail "figures.py (four isotropic runs)"; }
+png "$work/fig_e0" isotropic_yield_e0.png isotropic_e_logp.png
+s=$work/fig_e0/summary.txt
+# Two e0 for each R_t, each with its own initial void ratio from stages.csv.
+for rt in '0' '5'; do
+  n=$(grep -cE "^  R_t = $rt kN/m: e0 = 0\.[0-9]+ \(target 0\.(3|26)\)" "$s" || true)
+  [ "$n" = 2 ] || fail "expected 2 e0 lines for R_t = $rt kN/m in $s, found $n"
+done
+# The e0 printed is the consolidated state's void ratio: the e of the consolidate row of stages.csv.
+e_cons=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "e") c = i; next } $2 == "consolidate" { print $c; exit }' \
+  "$work/ucm_iso26_rt0/stages.csv")
+printed=$(sed -nE 's/^  R_t = 0 kN\/m: e0 = ([0-9.]+) \(target 0\.26\).*/\1/p' "$s")
+awk -v a="$e_cons" -v b="$printed" 'BEGIN { exit !(sprintf("%.4f", a) == b) }' ||
+  fail "e0 printed $printed, consolidate row of stages.csv has e = $e_cons"
 
 # 3. Three confining stresses of one R_t: a common folder by default, the envelope fitted.
 "$py" "$figures" "$work/ucm_c50" "$work/ucm" "$work/ucm_c200" > "$work/figures_env.log" ||

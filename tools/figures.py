@@ -237,6 +237,18 @@ def bonds_formed(run):
 # Algorithms.
 
 
+def initial_void_ratio(run):
+    """The void ratio at the start of isotropic compression: that of the last stages.csv row before
+    the first isotropic row (the consolidated or bonded state), else that of the first row."""
+    rows = run.stage_rows()
+    prev = None
+    for r in rows:
+        if r["kind"] == "isotropic":
+            return float((prev or r)["e"])
+        prev = r
+    return float(rows[0]["e"]) if rows else float("nan")
+
+
 def isotropic_points(run):
     """Isotropic rows of stages.csv in order, split into branches by the direction of the target:
     the first rising run is 'loading', then 'unloading', 'reloading', 'unloading 2', ...
@@ -519,10 +531,13 @@ class Figures:
         fig2, (a1, a2) = plt.subplots(2, 1, figsize=(6.5, 6.5), sharex=True)
         fig3, a3 = plt.subplots(figsize=(6.5, 4.2))
         fit_labelled = False
+        self.bulk = {}
+        yields = []  # (run, e0, fit or None)
         for run, pts, br in data:
             col = self.colors[run.tag]
             self._table(run, pts, br)
             y = self._yield(run, pts, br)
+            yields.append((run, initial_void_ratio(run), y))
             for bi, (name, idx) in enumerate(br):
                 ls, mk = BRANCH_STYLE[name.split()[0]]
                 if self.multi:
@@ -571,6 +586,50 @@ class Figures:
         self.save(fig, "isotropic_e_logp.png")
         self.save(fig2, "isotropic_coordination.png")
         self.save(fig3, "isotropic_breakage_ratio.png")
+        self._yield_against_e0(yields)
+
+    def _yield_against_e0(self, yields):
+        """Primary yield stress, its increase over the unbonded specimen of the same target void
+        ratio, and the bulk modulus before yield, against the initial void ratio, one line per R_t."""
+        if len({round(e0, 3) for _, e0, _ in yields}) < 2:
+            self.rep.skip("yield stress and bulk modulus against initial void ratio",
+                          "isotropic runs of one initial void ratio only")
+            return
+        self.rep.out("== yield stress and bulk modulus against initial void ratio")
+        groups = {}
+        for run, e0, y in yields:
+            rt = (run.rt or 0.0) / run.thickness
+            groups.setdefault(rt, []).append((e0, y["p_y"] if y else float("nan"), self.bulk.get(run.tag, float("nan")),
+                                              run.e0))
+        unbonded = {t: py for e0, py, K, t in groups.get(0.0, [])}
+        fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(6.0, 9.0), sharex=True)
+        for k, rt in enumerate(sorted(groups)):
+            pts = sorted(groups[rt])
+            e0 = np.array([x[0] for x in pts])
+            py = np.array([x[1] for x in pts])
+            K = np.array([x[2] for x in pts])
+            inc = np.array([x[1] - unbonded.get(x[3], float("nan")) for x in pts])
+            lab = f"R_t = {rt / 1e3:.4g} kN/m"
+            col = f"C{k}"
+            a1.plot(e0, py / 1e3, "o-", color=col, label=lab)
+            if rt > 0:
+                a2.plot(e0, inc / 1e3, "o-", color=col, label=lab)
+            a3.plot(e0, K / 1e6, "o-", color=col, label=lab)
+            for x in pts:
+                self.rep.out(f"  {lab}: e0 = {x[0]:.4f} (target {x[3]}), p_y = {kpa(x[1])}, "
+                             f"p_y - p_y(R_t = 0) = {kpa(x[1] - unbonded.get(x[3], float('nan')))}, "
+                             f"K = {x[2] / 1e6:.5g} MPa")
+        a1.set_yscale("log")
+        a1.set_ylabel("primary yield stress p_y (kPa)")
+        a2.set_ylabel("p_y − p_y(unbonded) (kPa)")
+        a3.set_yscale("log")
+        a3.set_ylabel("bulk modulus before yield K (MPa)")
+        a3.set_xlabel("initial void ratio e0 (after consolidation, –)")
+        a1.set_title("Isotropic yield and stiffness against initial void ratio")
+        for a in (a1, a2, a3):
+            a.grid(alpha=0.3, which="both")
+            a.legend(fontsize=7)
+        self.save(fig, "isotropic_yield_e0.png")
 
     def _table(self, run, pts, br):
         self.rep.out(f"[{run.tag}] {len(pts['p'])} isotropic states; branches: "
@@ -624,6 +683,7 @@ class Figures:
         K = slope(ev[pre], p[pre])
         self.rep.out(f"[{run.tag}] bulk modulus before yield K = dp/d eps_v = {K / 1e6:.6g} MPa "
                      f"(least squares over {pre.sum()} {what})")
+        self.bulk[run.tag] = K
         return y
 
     def _reversibility(self, run, pts, br):

@@ -40,6 +40,7 @@ while [ "$(jobs -rp | wc -l)" -gt 0 ]; do wait -n || status=$?; done
 if [ "$status" != 0 ]; then echo "a run failed (exit $status): figures not drawn" >&2; exit "$status"; fi
 py=/usr/bin/python3
 for e in 28 30 32 34; do $py "$root/tools/figures.py" "$out"/iso_e${e}_rt* --out "$out/figures_iso_e$e"; done
+$py "$root/tools/figures.py" "$out"/iso_e* --out "$out/figures_iso_all"
 for rt in 0 10 20; do $py "$root/tools/figures.py" "$out"/biax_e28_rt${rt}_s* --out "$out/figures_biax_rt$rt"; done
 $py "$root/tools/figures.py" "$out"/biax_e28_* --out "$out/figures_biax_all"
 echo "figures in $out/figures_*"
