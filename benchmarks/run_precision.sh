@@ -1,0 +1,162 @@
+#!/usr/bin/env bash
+# Work-precision of the study's tests (benchmarks/README.md, results in RESULTS.md): what each
+# loading rate, time-step factor and equilibrium tolerance costs and what error it buys.
+#
+# Usage: benchmarks/run_precision.sh [--build DIR] [--work DIR] [--count N] [--np P] [--jobs J] [--quick]
+#   defaults: build/release, /tmp/bdem-precision, N = 1000 disks, 1 rank per run, 2 runs at once
+#
+# Biaxial: the study's bonded biaxial test (scenes/study/biax_e28_rt20_s100.toml: e0 = 0.28,
+# R_t = 20 kN/m, sigma_3 = 100 kPa, to 16 % axial strain) on N disks, at inertial numbers 1e-2,
+# 3e-3, 1e-3 and 3e-4 (dt_factor 0.25) and at dt_factor 0.1, 0.25, 0.5 and 0.8 (I = 1e-3); the
+# reference is I = 1e-4 at dt_factor 0.1. Each point runs the whole programme (generation,
+# consolidation, bonding, isotropic 100 kPa, shear), so a dt_factor point also prepares its
+# specimen at its own time step. Reported against the reference: peak q, q at 16 %, eps_v at
+# 16 % and m at 16 %, with steps and wall time.
+# Isotropic: the study's isotropic test (iso_e28_rt20: 25 kPa x 1.5^k to 10 MPa, unloading,
+# reloading) on N disks with equilibrium tolerances (stress_tol, unbalanced_tol) scaled by 4, 2,
+# 1 (the defaults 0.01, 0.005) and 0.5; the reference uses 0.25 x the defaults. Reported: the
+# largest and the mean |e - e_ref| over the stages, with steps and wall time.
+# The study's preparation friction (0.35 with rotation held, chosen for 5,000 disks) jams smaller
+# specimens before e = 0.28; --prep-friction MU (default 0.3) replaces it in both scenes.
+# --quick: N = 300, two biaxial points and two tolerances (a smoke test of the script).
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+build="$root/build/release"
+work=/tmp/bdem-precision
+count=1000
+np=1
+jobs=2
+quick=0
+prep=0.3
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --build) build="$(cd "$2" && pwd)"; shift 2 ;;
+    --work) work="$2"; shift 2 ;;
+    --count) count="$2"; shift 2 ;;
+    --np) np="$2"; shift 2 ;;
+    --jobs) jobs="$2"; shift 2 ;;
+    --prep-friction) prep="$2"; shift 2 ;;
+    --quick) quick=1; count=300; prep=0.2; shift ;;
+    -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
+    *) echo "run_precision.sh: unknown argument $1" >&2; exit 2 ;;
+  esac
+done
+bdem="$build/drivers/bdem"
+export OMPI_MCA_rmaps_base_oversubscribe=1 OMPI_MCA_pml=ob1 OMPI_MCA_btl=self,vader
+[ "$(id -u)" = 0 ] && export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+mkdir -p "$work/scenes" "$work/runs"
+biax="$root/scenes/study/biax_e28_rt20_s100.toml"
+iso="$root/scenes/study/iso_e28_rt20.toml"
+for f in "$biax" "$iso"; do
+  grep -q '^count = 5000$' "$f" && grep -q '^dt_factor = 0.25$' "$f" ||
+    { echo "run_precision.sh: $f no longer has 'count = 5000' and 'dt_factor = 0.25'" >&2; exit 1; }
+done
+for f in "$biax" "$iso"; do
+  [ "$(grep -c '^friction = 0.35$' "$f")" = 2 ] ||
+    { echo "run_precision.sh: $f no longer has two 'friction = 0.35' lines (generation, consolidation)" >&2; exit 1; }
+done
+grep -q '^inertial = 1e-3$' "$biax" || { echo "run_precision.sh: $biax has no 'inertial = 1e-3'" >&2; exit 1; }
+
+# biax NAME INERTIAL DT_FACTOR; iso NAME TOL_SCALE
+biax() {
+  sed -e "s/^count = 5000$/count = $count/" -e "s/^dt_factor = 0.25$/dt_factor = $3/" -e "s/^friction = 0.35$/friction = $prep/" \
+    -e "s/^inertial = 1e-3$/inertial = $2/" -e '/^snapshot_strains/d' "$biax" > "$work/scenes/$1.toml"
+}
+iso() {
+  local st su
+  st=$(awk -v s="$2" 'BEGIN { printf "%.6g", 0.01 * s }')
+  su=$(awk -v s="$2" 'BEGIN { printf "%.6g", 0.005 * s }')
+  sed -e "s/^count = 5000$/count = $count/" -e "s/^friction = 0.35$/friction = $prep/" \
+    -e "/^kind = \"\\(consolidate\\|isotropic\\)\"$/a stress_tol = $st\\nunbalanced_tol = $su\\nmax_steps = 50000000" \
+    "$iso" > "$work/scenes/$1.toml"
+}
+if [ "$quick" = 1 ]; then
+  biax b_ref 1e-3 0.25
+  biax b_I1e-2_f0.25 1e-2 0.25
+  iso i_ref 0.5
+  iso i_tol1 1
+else
+  biax b_ref 1e-4 0.1
+  for I in 1e-2 3e-3 1e-3 3e-4; do biax "b_I${I}_f0.25" "$I" 0.25; done
+  for f in 0.1 0.5 0.8; do biax "b_I1e-3_f$f" 1e-3 "$f"; done
+  iso i_ref 0.25
+  for s in 4 2 1 0.5; do iso "i_tol$s" "$s"; done
+fi
+
+run_one() {
+  local scene="$1" name
+  name="$(basename "${scene%.toml}")"
+  if [ -f "$work/runs/$name/summary.json" ]; then return; fi
+  local args=(run "$scene" --out "$work/runs/$name" -q --overwrite)
+  if [ "$np" = 1 ]; then "$bdem" "${args[@]}"; else mpirun -n "$np" "$bdem" "${args[@]}"; fi
+}
+status=0
+for scene in "$work"/scenes/*.toml; do
+  while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n || status=$?; done
+  run_one "$scene" &
+done
+while [ "$(jobs -rp | wc -l)" -gt 0 ]; do wait -n || status=$?; done
+[ "$status" = 0 ] || { echo "run_precision.sh: a run failed (exit $status)" >&2; exit "$status"; }
+
+/usr/bin/python3 - "$work" <<'EOF' | tee "$work/results.md"
+import csv, json, os, sys
+work = sys.argv[1]
+runs = os.path.join(work, "runs")
+
+def rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+def summary(name):
+    with open(os.path.join(runs, name, "summary.json")) as f:
+        return json.load(f)
+
+def biaxial(name):
+    st = rows(os.path.join(runs, name, "stages.csv"))
+    k = [i for i, r in enumerate(st) if r["kind"] == "biaxial"][0]
+    a, b = int(st[k - 1]["steps"]), int(st[k]["steps"])
+    h = [r for r in rows(os.path.join(runs, name, "history.csv")) if a < int(r["step"]) <= b]
+    q = [float(r["q"]) for r in h]
+    last = h[-1]
+    return dict(peak=max(q), q16=float(last["q"]), ev16=float(last["eps_v"]), m16=float(last["m"]),
+                ea=float(last["eps_a"]), steps=b - a)
+
+def rel(x, r):
+    return abs(x - r) / abs(r) if r else float("nan")
+
+names = sorted(d for d in os.listdir(runs) if os.path.exists(os.path.join(runs, d, "summary.json")))
+bn = [n for n in names if n.startswith("b_")]
+if "b_ref" in bn:
+    ref = biaxial("b_ref")
+    sref = summary("b_ref")
+    print(f"Biaxial, {sref['particles']} disks; reference b_ref: peak q = {ref['peak'] / 1e3:.4g} kPa, "
+          f"q16 = {ref['q16'] / 1e3:.4g} kPa, eps_v16 = {100 * ref['ev16']:.4g} %, m16 = {ref['m16']:.4g}, "
+          f"{ref['steps']} shear steps, {sref['wall_seconds']:.0f} s\n")
+    print("| run | I | dt_factor | peak q err | q16 err | eps_v16 - ref (% strain) | m16 - ref | shear steps | wall s |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for n in bn:
+        b, s = biaxial(n), summary(n)
+        parts = n.split("_")
+        I = parts[1][1:] if n != "b_ref" else "ref"
+        f = parts[2][1:] if n != "b_ref" else "ref"
+        print(f"| {n} | {I} | {f} | {100 * rel(b['peak'], ref['peak']):.2f} % | {100 * rel(b['q16'], ref['q16']):.2f} % | "
+              f"{100 * (b['ev16'] - ref['ev16']):+.3f} | {b['m16'] - ref['m16']:+.4f} | {b['steps']} | {s['wall_seconds']:.0f} |")
+    print()
+inn = [n for n in names if n.startswith("i_")]
+if "i_ref" in inn:
+    def es(n):
+        return [(r["target"], float(r["e"])) for r in rows(os.path.join(runs, n, "stages.csv")) if r["kind"] == "isotropic"]
+    ref = es("i_ref")
+    print(f"Isotropic, {summary('i_ref')['particles']} disks; reference i_ref ({len(ref)} stages)\n")
+    print("| run | tolerance scale | max abs(e - e_ref) | mean abs(e - e_ref) | steps | wall s |")
+    print("|---|---|---|---|---|---|")
+    for n in inn:
+        e = es(n)
+        if [t for t, _ in e] != [t for t, _ in ref]:
+            print(f"| {n} | – | stages differ from the reference | | | |")
+            continue
+        d = [abs(a[1] - b[1]) for a, b in zip(e, ref)]
+        s = summary(n)
+        print(f"| {n} | {n[5:] if n != 'i_ref' else 'ref'} | {max(d):.2e} | {sum(d) / len(d):.2e} | {s['steps']} | {s['wall_seconds']:.0f} |")
+EOF
+echo "results in $work/results.md"
