@@ -42,9 +42,9 @@ awk 'BEGIN { RS = ""; ORS = "\n\n" } !/kind = "biaxial"/' "$scene" |
   sed -e 's/^pressures = \[100e3\]/pressures = [25e3, 50e3, 100e3, 200e3, 400e3, 800e3, 1.6e6, 800e3, 400e3, 800e3, 1.6e6, 3.2e6]/' \
     > "$work/ucm_iso.toml"
 grep -q 'kind = "biaxial"' "$work/ucm_iso.toml" && fail "biaxial stage not removed from the isotropic scene"
-# The same programme from a denser specimen, and from both unbonded: yield against e0 for each R_t.
+# The same programme from a denser specimen (a lower preparation friction), and both unbonded: yield against e0 for each R_t.
 grep -q '^void_ratio = 0.30$' "$work/ucm_iso.toml" || fail "$scene no longer has 'void_ratio = 0.30'; update this test"
-sed -e 's/^void_ratio = 0.30$/void_ratio = 0.26/' "$work/ucm_iso.toml" > "$work/ucm_iso26.toml"
+sed -e 's/^void_ratio = 0.30$/void_ratio = 0.26/' -e 's/^friction = 0.3$/friction = 0.1/' "$work/ucm_iso.toml" > "$work/ucm_iso26.toml"
 for v in iso iso26; do
   awk 'BEGIN { RS = ""; ORS = "\n\n" } !/kind = "bond"/' "$work/ucm_$v.toml" > "$work/ucm_${v}_rt0.toml"
 done
