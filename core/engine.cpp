@@ -32,12 +32,15 @@ double Engine::kick_drift() {
   const std::size_t n = p.n_owned();
   double max_d2 = 0.0, sum_d2 = 0.0;  // the sum turns NaN or infinite if any position does
   double max_v2 = 0.0;
+  const DampingFrame fr = frame;
   for (std::size_t k = 0; k < n; ++k) {
     if (p.motion[k] == Motion::Free) {
       double fx = p.fx[k], fy = p.fy[k], tq = p.tq[k];
       if (a > 0.0) {
-        fx = damped(fx, p.vx[k], a);
-        fy = damped(fy, p.vy[k], a);
+        const double vx = fr.on ? p.vx[k] - (fr.vx0 + fr.exx * (p.x[k] - fr.x0)) : p.vx[k];
+        const double vy = fr.on ? p.vy[k] - (fr.vy0 + fr.eyy * (p.y[k] - fr.y0)) : p.vy[k];
+        fx = damped(fx, vx, a);
+        fy = damped(fy, vy, a);
         tq = damped(tq, p.w[k], a);
       }
       p.vx[k] += h * fx * p.inv_m[k];
@@ -81,12 +84,15 @@ void Engine::kick() {
   const double a = model.damping.local_alpha;
   auto& p = particles;
   const std::size_t n = p.n_owned();
+  const DampingFrame fr = frame;
   for (std::size_t k = 0; k < n; ++k) {
     if (p.motion[k] != Motion::Free) continue;
     double fx = p.fx[k], fy = p.fy[k], tq = p.tq[k];
     if (a > 0.0) {
-      fx = damped(fx, p.vx[k], a);
-      fy = damped(fy, p.vy[k], a);
+      const double vx = fr.on ? p.vx[k] - (fr.vx0 + fr.exx * (p.x[k] - fr.x0)) : p.vx[k];
+      const double vy = fr.on ? p.vy[k] - (fr.vy0 + fr.eyy * (p.y[k] - fr.y0)) : p.vy[k];
+      fx = damped(fx, vx, a);
+      fy = damped(fy, vy, a);
       tq = damped(tq, p.w[k], a);
     }
     p.vx[k] += h * fx * p.inv_m[k];

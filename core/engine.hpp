@@ -51,6 +51,19 @@ struct ModelParams {
   bool rotation = true;
 };
 
+/// The homogeneous deformation of a box, v_a(x) = v0 + diag(exx, eyy) (x - x0), against which
+/// Cundall's local damping measures each disk's velocity when `on`. Local damping opposes the sign
+/// of a disk's velocity; measured from rest it also opposes the steady affine motion of a specimen
+/// sheared between moving walls, a drag that the walls must overcome (at an inertial number of
+/// 1e-3 and alpha = 0.7 it doubles the peak deviator stress of an unbonded biaxial test). Measured
+/// from the affine field it damps only the fluctuations. Off: absolute velocities.
+struct DampingFrame {
+  bool on = false;
+  double x0 = 0.0, y0 = 0.0;    ///< a point of the field, m (the box centre)
+  double vx0 = 0.0, vy0 = 0.0;  ///< velocity of the field at (x0, y0), m/s
+  double exx = 0.0, eyy = 0.0;  ///< velocity gradient dvx/dx, dvy/dy, 1/s (> 0: extension)
+};
+
 /// Counts of one rank (owned contacts and bonds); sum them over ranks as integers.
 struct LocalCounts {
   std::int64_t contacts = 0;  ///< pairs carrying force, counted by the owner of the lower id
@@ -66,6 +79,9 @@ class Engine {
   BondStore bonds;
   std::vector<Wall> walls;
   ModelParams model;
+
+  /// The frame of local damping; the driver sets it before each half kick (identical on all ranks).
+  DampingFrame frame;
 
   /// Break events of the last force evaluation, for pairs whose lower-id particle is owned.
   std::vector<BreakEvent> events;

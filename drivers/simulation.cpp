@@ -370,8 +370,24 @@ void Simulation::stop_walls() {
   for (auto& w : engine_.walls) w.vx = w.vy = 0.0;
 }
 
+void Simulation::set_damping_frame() {
+  DampingFrame& f = engine_.frame;
+  f.on = affine_damping_ && has_box_;
+  if (!f.on) return;
+  const auto& W = engine_.walls;
+  const Wall &l = W[static_cast<std::size_t>(box_.left)], &r = W[static_cast<std::size_t>(box_.right)];
+  const Wall &b = W[static_cast<std::size_t>(box_.bottom)], &t = W[static_cast<std::size_t>(box_.top)];
+  f.x0 = 0.5 * (l.px + r.px);
+  f.y0 = 0.5 * (b.py + t.py);
+  f.vx0 = 0.5 * (l.vx + r.vx);
+  f.vy0 = 0.5 * (b.vy + t.vy);
+  f.exx = (r.vx - l.vx) / (r.px - l.px);
+  f.eyy = (t.vy - b.vy) / (t.py - b.py);
+}
+
 void Simulation::advance() {
   ++step_;
+  set_damping_frame();
   const double d2 = engine_.kick_drift();
   // Communication time (ghost refresh, the rebuild decision, and rebuilds with migration and
   // ghost lists, which include the pair-table build) is timed for summary.json.
@@ -403,6 +419,7 @@ void Simulation::advance() {
   comm_seconds_ += std::chrono::duration<double>(c1 - c0).count();
   rebuild_seconds_ += std::chrono::duration<double>(c2 - c1).count();
   engine_.compute_forces(scene_.model.dt, step_);
+  set_damping_frame();
   engine_.kick();
   if (box_every_step_) box_state_ = measure_box();
   if (!engine_.events.empty()) {
@@ -509,6 +526,7 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
     engine_.model.rotation = g.rotation;
     engine_.configure(engine_.model);
   }
+  affine_damping_ = g.affine_damping;
   // A stage without rotation holds every spin at zero (a resumed one has them zero already).
   if (!g.rotation && !resume)
     for (std::size_t k = 0; k < engine_.particles.n_owned(); ++k) engine_.particles.w[k] = 0.0;

@@ -85,6 +85,8 @@ class Simulation {
   /// One time step, with its outputs at their intervals. Collective.
   void advance();
   BoxState measure_box();
+  /// Sets the engine's damping frame from the box walls' current positions and velocities.
+  void set_damping_frame();
   void servo(const BoxState& b, const double target[4], const bool active[4], double gain, double vmax);
   void stop_walls();
   void run_stage(std::size_t index, const StageSpec& g, bool resume);
@@ -150,6 +152,7 @@ class Simulation {
   WallBox box_;
   bool has_box_ = false;
   bool box_every_step_ = false;
+  bool affine_damping_ = false;  ///< the stage's local damping is measured from the box's deformation
   BoxState box_state_;
   double solid_area_ = 0;          ///< sum of disk areas, m^2
   double d_mean_ = 0, d_min_ = 0;  ///< mean and smallest diameter, m

@@ -80,7 +80,7 @@ const std::vector<TableKeys>& schema() {
       {"stages[]", {"kind",      "name",        "stress",         "stress_x",     "stress_y",       "pressures",
                     "confining", "strain_rate", "inertial",       "axial_strain", "steps",          "Rt",
                     "Rs",        "stress_tol",  "unbalanced_tol", "servo_gain",   "max_wall_speed", "check_every",
-                    "max_steps", "zero_strain", "local_damping",  "friction",     "rotation"}},
+                    "max_steps", "zero_strain", "local_damping",  "friction",     "rotation",       "damping_frame"}},
   };
   return s;
 }
@@ -1121,6 +1121,17 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
       g.local_damping = t.in_range("local_damping", def_alpha, 0.0, 1.0, false, true);
       g.friction = t.non_negative("friction", s.model.material.mu);
       g.rotation = t.boolean("rotation", true);
+      {
+        const std::string frame = t.string("damping_frame", g.kind == K::Biaxial ? "affine" : "absolute");
+        if (frame != "affine" && frame != "absolute")
+          t.fail(*t.get("damping_frame"), "damping_frame",
+                 fmt::format("expected \"affine\" or \"absolute\", got {}", show_str(frame)));
+        g.affine_damping = frame == "affine";
+        if (g.affine_damping && box_walls < 4)
+          t.fail(*t.get("damping_frame"), "damping_frame",
+                 "\"affine\" measures velocities from the deformation of a box of four walls ([box] or [[walls]]), "
+                 "which this scene lacks");
+      }
       switch (g.kind) {
         case K::Consolidate: {
           if (t.has("stress") && (t.has("stress_x") || t.has("stress_y")))

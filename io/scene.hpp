@@ -72,6 +72,9 @@ struct StageSpec {
   double local_damping = 0.7;        ///< Cundall alpha during the stage (quasi-static stages)
   double friction = 0.2;             ///< mu of unbonded contacts during the stage (material.mu unless set)
   bool rotation = true;              ///< false: disks do not turn during the stage (spins held at 0)
+  /// Local damping measures velocities from the box's homogeneous deformation (true; default for
+  /// biaxial stages) or from rest (false).
+  bool affine_damping = false;
 };
 
 struct Scene {

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/engine.hpp"
 #include "tests/support.hpp"
 
 using bdem::testing::Csv;
@@ -370,4 +371,40 @@ TEST_CASE("a disk that may not turn slides to rest at v0^2 / (2 mu g) on a frict
   CAPTURE(vx.back(), x.back());
   CHECK(std::fabs(vx.back()) < 0.01 * v0);
   CHECK(x.back() == Approx(v0 * v0 / (2.0 * mu * g)).epsilon(0.02));
+}
+
+TEST_CASE("local damping measured from the affine field opposes motion relative to it, not absolute motion",
+          "[physics][damping]") {
+  // Two free disks far apart under a body force F = m g along +x, local damping alpha, and the
+  // field v_a(x) = exx x. Disk 1 at x = -0.2 moves at -0.3 m/s: backwards absolutely, forwards
+  // relative to the field (-0.4 m/s there). Disk 2 at x = 0.2 moves at +0.3 m/s: forwards
+  // absolutely, backwards relative to the field (+0.4 m/s). Both half kicks of a step see the same
+  // signs, so one step adds dt F'/m with F' = (1 -+ alpha) F: measured from the field, (1 - alpha) F
+  // on disk 1 and (1 + alpha) F on disk 2; measured from rest, the other way round.
+  const double g = 3.0, alpha = 0.6, exx = 2.0, dt = 1e-5, r = 0.004;
+  const double m = 2650.0 * kPi * r * r;
+  auto step = [&](bool affine) {
+    bdem::Engine e;
+    bdem::ModelParams mp;
+    mp.dt = dt;
+    mp.skin = 1e-4;
+    mp.gx = g;
+    mp.damping.local_alpha = alpha;
+    e.configure(mp);
+    e.particles.add_owned(1, -0.2, 0.0, r, m, bdem::Motion::Free, -0.3, 0.0);
+    e.particles.add_owned(2, 0.2, 0.5, r, m, bdem::Motion::Free, 0.3, 0.0);
+    e.frame.on = affine;
+    e.frame.exx = exx;
+    e.rebuild();
+    e.compute_forces(0.0, 0);
+    e.kick_drift();
+    e.compute_forces(dt, 1);
+    e.kick();
+    return std::vector<double>{e.particles.vx[0] + 0.3, e.particles.vx[1] - 0.3};
+  };
+  const auto aff = step(true), abs = step(false);
+  CHECK(aff[0] == Approx(dt * (1.0 - alpha) * g).epsilon(1e-6));
+  CHECK(aff[1] == Approx(dt * (1.0 + alpha) * g).epsilon(1e-6));
+  CHECK(abs[0] == Approx(dt * (1.0 + alpha) * g).epsilon(1e-6));
+  CHECK(abs[1] == Approx(dt * (1.0 - alpha) * g).epsilon(1e-6));
 }

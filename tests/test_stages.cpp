@@ -211,6 +211,81 @@ axial_strain = 0.04
   CHECK(peak[1] > 1.2 * peak[0]);
 }
 
+TEST_CASE("in biaxial shear with local damping from the affine field, the contact stress equals the wall stress",
+          "[stages]") {
+  // The miniature study programme (tests/scenes/ucm_biaxial.toml), sheared at 2/s with the
+  // default alpha = 0.7. Without body forces the mean contact (Love-Weber) stress equals the wall
+  // traction. Local damping measured from rest is a body force against the steady affine motion:
+  // the side walls then feel less than the contacts carry. Measured from the affine field
+  // (the biaxial default) it damps only the fluctuations and the two agree.
+  const std::string scene = R"(
+[specimen]
+count = 300
+void_ratio = 0.30
+layers = 3
+seed = 11
+friction = 0.3
+rotation = false
+
+[run]
+dt_factor = 0.25
+
+[output]
+every = 100
+
+[[stages]]
+kind = "consolidate"
+stress = 12.5e3
+max_wall_speed = 0.5
+friction = 0.3
+rotation = false
+
+[[stages]]
+kind = "bond"
+Rt = 5e3
+
+[[stages]]
+kind = "isotropic"
+pressures = [100e3]
+max_wall_speed = 0.5
+
+[[stages]]
+kind = "biaxial"
+confining = 100e3
+strain_rate = 2.0
+axial_strain = 0.03
+)";
+  const auto runs = bdem::testing::run_scenes(
+      {{"stages/biaxial_affine", scene}, {"stages/biaxial_absolute", scene + "damping_frame = \"absolute\"\n"}});
+  double rel[2][2];  // [run][xx, yy]: |mean contact stress / mean wall stress - 1| over the shear
+  for (int k = 0; k < 2; ++k) {
+    INFO(runs[static_cast<std::size_t>(k)].err);
+    REQUIRE(runs[static_cast<std::size_t>(k)].exit_code == 0);
+    const auto st = stages_csv(runs[static_cast<std::size_t>(k)]);
+    const auto h = Csv::read(runs[static_cast<std::size_t>(k)].out_dir / "history.csv");
+    REQUIRE(st.rows() == 4);
+    const double start = st["steps"][2], end = st["steps"][3];
+    double sums[4] = {0, 0, 0, 0};
+    int n = 0;
+    for (std::size_t i = 0; i < h.rows(); ++i) {
+      // The last three quarters of the shear: past the start-up transient of the walls.
+      if (h["step"][i] <= start + 0.25 * (end - start) || h["step"][i] > end) continue;
+      sums[0] += h["sxx"][i];
+      sums[1] += h["wall_sxx"][i];
+      sums[2] += h["syy"][i];
+      sums[3] += h["wall_syy"][i];
+      ++n;
+    }
+    REQUIRE(n >= 10);
+    rel[k][0] = std::fabs(sums[0] / sums[1] - 1.0);
+    rel[k][1] = std::fabs(sums[2] / sums[3] - 1.0);
+  }
+  CAPTURE(rel[0][0], rel[0][1], rel[1][0], rel[1][1]);
+  CHECK(rel[0][0] < 0.03);
+  CHECK(rel[0][1] < 0.03);
+  CHECK(rel[1][0] > 0.15);  // from rest: the drag shows
+}
+
 TEST_CASE("undercompaction reaches its target void ratio, by the walls and by the disks' areas", "[stages]") {
   const auto r = run_scene("stages/ucm", R"(
 [specimen]
