@@ -20,7 +20,14 @@ target_compile_definitions(bdem_tests PRIVATE
   BDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   BDEM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
 add_dependencies(bdem_tests bdem)
-catch_discover_tests(bdem_tests)
+# Each TEST_CASE is registered once, its ctest name followed by the first of its tags in this order
+# ("... [stability]", "... [physics]"), so that `ctest -R stability` selects a group.
+set(BDEM_TAGS_BEFORE "")
+foreach(tag stability physics stages scene law cells exact)
+  catch_discover_tests(bdem_tests TEST_SPEC "[${tag}]${BDEM_TAGS_BEFORE}" TEST_SUFFIX " [${tag}]")
+  string(APPEND BDEM_TAGS_BEFORE "~[${tag}]")
+endforeach()
+catch_discover_tests(bdem_tests TEST_SPEC "${BDEM_TAGS_BEFORE}")  # any other test, by its name alone
 
 # Every shipped scene must pass `bdem check` (scenes/*.toml and any subfolder).
 file(GLOB_RECURSE BDEM_SHIPPED_SCENES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenes/*.toml)

@@ -94,7 +94,7 @@ TEST_CASE("bond: failure envelope R_sb = R_s (1 + Fn/Rt)^n at Fn/Rt = -0.5, 0, 1
   }
 }
 
-TEST_CASE("bond: pure tension fails at Fn = -Rt; pure compression never fails", "[law][bond]") {
+TEST_CASE("bond: pure tension fails at Fn = -Rt, pure compression never fails", "[law][bond]") {
   const auto law = study_law();
   double us = 0;
   CHECK(at_forces(law, -0.999 * law.bond.Rt, 0.0, us).broke == BreakMode::None);
