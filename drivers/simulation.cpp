@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <map>
@@ -434,6 +435,17 @@ void Simulation::advance() {
     if (!std::isfinite(st.ke)) diverged("the kinetic energy is not finite");
     if (st.overlap_max > 0.5 * d_min_)
       diverged(fmt::format("the largest overlap, {:.4g} m, exceeds half the smallest diameter", st.overlap_max));
+    // The model assumes small overlaps (docs/physics.md: at most 5 % of d_min); say so once when
+    // a run goes beyond, since the stresses are then set by a compliance the bonds do not have.
+    if (!overlap_warned_ && st.overlap_max > 0.05 * d_min_) {
+      overlap_warned_ = true;
+      if (comm_.root())
+        std::fprintf(stderr,
+                     "bdem: warning: step %lld: the largest overlap, %.4g m, is %.3g %% of the smallest diameter, "
+                     "beyond the 5 %% the contact model assumes (stiffer contacts or lower stresses keep it "
+                     "smaller)\n",
+                     static_cast<long long>(step_), st.overlap_max, 100.0 * st.overlap_max / d_min_);
+    }
     write_history(step_, st);
   }
   if (traces_ && step_ % scene_.trace_every == 0) write_traces(step_);

@@ -152,7 +152,9 @@ class Simulation {
   WallBox box_;
   bool has_box_ = false;
   bool box_every_step_ = false;
-  bool affine_damping_ = false;  ///< the stage's local damping is measured from the box's deformation
+  bool affine_damping_ = false;
+  bool overlap_warned_ = false;  ///< the overlap warning has been printed  ///< the stage's local damping is measured
+                                 ///< from the box's deformation
   BoxState box_state_;
   double solid_area_ = 0;          ///< sum of disk areas, m^2
   double d_mean_ = 0, d_min_ = 0;  ///< mean and smallest diameter, m

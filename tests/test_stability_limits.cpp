@@ -201,6 +201,15 @@ TEST_CASE("isotropic compression of a bonded specimen to 50 MPa converges, and a
       e_prev = st["e"][k];
       m_prev = st["m"][k];
     }
+    // The warning beyond 5 % of d_min: printed once, at the first output step past it, if any.
+    std::int64_t first_over = -1;
+    for (std::size_t k = 0; k < h.rows() && first_over < 0; ++k)
+      if (h["overlap_max"][k] > 0.05 * kDmin) first_over = static_cast<std::int64_t>(h["step"][k]);
+    const auto warned = run.err.find("beyond the 5 % the contact model assumes");
+    CAPTURE(first_over);
+    CHECK((warned != std::string::npos) == (first_over >= 0));
+    if (first_over >= 0)
+      CHECK(run.err.find(fmt::format("warning: step {}: the largest overlap", first_over)) != std::string::npos);
     const Overlaps o = overlaps_of(Csv::read(run.out_dir / "final.csv"));
     const double mean = o.sum / static_cast<double>(o.n);
     CAPTURE(o.n, mean, implied_mean(50e6, kn, o), o.max / kDmin);
@@ -214,6 +223,7 @@ TEST_CASE("isotropic compression of a bonded specimen to 50 MPa converges, and a
     CHECK(run.exit_code == 3);
     CHECK(run.err.find("the largest overlap") != std::string::npos);
     CHECK(run.err.find("exceeds half the smallest diameter") != std::string::npos);
+    CHECK(run.err.find("beyond the 5 % the contact model assumes") != std::string::npos);  // warned before
     const Csv st = stage_rows(run);
     REQUIRE(st.rows() == 3);  // consolidate, bond, 10 MPa; never 500 MPa
     CHECK(st["target"][2] == 10e6);
