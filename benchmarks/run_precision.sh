@@ -17,7 +17,7 @@
 # 1 (the defaults 0.01, 0.005) and 0.5; the reference uses 0.25 x the defaults. Reported: the
 # largest and the mean |e - e_ref| over the stages, with steps and wall time.
 # The study's preparation friction (0.35 with rotation held, chosen for 5,000 disks) jams smaller
-# specimens before e = 0.28; --prep-friction MU (default 0.3) replaces it in both scenes.
+# specimens before e = 0.28; --prep-friction MU (default 0.2, which jams 1,000 disks at e = 0.279) replaces it in both scenes.
 # --quick: N = 300, two biaxial points and two tolerances (a smoke test of the script).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -27,7 +27,7 @@ count=1000
 np=1
 jobs=2
 quick=0
-prep=0.3
+prep=0.2
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --build) build="$(cd "$2" && pwd)"; shift 2 ;;
