@@ -283,6 +283,22 @@ TEST_CASE("scene: values of the wrong type are refused", "[scene]") {
   });
 }
 
+TEST_CASE("scene: a stage's damping frame and rotation", "[scene]") {
+  const std::string staged = edit(kBase, "[run]\nsteps = 10\ndt_factor = 0.2\n", "[run]\ndt_factor = 0.2\n") +
+                             "\n[[stages]]\nkind = \"run\"\nsteps = 5\n";
+  const std::string bad = staged + "damping_frame = \"affin\"\n";
+  const std::string nobox = staged + "damping_frame = \"affine\"\n";
+  const std::string rot = staged + "rotation = 0\n";
+  expect_refused({
+      in_process(
+          {"frame_unknown", bad, {at(bad, "damping_frame", "stages[0].damping_frame"), "\"affine\" or \"absolute\""}}),
+      in_process({"frame_affine_without_box",
+                  nobox,
+                  {at(nobox, "damping_frame", "stages[0].damping_frame"), "box of four walls"}}),
+      in_process({"rotation_not_boolean", rot, {at(rot, "rotation", "stages[0].rotation"), "expected true or false"}}),
+  });
+}
+
 TEST_CASE("scene: radii, masses and finite numbers", "[scene]") {
   const std::string r0 =
       edit(kBase, "{id = 2, x = 0.01, y = 0.01, r = 0.005}", "{id = 2, x = 0.01, y = 0.01, r = 0.0}");
