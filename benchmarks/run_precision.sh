@@ -17,7 +17,9 @@
 # 1 (the defaults 0.01, 0.005) and 0.5; the reference uses 0.25 x the defaults. Reported: the
 # largest and the mean |e - e_ref| over the stages, with steps and wall time.
 # The study's preparation friction (0.35 with rotation held, chosen for 5,000 disks) jams smaller
-# specimens before e = 0.28; --prep-friction MU (default 0.2, which jams 1,000 disks at e = 0.279) replaces it in both scenes.
+# specimens before e = 0.28; --prep-friction MU (default 0.2, which jams 1,000 disks at
+# e = 0.279) replaces it in both scenes. A run that stops (a stage that does not converge) is
+# listed with bdem's message instead of its errors.
 # --quick: N = 300, two biaxial points and two tolerances (a smoke test of the script).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -86,17 +88,17 @@ fi
 run_one() {
   local scene="$1" name
   name="$(basename "${scene%.toml}")"
-  if [ -f "$work/runs/$name/summary.json" ]; then return; fi
+  # Done already, or stopped with a message (delete WORK/runs/NAME.err to run it again).
+  if [ -f "$work/runs/$name/summary.json" ] || [ -s "$work/runs/$name.err" ]; then return; fi
   local args=(run "$scene" --out "$work/runs/$name" -q --overwrite)
-  if [ "$np" = 1 ]; then "$bdem" "${args[@]}"; else mpirun -n "$np" "$bdem" "${args[@]}"; fi
+  if [ "$np" = 1 ]; then "$bdem" "${args[@]}" 2> "$work/runs/$name.err"
+  else mpirun -n "$np" "$bdem" "${args[@]}" 2> "$work/runs/$name.err"; fi
 }
-status=0
 for scene in "$work"/scenes/*.toml; do
-  while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n || status=$?; done
+  while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n || true; done
   run_one "$scene" &
 done
-while [ "$(jobs -rp | wc -l)" -gt 0 ]; do wait -n || status=$?; done
-[ "$status" = 0 ] || { echo "run_precision.sh: a run failed (exit $status)" >&2; exit "$status"; }
+while [ "$(jobs -rp | wc -l)" -gt 0 ]; do wait -n || true; done
 
 /usr/bin/python3 - "$work" <<'EOF' | tee "$work/results.md"
 import csv, json, os, sys
@@ -125,6 +127,11 @@ def rel(x, r):
     return abs(x - r) / abs(r) if r else float("nan")
 
 names = sorted(d for d in os.listdir(runs) if os.path.exists(os.path.join(runs, d, "summary.json")))
+for d in sorted(os.listdir(runs)):
+    err = os.path.join(runs, d + ".err")
+    if os.path.isdir(os.path.join(runs, d)) and d not in names and os.path.exists(err):
+        lines = [l.strip() for l in open(err) if l.strip()]
+        print(f"{d}: did not finish: {lines[-1] if lines else '(no message)'}\n")
 bn = [n for n in names if n.startswith("b_")]
 if "b_ref" in bn:
     ref = biaxial("b_ref")
