@@ -69,6 +69,7 @@ s=$f/summary.txt
 [ -s "$s" ] || fail "$s missing"
 has "$s" '^\[ucm\] biaxial \(stage [0-9]+\): peak q = .* kPa \(.* Pa\) at eps_a = '
 has "$s" 'at the last strain eps_a = .*: q = '
+has "$s" 'peak of the running mean of q over 1 % of axial strain = [0-9.e+-]+ kPa at eps_a = '
 has "$s" 'largest breakage rate r_m = '
 has "$s" '^skip: strength envelope: '
 has "$s" '^skip: force chains'

@@ -237,6 +237,16 @@ def bonds_formed(run):
 # Algorithms.
 
 
+def running_mean(x, y, w):
+    """Mean of y over the rows with |x_j - x_i| <= w/2, for each row i (a centred window in x)."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    c = np.concatenate(([0.0], np.cumsum(y)))
+    lo = np.searchsorted(x, x - 0.5 * w, side="left")
+    hi = np.searchsorted(x, x + 0.5 * w, side="right")
+    return (c[hi] - c[lo]) / (hi - lo)
+
+
 def initial_void_ratio(run):
     """The void ratio at the start of isotropic compression: that of the last stages.csv row before
     the first isotropic row (the consolidated or bonded state), else that of the first row."""
@@ -466,8 +476,9 @@ def affine_fit(x, v):
 
 
 class Figures:
-    def __init__(self, runs, figdir, rep, rate_step, dpi, snapshot_strains=None):
+    def __init__(self, runs, figdir, rep, rate_step, dpi, snapshot_strains=None, smooth=0.01):
         self.runs = runs
+        self.smooth = smooth  # axial-strain window of the running mean of q (0: none)
         self.snapshot_strains = snapshot_strains  # None: every snapshot
         self.dir = figdir
         self.rep = rep
@@ -720,6 +731,7 @@ class Figures:
             return
         self.rep.out("== biaxial compression")
         fig, (aq, av, ae) = plt.subplots(3, 1, figsize=(6.5, 9), sharex=True)
+        k_sm = False  # the running-mean curve is named once in the legend
         for run, b in data:
             col = self.colors[run.tag]
             lab = run.label if len(run.biaxial) == 1 else f"{run.label} stage {b['stage']}"
@@ -735,6 +747,13 @@ class Figures:
             i = int(np.argmax(b["q"]))
             aq.plot([b["eps_a"][i] * 100], [b["q"][i] / 1e3], "*", ms=12, color=col, mec="k")
             self._biaxial_numbers(run, b, i)
+            sm = self._smoothed_peak(run, b)
+            if sm is not None:
+                qs, j = sm
+                aq.plot(b["eps_a"] * 100, qs / 1e3, color=col, lw=2.2, alpha=0.55,
+                        label=None if self.multi and k_sm else f"running mean over {pct(self.smooth)} (◆ its peak)")
+                aq.plot([b["eps_a"][j] * 100], [qs[j] / 1e3], "D", ms=7, color=col, mec="k")
+                k_sm = True
         aq.set_ylabel("q = (σ1 − σ2)/2 (kPa)")
         av.set_ylabel("volumetric strain ε_v (%)\n(+ contraction)")
         ae.set_ylabel("planar void ratio e (–)")
@@ -747,6 +766,25 @@ class Figures:
         for run in self.runs:
             for b in run.biaxial:
                 self._breakage_rate(run, b)
+
+    def _smoothed_peak(self, run, b):
+        """The running mean of q over self.smooth of axial strain and the row of its peak, printed;
+        None without smoothing or with fewer than three rows in a window."""
+        if not self.smooth > 0 or len(b["q"]) < 3:
+            return None
+        eps, q, p = b["eps_a"], b["q"], b["p"]
+        if not np.all(np.diff(eps) >= 0):
+            self.rep.note(f"[{run.tag}] biaxial (stage {b['stage']}): axial strain not monotonic; no running mean")
+            return None
+        qs = running_mean(eps, q, self.smooth)
+        ps = running_mean(eps, p, self.smooth)
+        j = int(np.argmax(qs))
+        sphi = qs[j] / ps[j] if ps[j] > 0 else float("nan")
+        phim = f"{math.degrees(math.asin(sphi)):.4g} deg" if -1 < sphi < 1 else "n/a"
+        self.rep.out(f"[{run.tag}] biaxial (stage {b['stage']}): peak of the running mean of q over {pct(self.smooth)} "
+                     f"of axial strain = {kpa(qs[j])} at eps_a = {pct(eps[j])}, p = {kpa(ps[j])}; q/p = {sphi:.4g} "
+                     f"(mobilised friction angle {phim}); at the last strain {kpa(qs[-1])}")
+        return qs, j
 
     def _biaxial_numbers(self, run, b, i):
         t = f"[{run.tag}] biaxial (stage {b['stage']}{'' if b['finished'] else ', unfinished'})"
@@ -1112,8 +1150,14 @@ def main(argv=None):
     ap.add_argument("--snapshot-strains", default="0.02,0.05,0.16", metavar="E1,E2,...",
                     help="axial strains whose nearest snapshots are drawn, when the snapshots carry eps_a "
                          "(default 0.02,0.05,0.16); 'all' draws every snapshot")
+    ap.add_argument("--smooth", type=float, default=0.01, metavar="W",
+                    help="axial-strain window of the running mean of q whose peak is also reported "
+                         "(default 0.01 = 1 %%; 0: none)")
     ap.add_argument("--dpi", type=int, default=150)
     a = ap.parse_args(argv)
+    if not a.smooth >= 0:
+        print("figures.py: --smooth must be >= 0", file=sys.stderr)
+        return 2
     strains = None
     if a.snapshot_strains.strip().lower() != "all":
         try:
@@ -1146,7 +1190,7 @@ def main(argv=None):
             rep.note(f"[{run.tag}] no history.csv")
         elif "q" not in run.history:
             rep.note(f"[{run.tag}] history.csv has no wall-box columns (no box of four walls)")
-    figs = Figures(runs, figdir, rep, a.rate_step, a.dpi, strains)
+    figs = Figures(runs, figdir, rep, a.rate_step, a.dpi, strains, a.smooth)
     figs.specimen()
     figs.isotropic()
     figs.biaxial()
