@@ -258,4 +258,15 @@ std::string num(double v) {
   return s;
 }
 
+Csv stages_csv(const Run& r) {
+  std::ifstream in(r.out_dir / "stages.csv");
+  std::ostringstream numeric;
+  std::string line;
+  while (std::getline(in, line)) {
+    const auto a = line.find(','), b = line.find(',', a + 1);
+    numeric << line.substr(0, a) << line.substr(b) << "\n";
+  }
+  return Csv::read(write_file(r.dir, "stages_numeric.csv", numeric.str()));
+}
+
 }  // namespace bdem::testing

@@ -76,6 +76,9 @@ class Csv {
   std::size_t rows_ = 0;
 };
 
+/// stages.csv of a run as numbers: every column by name but the text column `kind`.
+Csv stages_csv(const Run& r);
+
 /// The number printed after `label` on the line of `bdem check` output that starts with it,
 /// e.g. check_value(out, "critical dt") for "critical dt      3.56175e-05 s (...)".
 double check_value(const std::string& check_output, const std::string& label);

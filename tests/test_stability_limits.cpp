@@ -25,18 +25,6 @@ namespace {
 constexpr double kRho = 2650.0;
 double mass(double r) { return kRho * kPi * r * r; }
 
-/// stages.csv without its text column (kind), as numbers.
-Csv stage_rows(const bdem::testing::Run& r) {
-  std::ifstream in(r.out_dir / "stages.csv");
-  std::ostringstream numeric;
-  std::string line;
-  while (std::getline(in, line)) {
-    const auto a = line.find(','), b = line.find(',', a + 1);
-    numeric << line.substr(0, a) << line.substr(b) << "\n";
-  }
-  return Csv::read(bdem::testing::write_file(r.dir, "stages_numeric.csv", numeric.str()));
-}
-
 /// The disk-disk contacts of a state, found from the positions alone (final.csv).
 struct Overlaps {
   std::size_t n = 0;                                           // pairs with u_n > 0
@@ -130,7 +118,7 @@ TEST_CASE("stiffness_set = rod_per_length: isotropic compression to 10 MPa at th
     REQUIRE(std::isfinite(h["overlap_max"][k]));
   }
   // Equilibrium at the target, by the walls (stages.csv) and by the contacts (Love-Weber).
-  const Csv st = stage_rows(run);
+  const Csv st = bdem::testing::stages_csv(run);
   REQUIRE(st.rows() == 3);
   CHECK(st["target"][2] == p);
   CHECK(std::fabs(st["p"][2] / p - 1.0) < 0.01);
@@ -182,7 +170,7 @@ TEST_CASE("isotropic compression of a bonded specimen to 50 MPa converges, and a
       REQUIRE(std::isfinite(h["ke"][k]));
       REQUIRE(std::isfinite(h["p"][k]));
     }
-    const Csv st = stage_rows(run);
+    const Csv st = bdem::testing::stages_csv(run);
     REQUIRE(st.rows() == 6);  // consolidate, bond, 4 pressures
     double e_prev = 1e9, m_prev = 0;
     for (std::size_t k = 2; k < st.rows(); ++k) {
@@ -224,7 +212,7 @@ TEST_CASE("isotropic compression of a bonded specimen to 50 MPa converges, and a
     CHECK(run.err.find("the largest overlap") != std::string::npos);
     CHECK(run.err.find("exceeds half the smallest diameter") != std::string::npos);
     CHECK(run.err.find("beyond the 5 % the contact model assumes") != std::string::npos);  // warned before
-    const Csv st = stage_rows(run);
+    const Csv st = bdem::testing::stages_csv(run);
     REQUIRE(st.rows() == 3);  // consolidate, bond, 10 MPa; never 500 MPa
     CHECK(st["target"][2] == 10e6);
     CHECK(std::fabs(st["p"][2] / 10e6 - 1.0) < 0.01);

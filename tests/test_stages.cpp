@@ -46,20 +46,6 @@ Run run_box(const std::string& name, const std::string& scene) {
   return run_bdem(dir, {"run", "scene.toml", "--out", "out", "--quiet"});
 }
 
-/// stages.csv: the numeric columns by name, one vector per column (the kind column dropped).
-Csv stages_csv(const Run& r) {
-  std::ifstream in(r.out_dir / "stages.csv");
-  std::ostringstream numeric;
-  std::string line;
-  while (std::getline(in, line)) {
-    const auto a = line.find(','), b = line.find(',', a + 1);
-    numeric << line.substr(0, a) << line.substr(b) << "\n";
-  }
-  const auto f = r.dir / "stages_numeric.csv";
-  write_file(r.dir, "stages_numeric.csv", numeric.str());
-  return Csv::read(f);
-}
-
 }  // namespace
 
 TEST_CASE("servo walls consolidate to the target and hold it without growing oscillation", "[stages]") {
