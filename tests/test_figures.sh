@@ -116,6 +116,22 @@ printed=$(sed -nE 's/^  R_t = 0 kN\/m: e0 = ([0-9.]+) \(target 0\.26\).*/\1/p' "
 awk -v a="$e_cons" -v b="$printed" 'BEGIN { exit !(sprintf("%.4f", a) == b) }' ||
   fail "e0 printed $printed, consolidate row of stages.csv has e = $e_cons"
 
+# A specimen that collapses in its first isotropic step (ucm_iso_rt0: loose, unbonded, friction
+# and rotation released after the preparation) has only a bound on its yield stress: the first
+# isotropic state's p. The bonded one of the same packing has a fitted knee.
+read -r e_start e_first p_first < <(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) { if ($i == "e") c = i; if ($i == "p") d = i }; next }
+  $2 == "isotropic" { print prev, $c, $d; exit } { prev = $c }' "$work/ucm_iso_rt0/stages.csv")
+awk -v a="$e_start" -v b="$e_first" 'BEGIN { exit !(a - b > 0.02) }' ||
+  fail "ucm_iso_rt0 no longer collapses in its first step (e $e_start -> $e_first); the check below needs a run that does"
+bound=$(sed -nE 's/^\[ucm_iso_rt0\] primary yield stress p_y = ([0-9.e+-]+) kPa at most: yield before the first isotropic stage.*/\1/p' "$s")
+[ -n "$bound" ] || fail "no 'at most' yield bound for ucm_iso_rt0 in $s"
+awk -v a="$bound" -v b="$p_first" 'BEGIN { d = a * 1e3 - b; exit !(d < 1e-4 * b && -d < 1e-4 * b) }' ||
+  fail "yield bound $bound kPa is not the first isotropic p = $p_first Pa"
+has "$s" '^\[ucm_iso_rt0\] bulk modulus before yield: not measured'
+grep -q '^\[ucm_iso\] primary yield stress p_y = [0-9.e+-]* kPa (' "$s" || fail "bonded ucm_iso lost its fitted knee"
+grep -q '^\[ucm_iso\] .*at most' "$s" && fail "bonded ucm_iso reported as collapsing"
+grep -qE '^  R_t = 5 kN/m: e0 = .*p_y = .* >= ' "$s" || fail "no lower-bound increment over the bounded unbonded yield"
+
 # 3. Three confining stresses of one R_t: a common folder by default, the envelope fitted.
 "$py" "$figures" "$work/ucm_c50" "$work/ucm" "$work/ucm_c200" > "$work/figures_env.log" ||
   { cat "$work/figures_env.log"; fail "figures.py (three runs)"; }
@@ -123,4 +139,5 @@ f=$work/figures
 png "$f" biaxial_curves.png envelope_pq.png broken_bonds_map_ucm_c50.png broken_bonds_map_ucm.png \
   broken_bonds_map_ucm_c200.png biaxial_breakage_rate_ucm.png
 has "$f/summary.txt" 'peak envelope: cohesion c = [0-9.e+-]+ kPa, friction angle phi = [0-9.e+-]+ deg \(3 runs'
+has "$f/summary.txt" 'running-mean peak envelope: cohesion c = [0-9.e+-]+ kPa, friction angle phi = [0-9.e+-]+ deg \(3 runs'
 echo "figures: all checks passed"

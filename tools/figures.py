@@ -259,6 +259,17 @@ def initial_void_ratio(run):
     return float(rows[0]["e"]) if rows else float("nan")
 
 
+def initial_state(run):
+    """p, e and eps_v at the start of isotropic compression (the stages.csv row before the first
+    isotropic row), or None when the run starts with an isotropic row."""
+    prev = None
+    for r in run.stage_rows():
+        if r["kind"] == "isotropic":
+            return None if prev is None else {k: float(prev[k]) for k in ("p", "e", "eps_v")}
+        prev = r
+    return None
+
+
 def isotropic_points(run):
     """Isotropic rows of stages.csv in order, split into branches by the direction of the target:
     the first rising run is 'loading', then 'unloading', 'reloading', 'unloading 2', ...
@@ -553,7 +564,8 @@ class Figures:
                 ls, mk = BRANCH_STYLE[name.split()[0]]
                 if self.multi:
                     lab = run.label if bi == 0 else None
-                    elab = lab + (f", p_y = {y['p_y'] / 1e3:.4g} kPa" if y and lab else "") if lab else None
+                    rel = "<=" if y and y.get("bound") else "="
+                    elab = lab + (f", p_y {rel} {y['p_y'] / 1e3:.4g} kPa" if y and lab else "") if lab else None
                 else:
                     lab = elab = name
                 x = pts["p"][idx] / 1e3
@@ -561,7 +573,12 @@ class Figures:
                 a1.semilogx(x, pts["C"][idx], ls=ls, marker=mk, ms=4, color=col, label=lab)
                 a2.semilogx(x, pts["Cb"][idx], ls=ls, marker=mk, ms=4, color=col, label=lab)
                 a3.semilogx(x, pts["m"][idx], ls=ls, marker=mk, ms=4, color=col, label=lab)
-            if y:
+            if y and y.get("bound"):  # yielded before the first stage: the step from the start, and p_y <= p[0]
+                ax.semilogx([y["p0"] / 1e3, y["p_y"] / 1e3], [y["e0"], y["e_y"]], ls=":", marker="s", ms=4,
+                            color=col, label=None if self.multi else "from the consolidated state")
+                ax.plot([y["p_y"] / 1e3], [y["e_y"]], marker="v", ms=10, color=col, mec="k", ls="none", zorder=5,
+                        label=None if self.multi else f"yield before this stage, p_y <= {y['p_y'] / 1e3:.4g} kPa")
+            elif y:
                 ax.plot([y["p_y"] / 1e3], [y["e_y"]], marker="*", ms=14, color=col, mec="k", ls="none", zorder=5,
                         label=None if self.multi else f"primary yield p_y = {y['p_y'] / 1e3:.4g} kPa")
                 xs = np.log10(pts["p"][br[0][1]])
@@ -611,24 +628,37 @@ class Figures:
         for run, e0, y in yields:
             rt = (run.rt or 0.0) / run.thickness
             groups.setdefault(rt, []).append((e0, y["p_y"] if y else float("nan"), self.bulk.get(run.tag, float("nan")),
-                                              run.e0))
-        unbonded = {t: py for e0, py, K, t in groups.get(0.0, [])}
+                                              run.e0, bool(y and y.get("bound"))))
+        # Unbonded p_y per target; an upper bound (yield before the first stage) makes the increment a lower bound.
+        unbonded = {x[3]: (x[1], x[4]) for x in groups.get(0.0, [])}
         fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(6.0, 9.0), sharex=True)
         for k, rt in enumerate(sorted(groups)):
             pts = sorted(groups[rt])
             e0 = np.array([x[0] for x in pts])
             py = np.array([x[1] for x in pts])
             K = np.array([x[2] for x in pts])
-            inc = np.array([x[1] - unbonded.get(x[3], float("nan")) for x in pts])
+            ub = [unbonded.get(x[3], (float("nan"), False)) for x in pts]
+            # Both only bounded (each yielded before the first stage): no increment to report.
+            inc = np.array([float("nan") if x[4] and u[1] else x[1] - u[0] for x, u in zip(pts, ub)])
+            bound = np.array([x[4] for x in pts])
             lab = f"R_t = {rt / 1e3:.4g} kN/m"
             col = f"C{k}"
-            a1.plot(e0, py / 1e3, "o-", color=col, label=lab)
+            a1.plot(e0, py / 1e3, "-", color=col)
+            a1.plot(e0[~bound], py[~bound] / 1e3, "o", color=col, label=lab)
+            if bound.any():
+                a1.plot(e0[bound], py[bound] / 1e3, "v", mfc="none", color=col,
+                        label=f"{lab}: yield before the first stage (upper bound)")
             if rt > 0:
-                a2.plot(e0, inc / 1e3, "o-", color=col, label=lab)
+                lower = np.array([u[1] for u in ub])
+                a2.plot(e0, inc / 1e3, "-", color=col)
+                a2.plot(e0[~lower], inc[~lower] / 1e3, "o", color=col, label=lab)
+                if lower.any():
+                    a2.plot(e0[lower], inc[lower] / 1e3, "^", mfc="none", color=col,
+                            label=f"{lab}: lower bound (unbonded yield bounded)")
             a3.plot(e0, K / 1e6, "o-", color=col, label=lab)
-            for x in pts:
-                self.rep.out(f"  {lab}: e0 = {x[0]:.4f} (target {x[3]}), p_y = {kpa(x[1])}, "
-                             f"p_y - p_y(R_t = 0) = {kpa(x[1] - unbonded.get(x[3], float('nan')))}, "
+            for x, u, d in zip(pts, ub, inc):
+                self.rep.out(f"  {lab}: e0 = {x[0]:.4f} (target {x[3]}), p_y {'<=' if x[4] else '='} {kpa(x[1])}, "
+                             f"p_y - p_y(R_t = 0) {'>=' if u[1] and not x[4] else '='} {kpa(d)}, "
                              f"K = {x[2] / 1e6:.5g} MPa")
         a1.set_yscale("log")
         a1.set_ylabel("primary yield stress p_y (kPa)")
@@ -660,7 +690,11 @@ class Figures:
             return None
         p, e, ev, m = pts["p"][idx], pts["e"][idx], pts["eps_v"][idx], pts["m"][idx]
         y = bilinear_yield(p, e)
-        if y is None:
+        y = self._collapse_before_first(run, p, e, y)
+        if y is not None and y.get("bound"):
+            pre = np.zeros(len(p), dtype=bool)
+            what = None
+        elif y is None:
             why = "fewer than 4 loading points" if len(p) < 4 else "the e-log p curve does not steepen"
             self.rep.note(f"[{run.tag}] isotropic: no yield point ({why})")
             pre = np.ones(len(p), dtype=bool)
@@ -691,11 +725,36 @@ class Figures:
         if len(p) < 2:
             self.rep.note(f"[{run.tag}] isotropic: one loading state only; no bulk modulus")
             return y
+        if what is None:
+            self.rep.out(f"[{run.tag}] bulk modulus before yield: not measured (no loading state before the yield)")
+            self.bulk[run.tag] = float("nan")
+            return y
         K = slope(ev[pre], p[pre])
         self.rep.out(f"[{run.tag}] bulk modulus before yield K = dp/d eps_v = {K / 1e6:.6g} MPa "
                      f"(least squares over {pre.sum()} {what})")
         self.bulk[run.tag] = K
         return y
+
+    def _collapse_before_first(self, run, p, e, y):
+        """A specimen that yields before the first isotropic stage has no initial straight part:
+        its first step, from the state the compression starts from (p0, e0) to the first stage,
+        is steeper in e-log p than the curve after the fitted knee (or than the whole loading
+        branch when there is no knee). Its primary yield stress is then only bounded, p_y <= p[0];
+        the knee fitted to the states after it is reported as a second one."""
+        s0 = initial_state(run)
+        if s0 is None or not (0 < s0["p"] < p[0]):
+            return y
+        first = (e[0] - s0["e"]) / (math.log10(p[0]) - math.log10(s0["p"]))
+        after = y["b2"] if y else slope(np.log10(p), e)
+        if not (first < after and first < 0):
+            return y
+        if y:
+            self.rep.out(f"[{run.tag}] knee of e-log p after the first stage: p = {kpa(y['p_y'])}, slopes "
+                         f"{y['b1']:.5g} / {y['b2']:.5g} (a second knee: the specimen had yielded before)")
+        self.rep.out(f"[{run.tag}] primary yield stress p_y = {kpa(p[0])} at most: yield before the first isotropic "
+                     f"stage (e {s0['e']:.5f} -> {e[0]:.5f} from p = {kpa(s0['p'])} to {kpa(p[0])}, slope "
+                     f"de/dlog10(p) {first:.5g}, steeper than {after:.5g} after it)")
+        return {"p_y": float(p[0]), "e_y": float(e[0]), "bound": True, "p0": s0["p"], "e0": s0["e"]}
 
     def _reversibility(self, run, pts, br):
         """For each unloading branch: the irreversible change of e, loading-curve e (interpolated in
@@ -865,7 +924,12 @@ class Figures:
         for run in self.runs:
             for b in run.biaxial:
                 i = int(np.argmax(b["q"]))
-                pts.append((run, b, b["p"][i], b["q"][i], b["p"][-1], b["q"][-1], b["eps_a"][-1]))
+                sp = sq = float("nan")  # peak of the running mean of q (and p there), as in biaxial()
+                if self.smooth > 0 and len(b["q"]) >= 3 and np.all(np.diff(b["eps_a"]) >= 0):
+                    qs = running_mean(b["eps_a"], b["q"], self.smooth)
+                    j = int(np.argmax(qs))
+                    sp, sq = running_mean(b["eps_a"], b["p"], self.smooth)[j], qs[j]
+                pts.append((run, b, b["p"][i], b["q"][i], b["p"][-1], b["q"][-1], b["eps_a"][-1], sp, sq))
         if len(pts) < 2:
             self.rep.skip("strength envelope", f"needs >= 2 biaxial runs, have {len(pts)}")
             return
@@ -884,10 +948,14 @@ class Figures:
             name = f"R_t = {rt / th / 1e3:.4g} kN/m" if np.isfinite(rt) else "R_t unknown"
             if e0 is not None:
                 name += f", e0 = {e0:.4g}"
-            pp, pq, rp, rq, ends = (np.array([x[k] for x in g]) for k in (2, 3, 4, 5, 6))
+            pp, pq, rp, rq, ends, sp, sq = (np.array([x[k] for x in g]) for k in (2, 3, 4, 5, 6, 7, 8))
             pmax = max(pmax, pp.max(), rp.max())
             ax.plot(pp / 1e3, pq / 1e3, "o", color=col, label=f"{name}: peak")
             ax.plot(rp / 1e3, rq / 1e3, "s", mfc="none", color=col, label=f"{name}: last strain")
+            smoothed = bool(np.all(np.isfinite(sq)))
+            if smoothed:
+                ax.plot(sp / 1e3, sq / 1e3, "D", ms=4, mfc="none", color=col,
+                        label=f"{name}: peak of q's running mean over {pct(self.smooth)}")
             for x in g:
                 self.rep.out(f"[{x[0].tag}] {name}, σ2 = {kpa(x[1]['confining'])}: peak (p, q) = "
                              f"({kpa(x[2])}, {kpa(x[3])}); last strain {pct(x[6])}: ({kpa(x[4])}, {kpa(x[5])})")
@@ -900,7 +968,10 @@ class Figures:
             confs = {round(x[1]["confining"]) for x in g}
             if len(confs) < 2:
                 self.rep.note(f"{name}: all runs at one confining stress; the fit is ill-conditioned")
-            for what, p, q, ls in (("peak", pp, pq, "-"), ("last-strain", rp, rq, "--")):
+            fits = [("peak", pp, pq, "-"), ("last-strain", rp, rq, "--")]
+            if smoothed:
+                fits.append(("running-mean peak", sp, sq, ":"))
+            for what, p, q, ls in fits:
                 f = envelope_fit(p, q)
                 if f is None:
                     self.rep.skip(f"{name} {what} envelope", "no fit (p all equal or slope outside (-1, 1))")

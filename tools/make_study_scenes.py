@@ -14,7 +14,8 @@ packing jams at a void ratio that grows with friction; PREP picks for each targe
 jams it there (docs/scene-format.md, "Preparing loose specimens"). Stiffness:
 the glued-rod table per 0.05 m of bond length (`rod_per_length`, docs/physics.md §4); with the
 table as the stiffness of a contact (`rod`) the e-log p curves are dominated by contact compliance
-(e falls by 0.17 up to 10 MPa before bonds break) and show no bond yield (docs/results.md).
+(e falls by 0.17 up to 10 MPa before bonds break) and show no bond yield. What the programme gives
+beside the study's findings: docs/results.md.
 
 Usage: tools/make_study_scenes.py [OUTDIR]   (default scenes/study)
 """
