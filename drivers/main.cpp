@@ -3,7 +3,8 @@
 ///
 /// Exit codes: 0 success; 2 bad input (scene, options, output folder, checkpoint), one line on
 /// stderr; 3 the run stopped on a numerical check; 4 a load stage did not converge (state
-/// saved); 75 stopped by SIGTERM or SIGINT after writing a checkpoint (continue with --resume);
+/// saved); 75 stopped by SIGTERM or SIGINT after writing a checkpoint (continue with --resume),
+/// or during the specimen generation, before there is anything to save (run the scene again);
 /// 1 any other failure.
 #include <fmt/format.h>
 
@@ -174,6 +175,8 @@ int main(int argc, char** argv) {
     return fail_alone(comm, 3, e.what());
   } catch (const bdem::StageError& e) {
     return fail(comm, 4, e.what());
+  } catch (const bdem::InterruptedAlone& e) {
+    return fail_alone(comm, 75, e.what());
   } catch (const bdem::Interrupted& e) {
     return fail(comm, 75, e.what());
   } catch (const bdem::CheckpointError& e) {

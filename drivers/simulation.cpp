@@ -44,7 +44,15 @@ void Simulation::setup() {
   engine_.configure(scene_.model);
   if (scene_.specimen) {
     const auto t0 = std::chrono::steady_clock::now();
-    specimen_ = generate_ucm(*scene_.specimen, scene_.model, scene_.walls.front().kn);
+    // A stop signal during the generation ends the run there: there is no state to checkpoint
+    // yet, and the generation is repeated from the start when the run is started again.
+    specimen_ = generate_ucm(*scene_.specimen, scene_.model, scene_.walls.front().kn, [](const std::string& where) {
+      if (const int sig = stop_signal())
+        throw InterruptedAlone(
+            fmt::format("stopped by signal {} during the specimen generation ({}); no checkpoint "
+                        "was written: run the scene again (without --resume) to start over",
+                        sig, where));
+    });
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (comm_.root()) {
       CsvFile f((std::filesystem::path(out_dir_) / "specimen.csv").string(), {"layer", "y_bottom", "y_top", "e"});

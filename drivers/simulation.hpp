@@ -40,6 +40,14 @@ class Interrupted : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Stopped by SIGTERM or SIGINT before there was a state to checkpoint (during the specimen
+/// generation, which every rank runs alone): exit code 75, nothing to continue from. The ranks do
+/// not agree on the stop, so every rank stops the run on its own.
+class InterruptedAlone : public Interrupted {
+ public:
+  using Interrupted::Interrupted;
+};
+
 /// A load stage did not reach equilibrium within its step budget: the run stops, state saved.
 class StageError : public std::runtime_error {
  public:

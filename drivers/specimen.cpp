@@ -78,7 +78,8 @@ double unbalanced(const Engine& e) {
 
 }  // namespace
 
-GeneratedSpecimen generate_ucm(const SpecimenSpec& spec, const ModelParams& model_in, double wall_kn) {
+GeneratedSpecimen generate_ucm(const SpecimenSpec& spec, const ModelParams& model_in, double wall_kn,
+                               const std::function<void(const std::string& where)>& poll) {
   GeneratedSpecimen g;
   const auto r = specimen_radii(spec);
   specimen_box(spec, r, g.width, g.height);
@@ -133,12 +134,16 @@ GeneratedSpecimen generate_ucm(const SpecimenSpec& spec, const ModelParams& mode
     e.compute_forces(0.0, g.steps);
     // Compact the new layer (and, through it, the ones below) to h_i.
     const double target = (g.height / layers) * (i + undercompaction(spec, i));
+    auto poll_stop = [&] {
+      if (poll && g.steps % 1000 == 0) poll(fmt::format("layer {} of {}, generation step {}", i, layers, g.steps));
+    };
     while (top.py > target) {
       top.vy = -std::min(spec.compaction_speed, (top.py - target) / dt);
       const double d2 = e.kick_drift();
       if (e.needs_rebuild(d2)) e.rebuild();
       e.compute_forces(dt, ++g.steps);
       e.kick();
+      poll_stop();
     }
     top.vy = 0;
     top.py = target;
@@ -148,6 +153,7 @@ GeneratedSpecimen generate_ucm(const SpecimenSpec& spec, const ModelParams& mode
       if (e.needs_rebuild(d2)) e.rebuild();
       e.compute_forces(dt, ++g.steps);
       e.kick();
+      poll_stop();
       if (s % 500 == 0 && unbalanced(e) < 0.01) break;
     }
     floor = target;

@@ -123,6 +123,20 @@ signals)
     echo "SIGTERM ($what): checkpoint, exit 75, resumed to identical outputs"
   }
   term_run "new run"
+  # SIGTERM during the specimen generation (a larger specimen, so that it lasts): exit 75 with a
+  # message, before the generation ends, and nothing written that --resume could take.
+  "$bdem" run "$scene" -q --out gen --set specimen.count=4000 2>gen.err &
+  pid=$!
+  sleep 1
+  kill -TERM "$pid"
+  code=0
+  wait "$pid" || code=$?
+  [ "$code" = 75 ] || fail "SIGTERM in the generation: exit code $code, expected 75 ($(cat gen.err))"
+  grep -q "during the specimen generation (layer [0-9]* of [0-9]*, generation step [0-9]*)" gen.err ||
+    fail "SIGTERM in the generation: no message naming where it stopped: $(cat gen.err)"
+  [ ! -e gen/specimen.csv ] || fail "SIGTERM in the generation: the generation ran to its end first"
+  ls gen/checkpoints/ckpt_*.h5 >/dev/null 2>&1 && fail "SIGTERM in the generation: a checkpoint was written"
+  echo "SIGTERM in the generation: exit 75 at $(grep -o 'layer [0-9]* of [0-9]*, generation step [0-9]*' gen.err)"
   # --overwrite: the earlier run's checkpoints go, so a stop and --resume continue the new run.
   term_run "after --overwrite" --overwrite
   # kill -9 at random moments, checkpoints every 100 steps; resume until the run completes.
