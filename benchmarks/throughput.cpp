@@ -105,12 +105,8 @@ int main(int argc, char** argv) {
     e.rebuild();
     const double t_first_rebuild = since(t1);
     t1 = Clock::now();
-    std::vector<bdem::PairKey> to_bond = scene.bond_pairs;
-    if (scene.bond_all_contacts) {
-      auto tp = e.touching_pairs();
-      to_bond.insert(to_bond.end(), tp.begin(), tp.end());
-    }
-    if (!to_bond.empty()) e.form_bonds(to_bond);
+    if (!scene.bond_pairs.empty()) e.form_bonds(scene.bond_pairs);
+    if (scene.bond_all_contacts) e.form_touching_bonds();
     const double t_bonding = since(t1);
     e.compute_forces(0.0, 0);
     const double t_setup = since(t);
@@ -177,14 +173,14 @@ int main(int argc, char** argv) {
       bonded += (c.flags[k] & bdem::ContactStore::kBonded) != 0;
     }
     const double n = static_cast<double>(p.size());
-    // Bytes held by the main per-particle and per-pair arrays (capacity, not counting the
-    // rebuild scratch inside ContactStore and CellList, which is private).
+    // Bytes held by the main per-particle and per-pair arrays (capacity; the pair history and the
+    // cell list exist only during a rebuild).
     const double b_particles = bytes(p.id) + bytes(p.r) + bytes(p.x) + bytes(p.y) + bytes(p.vx) + bytes(p.vy) +
                                bytes(p.w) + bytes(p.theta) + bytes(p.m) + bytes(p.inv_m) + bytes(p.inv_I) +
                                bytes(p.motion) + bytes(p.fx) + bytes(p.fy) + bytes(p.tq) + bytes(p.x_ref) +
                                bytes(p.y_ref);
-    const double b_pairs = bytes(c.key) + bytes(c.us) + bytes(c.flags) + bytes(c.i) + bytes(c.j) + bytes(c.fn) +
-                           bytes(c.fs) + bytes(c.fxj) + bytes(c.fyj) + bytes(c.adj) + bytes(c.adj_start);
+    const double b_pairs = bytes(c.us) + bytes(c.flags) + bytes(c.i) + bytes(c.j) + bytes(c.fn) + bytes(c.fs) +
+                           bytes(c.fxj) + bytes(c.fyj) + bytes(c.adj) + bytes(c.adj_start);
     const auto rate = [&](double seconds_per_step) { return seconds_per_step > 0 ? n / seconds_per_step : 0.0; };
     const double st = steps > 0 ? t_steps / static_cast<double>(steps) : 0.0;
     const std::int64_t rebuilds = e.rebuilds() - rebuilds0;

@@ -14,8 +14,36 @@ std::vector<PairKey> BondStore::add(std::vector<PairKey> keys) {
   std::vector<PairKey> added;
   for (const auto& k : keys)
     if (!known(k)) added.push_back(k);
-  if (!added.empty()) import(added, std::vector<BreakMode>(added.size(), BreakMode::None));
+  add_sorted(added);
   return added;
+}
+
+void BondStore::add_sorted(std::vector<PairKey> keys) {
+  if (keys.empty()) return;
+  if (key.empty()) {
+    key = std::move(keys);
+    state.assign(key.size(), BreakMode::None);
+    return;
+  }
+  std::vector<PairKey> k2;
+  std::vector<BreakMode> s2;
+  k2.reserve(key.size() + keys.size());
+  s2.reserve(key.size() + keys.size());
+  std::size_t a = 0;
+  for (const auto& k : keys) {
+    for (; a < key.size() && key[a] < k; ++a) {
+      k2.push_back(key[a]);
+      s2.push_back(state[a]);
+    }
+    k2.push_back(k);
+    s2.push_back(BreakMode::None);
+  }
+  for (; a < key.size(); ++a) {
+    k2.push_back(key[a]);
+    s2.push_back(state[a]);
+  }
+  key.swap(k2);
+  state.swap(s2);
 }
 
 void BondStore::import(const std::vector<PairKey>& keys, const std::vector<BreakMode>& states) {

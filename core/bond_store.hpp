@@ -44,6 +44,9 @@ class BondStore {
   /// never formed again. \return the keys actually added, sorted.
   std::vector<PairKey> add(std::vector<PairKey> keys);
 
+  /// Adds new intact bonds. \pre `keys` is sorted and unique and holds no known key.
+  void add_sorted(std::vector<PairKey> keys);
+
   /// Merges entries received from other ranks (known keys keep their entry). Does not change the
   /// rank-local counts of broken bonds.
   void import(const std::vector<PairKey>& keys, const std::vector<BreakMode>& states);

@@ -3,7 +3,10 @@
 /// Linked-cell search for polydisperse disks.
 ///
 /// Square cells of side h >= 2 r_max + skin hold particle indices in a compressed (CSR)
-/// layout; each pair is visited once through a half stencil (own cell and four neighbours).
+/// layout. Pairs come out already in PairKey order: particles are visited in increasing global
+/// id, and each one's partners of larger id (in its own and the eight neighbouring cells) in
+/// increasing id, so that no list of pairs has to be stored or sorted.
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -11,30 +14,67 @@
 
 namespace bdem {
 
-/// A candidate pair: local indices, `i` holding the smaller global id.
-struct CandidatePair {
-  PairKey key;
-  Index i;
-  Index j;
-};
-
 class CellList {
  public:
-  /// Finds every pair (a, b) of particles with |x_a - x_b| < r_a + r_b + skin where at least
-  /// one of a and b is owned (ghost-ghost pairs are left to their owners). The result is
-  /// sorted by PairKey.
+  /// Calls emit(a, b) once for every pair of particles a, b with |x_a - x_b| < r_a + r_b + skin
+  /// of which at least one is owned (ghost-ghost pairs are left to their owners), oriented so
+  /// that id[a] < id[b], in increasing (id[a], id[b]): PairKey order.
   /// \param skin extra range, m (>= 0)
-  void find_pairs(const ParticleStore& p, double skin, std::vector<CandidatePair>& out);
-
-  [[nodiscard]] double cell_size() const { return h_; }
-  [[nodiscard]] std::int64_t cells() const { return nx_ * ny_; }
+  /// \throws std::runtime_error if two particles share a global id
+  template <class Emit>
+  void for_each_pair(const ParticleStore& p, double skin, Emit&& emit);
 
  private:
-  double h_ = 0.0;
+  /// Lays the grid over the particles, fills the cells and orders the particles by id.
+  void build(const ParticleStore& p, double skin);
+  [[nodiscard]] std::int64_t cell_x(double x) const {
+    return std::min<std::int64_t>(static_cast<std::int64_t>((x - x0_) / h_), nx_ - 1);
+  }
+  [[nodiscard]] std::int64_t cell_y(double y) const {
+    return std::min<std::int64_t>(static_cast<std::int64_t>((y - y0_) / h_), ny_ - 1);
+  }
+
+  double h_ = 0.0, x0_ = 0.0, y0_ = 0.0;
   std::int64_t nx_ = 0, ny_ = 0;
   std::vector<std::uint32_t> start_;  // CSR offsets, size cells+1
   std::vector<Index> items_;          // particle indices grouped by cell
-  std::vector<std::uint32_t> cell_of_;
+  std::vector<Index> by_id_;          // particle indices in increasing global id
 };
+
+template <class Emit>
+void CellList::for_each_pair(const ParticleStore& p, double skin, Emit&& emit) {
+  if (p.size() < 2) return;
+  build(p, skin);
+  const std::size_t n_owned = p.n_owned();
+  std::vector<Index> near;
+  near.reserve(64);
+  for (const Index a : by_id_) {
+    const Gid ida = p.id[a];
+    const double xa = p.x[a], ya = p.y[a], ra = p.r[a];
+    const bool a_owned = a < n_owned;
+    const std::int64_t cx = cell_x(xa), cy = cell_y(ya);
+    near.clear();
+    for (std::int64_t oy = std::max<std::int64_t>(cy - 1, 0); oy <= std::min(cy + 1, ny_ - 1); ++oy)
+      for (std::int64_t ox = std::max<std::int64_t>(cx - 1, 0); ox <= std::min(cx + 1, nx_ - 1); ++ox) {
+        const auto o = static_cast<std::size_t>(oy * nx_ + ox);
+        for (std::uint32_t t = start_[o]; t < start_[o + 1]; ++t) {
+          const Index b = items_[t];
+          if (p.id[b] <= ida || (!a_owned && b >= n_owned)) continue;
+          // The same expressions whichever of the two is a: |dx| and r_a + r_b are exact either way.
+          const double dx = p.x[b] - xa, dy = p.y[b] - ya;
+          const double reach = ra + p.r[b] + skin;
+          if (dx * dx + dy * dy < reach * reach) near.push_back(b);
+        }
+      }
+    // Insertion sort by id: a disk has a handful of partners.
+    for (std::size_t s = 1; s < near.size(); ++s) {
+      const Index b = near[s];
+      std::size_t t = s;
+      for (; t > 0 && p.id[near[t - 1]] > p.id[b]; --t) near[t] = near[t - 1];
+      near[t] = b;
+    }
+    for (const Index b : near) emit(a, b);
+  }
+}
 
 }  // namespace bdem

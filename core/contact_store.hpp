@@ -4,13 +4,18 @@
 ///
 /// Rows are sorted by PairKey. History that must survive from step to step (shear
 /// displacement, bond flag) is keyed by the global-id pair and carried across rebuilds by a
-/// merge of the old and new sorted tables; local indices are valid only until the next rebuild.
-/// Per-particle gathering follows a CSR adjacency in partner-global-id order, so the force on a
-/// disk is summed in the same order however the pairs were found (docs/determinism.md, point 3).
+/// merge of the old history and the new pairs, both in key order; local indices are valid only
+/// until the next rebuild. Per-particle gathering follows a CSR adjacency in partner-global-id
+/// order, so the force on a disk is summed in the same order however the pairs were found
+/// (docs/determinism.md, point 3).
+///
+/// The table stores no keys: a row's key is the global ids of its two particles, read through
+/// the local indices while they are valid. At a rebuild the table turns into its history (key,
+/// u_s and flags of the rows that have any), and the neighbour list is built afresh from it.
 #include <cstdint>
 #include <vector>
 
-#include "core/cell_list.hpp"
+#include "core/particle_store.hpp"
 #include "core/types.hpp"
 
 namespace bdem {
@@ -22,24 +27,30 @@ class ContactStore {
     kBonded = 1,  ///< an intact cement bond joins the pair
   };
 
-  // Persistent, keyed state.
-  std::vector<PairKey> key;
+  // Keyed state, carried across rebuilds.
   std::vector<double> us;           ///< accumulated shear displacement, m
   std::vector<std::uint8_t> flags;  ///< Flag bits
   // Current neighbour list, valid until the next rebuild.
-  std::vector<Index> i, j;  ///< local indices, id[i] == key.lo, id[j] == key.hi
+  std::vector<Index> i, j;  ///< local indices, id[i] < id[j]: the row's key is {id[i], id[j]}
   // Results of the last force evaluation.
   std::vector<double> fn;        ///< normal force, N, > 0 compression
   std::vector<double> fs;        ///< shear force, N
   std::vector<double> fxj, fyj;  ///< force on particle j (on i: the opposite), N
 
-  [[nodiscard]] std::size_t size() const { return key.size(); }
+  /// CSR adjacency of owned particles: entries adj[adj_start[p] .. adj_start[p+1]) are
+  /// (row << 1) | side, side 1 when p is the row's j (hi), in increasing partner global id.
+  std::vector<std::uint32_t> adj_start;
+  std::vector<std::uint32_t> adj;
 
-  /// Replaces the neighbour list by `cand` (sorted by key), keeping the history of pairs in
-  /// both the old and the new list; new pairs start with u_s = 0 and no bond.
-  /// \post every row of the old table whose key is absent from `cand` is appended to `dropped`
-  ///       (with its flags), so that the caller can check that no intact bond was lost.
-  void rebuild(const std::vector<CandidatePair>& cand, std::size_t n_owned, std::vector<PairKey>* dropped_bonds);
+  /// Rows of the neighbour list (0 between to_history() and rebuild()).
+  [[nodiscard]] std::size_t size() const { return i.size(); }
+
+  /// Key of row k, from the particles the table was built over.
+  [[nodiscard]] static PairKey key(const ParticleStore& p, Index i, Index j) { return {p.id[i], p.id[j]}; }
+  [[nodiscard]] PairKey key(const ParticleStore& p, std::size_t k) const { return key(p, i[k], j[k]); }
+
+  /// Finds the row of a key, or -1. O(log n).
+  [[nodiscard]] std::int64_t find(const ParticleStore& p, const PairKey& k) const;
 
   /// History of one pair, as it travels with a migrating particle.
   struct HistoryRow {
@@ -48,23 +59,30 @@ class ContactStore {
     std::uint8_t flags;
   };
 
-  /// Merges history rows received from other ranks into the table (a key already present keeps
-  /// its row: both copies come from the same evaluation and are identical). The neighbour-list
-  /// columns become stale. \post rebuild() must be called before the next force evaluation.
+  /// Turns the neighbour list into its history: the key, u_s and flags of every row that has
+  /// any (u_s not +0 or a flag set), in key order; the neighbour list and the force results are
+  /// released. Does nothing if the table holds no neighbour list.
+  /// \pre `p` holds the particles at the local indices of the table (call it before particles
+  ///      move between ranks or ghosts are dropped)
+  void to_history(const ParticleStore& p);
+
+  /// Merges history rows received from other ranks into the history (a key already present
+  /// keeps its row: both copies come from the same evaluation and are identical).
+  /// \pre no neighbour list (to_history() was called, or the store is new); rebuild() next.
   void import_history(std::vector<HistoryRow> rows);
 
-  /// Finds the row of a key, or -1. O(log n).
-  [[nodiscard]] std::int64_t find(const PairKey& k) const;
-
-  /// CSR adjacency of owned particles: entries adj[adj_start[p] .. adj_start[p+1]) are
-  /// (row << 1) | side, side 1 when p is the row's j (hi), in increasing partner global id.
-  std::vector<std::uint32_t> adj_start;
-  std::vector<std::uint32_t> adj;
+  /// Builds the neighbour list over the particles (owned and ghosts; see CellList) and merges
+  /// the history into it: pairs in both keep it, new pairs start with u_s = 0 and no bond.
+  /// Converts a current neighbour list to history first.
+  /// \post every history row with an intact bond whose key is no longer a pair is appended to
+  ///       `dropped_bonds` (if given), so that the caller can check that no intact bond was lost.
+  void rebuild(const ParticleStore& p, double skin, std::vector<PairKey>* dropped_bonds);
 
  private:
-  std::vector<PairKey> key_old_;
-  std::vector<double> us_old_;
-  std::vector<std::uint8_t> flags_old_;
+  std::vector<PairKey> hkey_;  // history, sorted by key
+  std::vector<double> hus_;
+  std::vector<std::uint8_t> hflags_;
+  std::size_t last_rows_ = 0;  // rows of the last neighbour list, to reserve for the next one
 };
 
 }  // namespace bdem

@@ -105,13 +105,16 @@ bool Engine::needs_rebuild(double max_disp2) const {
 
 void Engine::rebuild() {
   auto& p = particles;
-  cells_.find_pairs(p, model.skin, cand_);
   std::vector<PairKey> lost;
-  contacts.rebuild(cand_, p.n_owned(), &lost);
+  contacts.rebuild(p, model.skin, &lost);
   // A bond row may leave this rank with its particles; it is lost only if one of them is still
   // owned here (its gap then exceeds the skin, which the scene check rules out).
   if (!lost.empty()) {
-    std::unordered_set<Gid> owned(p.id.begin(), p.id.begin() + static_cast<std::ptrdiff_t>(p.n_owned()));
+    // The disks the lost bonds name that are owned here (one pass over the owned ids).
+    std::unordered_set<Gid> named, owned;
+    for (const auto& k : lost) named.insert({k.lo, k.hi});
+    for (std::size_t k = 0; k < p.n_owned(); ++k)
+      if (named.count(p.id[k])) owned.insert(p.id[k]);
     for (const auto& k : lost)
       if (owned.count(k.lo) || owned.count(k.hi))
         throw InstabilityError("intact bond " + std::to_string(k.lo) + "-" + std::to_string(k.hi) +
@@ -177,10 +180,11 @@ void Engine::pair_forces(double dt_shear, std::int64_t step) {
         c.flags[k] = static_cast<std::uint8_t>(c.flags[k] & ~ContactStore::kBonded);
         // Every rank that evaluates the pair records the failure in its registry; only the
         // owner of the lower id reports it, so that it is counted once.
-        broken_here_.push_back({c.key[k], res.broke});
+        const PairKey key = ContactStore::key(p, i, j);
+        broken_here_.push_back({key, res.broke});
         if (i < n_owned) {
           const double cx = p.x[i] + nx * (p.r[i] - 0.5 * un), cy = p.y[i] + ny * (p.r[i] - 0.5 * un);
-          events.push_back({step, c.key[k], res.broke, res.at_failure.fn, res.at_failure.fs, cx, cy});
+          events.push_back({step, key, res.broke, res.at_failure.fn, res.at_failure.fs, cx, cy});
         }
       }
     } else {
@@ -261,15 +265,16 @@ void Engine::compute_forces(double dt_shear, std::int64_t step) {
 }
 
 std::int64_t Engine::form_bonds(const std::vector<PairKey>& keys) {
+  const auto& p = particles;
   std::vector<PairKey> local;
   local.reserve(keys.size());
   for (const auto& k : keys)
-    if (contacts.find(k) >= 0) local.push_back(k);
+    if (contacts.find(p, k) >= 0) local.push_back(k);
   const auto added = bonds.add(std::move(local));
   std::int64_t owned = 0;
-  const std::size_t n_owned = particles.n_owned();
+  const std::size_t n_owned = p.n_owned();
   for (const auto& k : added) {
-    const auto row = contacts.find(k);
+    const auto row = contacts.find(p, k);
     if (row < 0)
       throw std::runtime_error("bond " + std::to_string(k.lo) + "-" + std::to_string(k.hi) +
                                ": the two particles are not within reach of each other");
@@ -280,15 +285,43 @@ std::int64_t Engine::form_bonds(const std::vector<PairKey>& keys) {
   return owned;
 }
 
+namespace {
+bool touching(const ParticleStore& p, Index i, Index j) {
+  const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i], rs = p.r[i] + p.r[j];
+  return dx * dx + dy * dy < rs * rs;
+}
+}  // namespace
+
+std::int64_t Engine::form_touching_bonds() {
+  const auto& p = particles;
+  auto& c = contacts;
+  // Rows are in key order, so the new keys come sorted and unique.
+  std::size_t m = 0;
+  for (std::size_t k = 0; k < c.size(); ++k)
+    if (touching(p, c.i[k], c.j[k]) && !bonds.known(c.key(p, k))) ++m;
+  std::vector<PairKey> added;
+  added.reserve(m);
+  std::int64_t owned = 0;
+  const std::size_t n_owned = p.n_owned();
+  for (std::size_t k = 0; k < c.size(); ++k) {
+    if (!touching(p, c.i[k], c.j[k])) continue;
+    const PairKey key = c.key(p, k);
+    if (bonds.known(key)) continue;
+    added.push_back(key);
+    c.flags[k] |= ContactStore::kBonded;
+    if (c.i[k] < n_owned) ++owned;
+  }
+  bonds.add_sorted(std::move(added));
+  counts.bonds_formed += owned;
+  return owned;
+}
+
 std::vector<PairKey> Engine::touching_pairs() const {
   std::vector<PairKey> out;
   const auto& p = particles;
   const auto& c = contacts;
-  for (std::size_t k = 0; k < c.size(); ++k) {
-    const Index i = c.i[k], j = c.j[k];
-    const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i], rs = p.r[i] + p.r[j];
-    if (dx * dx + dy * dy < rs * rs) out.push_back(c.key[k]);
-  }
+  for (std::size_t k = 0; k < c.size(); ++k)
+    if (touching(p, c.i[k], c.j[k])) out.push_back(c.key(p, k));
   return out;
 }
 

@@ -94,7 +94,8 @@ class Engine {
   [[nodiscard]] bool needs_rebuild(double max_disp2) const;
 
   /// Rebuilds the pair table and wall candidate lists from the current particles (owned and
-  /// ghosts). Throws if an intact bond would be lost (a bond longer than the skin).
+  /// ghosts), carrying the pair history over (ContactStore::rebuild). Throws if an intact bond
+  /// would be lost (a bond longer than the skin).
   void rebuild();
 
   /// Evaluates all pair and wall forces and gathers them onto the owned disks.
@@ -107,6 +108,10 @@ class Engine {
   /// \return number of bonds formed whose lower id is owned.
   std::int64_t form_bonds(const std::vector<PairKey>& keys);
 
+  /// Bonds every pair of the table currently in contact (u_n > 0), as form_bonds(touching_pairs())
+  /// does, without a list of keys. \return number of bonds formed whose lower id is owned.
+  std::int64_t form_touching_bonds();
+
   /// Keys of all pairs of the table currently in contact (u_n > 0).
   [[nodiscard]] std::vector<PairKey> touching_pairs() const;
 
@@ -117,8 +122,6 @@ class Engine {
   void pair_forces(double dt_shear, std::int64_t step);
   void gather_and_walls();
 
-  CellList cells_;
-  std::vector<CandidatePair> cand_;
   FrictionalLaw friction_{};
   BondLaw bond_law_{};
   std::int64_t rebuilds_ = 0;

@@ -230,7 +230,7 @@ void Simulation::write_traces(std::int64_t step) {
       mine.push_back({p.id[k], p.x[k], p.y[k], p.r[k], p.vx[k], p.vy[k], p.w[k], p.fx[k], p.fy[k], p.tq[k]});
   std::vector<TracePair> rows;
   for (const auto& key : scene_.trace_pairs) {
-    const auto row = c.find(key);
+    const auto row = c.find(p, key);
     if (row < 0 || c.i[static_cast<std::size_t>(row)] >= p.n_owned()) continue;
     const auto k = static_cast<std::size_t>(row);
     const double dx = p.x[c.j[k]] - p.x[c.i[k]], dy = p.y[c.j[k]] - p.y[c.i[k]];
@@ -572,7 +572,7 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
         engine_.model.bond.Rs = g.Rs;
         engine_.configure(engine_.model);
       }
-      engine_.form_bonds(engine_.touching_pairs());
+      engine_.form_touching_bonds();
       bonds_formed_ = engine_.counts.bonds_formed;
       comm_.sum(&bonds_formed_, 1);
       engine_.compute_forces(0.0, step_);  // same positions: forces now include the bond law

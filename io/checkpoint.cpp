@@ -107,7 +107,7 @@ void write_checkpoint(const std::string& path, const Engine& e, const Comm& comm
   std::vector<PairRow> pairs;
   for (std::size_t k = 0; k < c.size(); ++k)
     if (c.i[k] < n && (c.us[k] != 0.0 || c.flags[k] != 0 || c.fn[k] != 0.0 || c.fs[k] != 0.0))
-      pairs.push_back({c.key[k], c.us[k], c.fn[k], c.fs[k], c.flags[k]});
+      pairs.push_back({c.key(p, k), c.us[k], c.fn[k], c.fs[k], c.flags[k]});
   const auto prow = to_global_order(
       std::move(pairs), comm, [](const PairRow& r) { return r.key.lo; },
       [](const PairRow& a, const PairRow& b) { return a.key < b.key; });
@@ -373,9 +373,10 @@ void restore_pairs(const Checkpoint& c, Engine& e) {
   // The forces of the last evaluation, for outputs (traces, statistics) before the next step.
   auto& t = e.contacts;
   for (std::size_t k = 0; k < t.size(); ++k) {
-    const auto it = std::lower_bound(c.history.begin(), c.history.end(), t.key[k],
-                                     [](const ContactStore::HistoryRow& r, const PairKey& key) { return r.key < key; });
-    if (it == c.history.end() || it->key != t.key[k]) continue;
+    const PairKey key = t.key(p, k);
+    const auto it = std::lower_bound(c.history.begin(), c.history.end(), key,
+                                     [](const ContactStore::HistoryRow& r, const PairKey& q) { return r.key < q; });
+    if (it == c.history.end() || it->key != key) continue;
     const auto row = static_cast<std::size_t>(it - c.history.begin());
     t.fn[k] = c.fn[row];
     t.fs[k] = c.fs[row];

@@ -59,13 +59,14 @@ SnapshotEntry write_snapshot(const std::string& path, const Engine& e, const Com
     if (c.i[k] >= n) continue;  // each pair once: on the owner of its lower id
     const bool bonded = (c.flags[k] & ContactStore::kBonded) != 0;
     if (!bonded && c.fn[k] == 0.0 && c.fs[k] == 0.0) continue;
+    const PairKey key = c.key(p, k);
     std::int8_t mode = 0;
     if (!bonded && e.bonds.size() > 0) {
-      const auto it = std::lower_bound(e.bonds.key.begin(), e.bonds.key.end(), c.key[k]);
-      if (it != e.bonds.key.end() && *it == c.key[k])
+      const auto it = std::lower_bound(e.bonds.key.begin(), e.bonds.key.end(), key);
+      if (it != e.bonds.key.end() && *it == key)
         mode = static_cast<std::int8_t>(e.bonds.state[static_cast<std::size_t>(it - e.bonds.key.begin())]);
     }
-    rows.push_back({c.key[k], c.fn[k], c.fs[k], static_cast<std::int8_t>(bonded ? 1 : 0), mode});
+    rows.push_back({key, c.fn[k], c.fs[k], static_cast<std::int8_t>(bonded ? 1 : 0), mode});
   }
   const auto cb = to_global_order(
       std::move(rows), comm, [](const ContactRow& r) { return r.key.lo; },

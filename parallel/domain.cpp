@@ -8,7 +8,6 @@
 #include <stdexcept>
 #include <string>
 #include <unordered_map>
-#include <unordered_set>
 
 namespace bdem {
 
@@ -124,8 +123,8 @@ void Domain::repartition_now(const Engine& e, const double* box) {
   if (grid_misfit(box)) lay_grid(box[0], box[2], box[1], box[3]);
 
   std::vector<std::int64_t> vwgt(owner_.size(), 0), ewgt(owner_.size() * 4, 0);
-  std::vector<std::size_t> blk(p.size());
-  for (std::size_t k = 0; k < p.size(); ++k) blk[k] = block_of(p.x[k], p.y[k]);
+  std::vector<std::uint32_t> blk(p.size());  // block counts are far below 2^32
+  for (std::size_t k = 0; k < p.size(); ++k) blk[k] = static_cast<std::uint32_t>(block_of(p.x[k], p.y[k]));
   for (std::size_t k = 0; k < n; ++k) ++vwgt[blk[k]];
   const auto& c = e.contacts;
   for (std::size_t r = 0; r < c.size(); ++r) {
@@ -154,7 +153,7 @@ void Domain::migrate(Engine& e) {
   std::vector<std::vector<BondEntry>> send_b(P);
   std::vector<std::uint8_t> keep(n, 1);
   std::unordered_map<Gid, int> leaving;
-  const auto& c = e.contacts;
+  auto& c = e.contacts;
   const bool adj_valid = c.adj_start.size() == n + 1;
   for (std::size_t k = 0; k < n; ++k) {
     const int d = owner(p.x[k], p.y[k]);
@@ -162,12 +161,17 @@ void Domain::migrate(Engine& e) {
     keep[k] = 0;
     send_p[d].push_back(p.record(k));
     leaving[p.id[k]] = d;
+    // The rows with history (a row without any starts afresh wherever it is rebuilt).
     if (adj_valid)
       for (std::uint32_t a = c.adj_start[k]; a < c.adj_start[k + 1]; ++a) {
         const std::uint32_t row = c.adj[a] >> 1;
-        send_c[d].push_back({c.key[row], c.us[row], c.flags[row]});
+        if (c.flags[row] != 0 || c.us[row] != 0.0 || std::signbit(c.us[row]))
+          send_c[d].push_back({c.key(p, row), c.us[row], c.flags[row]});
       }
   }
+  // The table becomes its history while its local indices (ghosts included) are still valid.
+  c.to_history(p);
+  p.drop_ghosts();
   if (!leaving.empty() && e.bonds.size() > 0)
     for (std::size_t b = 0; b < e.bonds.size(); ++b) {
       const auto& key = e.bonds.key[b];
@@ -276,8 +280,14 @@ void Domain::update_ghosts(Engine& e) {
 void Domain::prune_bonds(Engine& e) {
   if (e.bonds.size() == 0) return;
   const auto& p = e.particles;
-  std::unordered_set<Gid> owned(p.id.begin(), p.id.begin() + static_cast<std::ptrdiff_t>(p.n_owned()));
-  e.bonds.retain([&](const PairKey& k) { return owned.count(k.lo) || owned.count(k.hi); });
+  std::vector<Gid> owned(p.id.begin(), p.id.begin() + static_cast<std::ptrdiff_t>(p.n_owned()));
+  std::sort(owned.begin(), owned.end());
+  // The registry is sorted by lo: a cursor finds lo; hi needs a search only where lo is not owned.
+  std::size_t at = 0;
+  e.bonds.retain([&](const PairKey& k) {
+    while (at < owned.size() && owned[at] < k.lo) ++at;
+    return (at < owned.size() && owned[at] == k.lo) || std::binary_search(owned.begin(), owned.end(), k.hi);
+  });
 }
 
 bool Domain::grid_misfit(const double* box) const {
@@ -321,11 +331,10 @@ void Domain::rebuild(Engine& e) {
   imbalance_ = total_ > 0 ? v[0] * comm_.size() / static_cast<double>(total_) : 1.0;
   const double box[4] = {-v[1], -v[2], v[3], v[4]};
   if (opt_.repartition && (imbalance_ > opt_.imbalance || grid_misfit(box))) repartition_now(e, box);
-  e.particles.drop_ghosts();
-  migrate(e);
+  migrate(e);  // drops the ghosts; the pair table is history until e.rebuild()
+  prune_bonds(e);
   build_ghosts(e);
   e.rebuild();
-  prune_bonds(e);
 }
 
 }  // namespace bdem

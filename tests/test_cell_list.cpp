@@ -1,4 +1,5 @@
-// The cell list finds exactly the pairs a brute-force search finds (random polydisperse sets).
+// The cell list finds exactly the pairs a brute-force search finds (random polydisperse sets),
+// in key order.
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <random>
@@ -23,9 +24,9 @@ TEST_CASE("cell list equals brute force on random polydisperse disks", "[cells]"
         p.add_owned(static_cast<Gid>((k * 7919) % n + 100), side * u(rng), side * u(rng), r, 1.0, Motion::Free);
       }
       const double skin = 0.3 * rmin;
-      std::vector<CandidatePair> got;
+      std::vector<std::pair<Index, Index>> got;
       CellList cl;
-      cl.find_pairs(p, skin, got);
+      cl.for_each_pair(p, skin, [&](Index a, Index b) { got.emplace_back(a, b); });
       std::vector<PairKey> want;
       for (int a = 0; a < n; ++a)
         for (int b = a + 1; b < n; ++b) {
@@ -34,13 +35,13 @@ TEST_CASE("cell list equals brute force on random polydisperse disks", "[cells]"
         }
       std::sort(want.begin(), want.end());
       std::vector<PairKey> keys;
-      for (const auto& c : got) {
-        keys.push_back(c.key);
-        CHECK(p.id[c.i] == c.key.lo);  // oriented by global id
-        CHECK(p.id[c.j] == c.key.hi);
+      for (const auto& [a, b] : got) {
+        CHECK(p.id[a] < p.id[b]);  // oriented by global id
+        keys.push_back({p.id[a], p.id[b]});
       }
       CAPTURE(seed, ratio);
-      CHECK(std::is_sorted(keys.begin(), keys.end()));
+      CHECK(std::adjacent_find(keys.begin(), keys.end(), [](const PairKey& u, const PairKey& v) { return !(u < v); }) ==
+            keys.end());  // strictly increasing: in key order, each pair once
       CHECK(keys == want);
       CHECK(!want.empty());
     }
