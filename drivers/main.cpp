@@ -6,6 +6,7 @@
 /// saved); 75 stopped by SIGTERM or SIGINT after writing a checkpoint (continue with --resume);
 /// 1 any other failure.
 #include <fmt/format.h>
+#include <malloc.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -90,6 +91,12 @@ int info(const bdem::Comm& comm, const std::string& path) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Every block of 1 MiB or more (particle arrays, the pair table, rebuild scratch) is mapped on
+  // its own and goes back to the system when freed. glibc would otherwise raise this threshold
+  // after the first such free and serve later blocks from its heap, where freed memory stays
+  // resident: the pair table's history, which lives only during a rebuild, and the scene's list
+  // of disks, freed once the engine holds them, would then still count in the footprint.
+  mallopt(M_MMAP_THRESHOLD, 1 << 20);
   bdem::MpiSession mpi(&argc, &argv);
   const bdem::Comm comm;
 
@@ -143,7 +150,7 @@ int main(int argc, char** argv) {
   if (*info_cmd) return info(comm, info_path);
 
   try {
-    const bdem::Scene scene = bdem::load_scene(scene_path, sets, unstable_dt);
+    bdem::Scene scene = bdem::load_scene(scene_path, sets, unstable_dt);
     if (unstable_dt && scene.model.dt > scene.critical.dt && comm.root())
       std::fprintf(stderr, "bdem: warning: dt = %.6g s is %.4g times the critical time step %.6g s (%s)\n",
                    scene.model.dt, scene.model.dt / scene.critical.dt, scene.critical.dt, scene.critical.mode.c_str());
@@ -162,7 +169,7 @@ int main(int argc, char** argv) {
         if (out_dir.empty()) out_dir = ".";
       }
     }
-    bdem::Simulation sim(scene, comm);
+    bdem::Simulation sim(std::move(scene), comm);
     sim.run({out_dir, overwrite, quiet, from, force});
   } catch (const bdem::SceneError& e) {
     return fail(comm, 2, e.what());

@@ -294,21 +294,24 @@ void Simulation::restore(const Checkpoint& ck) {
   if (ck.walls.size() != engine_.walls.size())
     throw CheckpointError(
         fmt::format("the checkpoint has {} walls, the scene {}", ck.walls.size(), engine_.walls.size()));
-  std::vector<double> x, y, radii, wx, wy;
+  std::vector<double> x, y, wx, wy;
+  DiskSums sums;
+  x.reserve(ck.particles.size() + ck.walls.size());
+  y.reserve(ck.particles.size() + ck.walls.size());
   for (const auto& r : ck.particles) {
     x.push_back(r.x);
     y.push_back(r.y);
-    radii.push_back(r.r);
+    sums.add(r.r);
   }
   for (const auto& w : ck.walls) {
     wx.push_back(w.px);
     wy.push_back(w.py);
   }
-  partition_over(std::move(x), std::move(y), radii, wx, wy);
+  partition_over(std::move(x), std::move(y), sums.r_max, wx, wy);
   restore_particles(ck, engine_, comm_, [&](double x, double y) { return domain_.owner(x, y) == comm_.rank(); });
   domain_.rebuild(engine_);  // migration and ghosts, on an empty pair table
   restore_pairs(ck, engine_);
-  derive_run_constants(radii);
+  derive_run_constants(sums);
   step_ = ints("step", 1)[0];
   if (step_ != ck.info.step) throw CheckpointError("the checkpoint's step and driver state disagree");
   last_history_step_ = ints("last_history_step", 1)[0];

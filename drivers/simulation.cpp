@@ -33,11 +33,16 @@ struct TracePair {
 };
 }  // namespace
 
-Simulation::Simulation(const Scene& scene, const Comm& comm)
-    : scene_(scene),
+Simulation::Simulation(Scene scene, const Comm& comm)
+    : scene_(std::move(scene)),
       comm_(comm),
       domain_(comm,
-              DomainOptions{scene.parallel.repartition, scene.parallel.imbalance, scene.parallel.blocks_per_rank}) {}
+              DomainOptions{scene_.parallel.repartition, scene_.parallel.imbalance, scene_.parallel.blocks_per_rank}) {}
+
+void Simulation::release_scene_disks() {
+  std::vector<ParticleSpec>().swap(scene_.particles);
+  std::vector<ParticleSpec>().swap(specimen_.particles);
+}
 
 void Simulation::setup() {
   engine_.configure(scene_.model);
@@ -63,31 +68,38 @@ void Simulation::setup() {
   const auto& disks = scene_.specimen ? specimen_.particles : scene_.particles;
   auto& p = engine_.particles;
   const auto& mat = scene_.model.material;
-  std::vector<double> x, y, radii, wx, wy;
-  for (const auto& s : disks) {
-    x.push_back(s.x);
-    y.push_back(s.y);
-    radii.push_back(s.r);
+  // The partition needs every disk's centre on every rank; those copies go before the engine's
+  // particle arrays are filled.
+  DiskSums sums;
+  {
+    std::vector<double> x, y, wx, wy;
+    x.reserve(disks.size() + scene_.walls.size());
+    y.reserve(disks.size() + scene_.walls.size());
+    for (const auto& s : disks) {
+      x.push_back(s.x);
+      y.push_back(s.y);
+      sums.add(s.r);
+    }
+    for (const auto& w : scene_.walls) {
+      wx.push_back(w.px);
+      wy.push_back(w.py);
+    }
+    partition_over(std::move(x), std::move(y), sums.r_max, wx, wy);
   }
-  for (const auto& w : scene_.walls) {
-    wx.push_back(w.px);
-    wy.push_back(w.py);
-  }
-  partition_over(std::move(x), std::move(y), radii, wx, wy);
+  std::size_t mine = 0;
+  for (const auto& s : disks) mine += domain_.owner(s.x, s.y) == comm_.rank() ? 1 : 0;
+  p.reserve(mine);
   for (const auto& s : disks) {
     if (domain_.owner(s.x, s.y) != comm_.rank()) continue;
     const double mass = mat.density * M_PI * s.r * s.r * mat.thickness;
     p.add_owned(s.id, s.x, s.y, s.r, mass, s.motion, s.vx, s.vy, s.w);
   }
+  release_scene_disks();
   for (const auto& w : scene_.walls) engine_.walls.push_back(to_wall(w));
   domain_.rebuild(engine_);
-  derive_run_constants(radii);
-  std::vector<PairKey> to_bond = scene_.bond_pairs;
-  if (scene_.bond_all_contacts) {
-    auto t = engine_.touching_pairs();
-    to_bond.insert(to_bond.end(), t.begin(), t.end());
-  }
-  if (!to_bond.empty()) engine_.form_bonds(to_bond);
+  derive_run_constants(sums);
+  if (!scene_.bond_pairs.empty()) engine_.form_bonds(scene_.bond_pairs);
+  if (scene_.bond_all_contacts) engine_.form_touching_bonds();
   engine_.compute_forces(0.0, 0);
   bonds_formed_ = engine_.counts.bonds_formed;
   comm_.sum(&bonds_formed_, 1);
@@ -98,34 +110,26 @@ void Simulation::setup() {
   }
 }
 
-void Simulation::partition_over(std::vector<double> x, std::vector<double> y, const std::vector<double>& r,
+void Simulation::partition_over(std::vector<double> x, std::vector<double> y, double rmax,
                                 const std::vector<double>& wall_x, const std::vector<double>& wall_y) {
   // The interaction range of a ghost layer: the widest pair reach at a rebuild. The block grid
   // covers the particles and the walls' anchor points (a box of walls anchored at its corners is
   // covered whole), so that particles moving inside the box stay on the grid.
-  const double rmax = r.empty() ? 0.0 : *std::max_element(r.begin(), r.end());
   const std::size_t n = x.size();
   x.insert(x.end(), wall_x.begin(), wall_x.end());
   y.insert(y.end(), wall_y.begin(), wall_y.end());
   domain_.initial_partition(x, y, 2.0 * rmax + scene_.model.skin, n);
 }
 
-void Simulation::derive_run_constants(const std::vector<double>& radii) {
+void Simulation::derive_run_constants(const DiskSums& disks) {
   box_ = find_wall_box(engine_.walls);
   has_box_ = box_.complete();
   // The wall measurements are a collective reduction: every step only where they are used every
   // step (servo-controlled stages, and the macroscopic state stamped on breakage rows).
   box_every_step_ = has_box_ && (!scene_.stages.empty() || scene_.bonds_possible);
-  ExactSum area, dsum;
-  double dmin = std::numeric_limits<double>::infinity();
-  for (const double r : radii) {
-    area.add(M_PI * r * r);
-    dsum.add(2.0 * r);
-    dmin = std::min(dmin, 2.0 * r);
-  }
-  solid_area_ = area.value();
-  d_mean_ = dsum.value() / static_cast<double>(radii.size());
-  d_min_ = dmin;
+  solid_area_ = disks.area.value();
+  d_mean_ = disks.diameter.value() / static_cast<double>(disks.n);
+  d_min_ = disks.d_min;
   set_traced_ids();
 }
 
@@ -665,6 +669,7 @@ void Simulation::run(const RunOptions& opt) {
     const Checkpoint ck = read_checkpoint(opt.restart, comm_);
     check_restart_scene(ck.info, opt);
     on_root([&] { check_run_folder(ck, opt); });
+    release_scene_disks();  // the checkpoint's disks are the run's
     restore(ck);
     restart_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
     for (const auto& name : kOutputFiles) {

@@ -2,10 +2,13 @@
 /// \file simulation.hpp
 /// The step loop of a run: sets up the engine and the domain decomposition from a scene,
 /// steps it, gathers statistics and writes the outputs on rank 0.
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -69,9 +72,25 @@ struct Stats {
   double lw[3] = {0, 0, 0};  ///< Love-Weber stress xx, yy, xy (symmetric part), Pa, > 0 compression
 };
 
+/// Sums over the radii of every disk of a run (exact: the same in any order, on any rank).
+struct DiskSums {
+  ExactSum area, diameter;  ///< sum of pi r^2 and of 2 r
+  double d_min = std::numeric_limits<double>::infinity();
+  double r_max = 0;
+  std::size_t n = 0;
+  void add(double r) {
+    area.add(M_PI * r * r);
+    diameter.add(2.0 * r);
+    d_min = std::min(d_min, 2.0 * r);
+    r_max = std::max(r_max, r);
+    ++n;
+  }
+};
+
 class Simulation {
  public:
-  Simulation(const Scene& scene, const Comm& comm);
+  /// Takes the scene over: its list of disks is released once the engine holds them.
+  Simulation(Scene scene, const Comm& comm);
 
   /// Runs the scene to its last step, writing outputs into opt.out_dir. Collective.
   void run(const RunOptions& opt);
@@ -101,14 +120,16 @@ class Simulation {
   void check_restart_scene(const CheckpointInfo& info, const RunOptions& opt) const;
   /// Sets up the engine, domain and driver state from a checkpoint instead of setup().
   void restore(const Checkpoint& ck);
-  /// Lays the block grid and the partition over disks at (x, y) with radii r and the walls'
-  /// anchor points. Collective; every rank passes the same values.
-  void partition_over(std::vector<double> x, std::vector<double> y, const std::vector<double>& r,
-                      const std::vector<double>& wall_x, const std::vector<double>& wall_y);
+  /// Lays the block grid and the partition over disks at (x, y), the largest radius r_max and the
+  /// walls' anchor points. Collective; every rank passes the same values.
+  void partition_over(std::vector<double> x, std::vector<double> y, double r_max, const std::vector<double>& wall_x,
+                      const std::vector<double>& wall_y);
   /// What follows from the disks and walls once they are in place: the wall box, the sum of disk
   /// areas, mean and smallest diameter (exact sums: the same from any source order), the traced
   /// ids.
-  void derive_run_constants(const std::vector<double>& radii);
+  void derive_run_constants(const DiskSums& disks);
+  /// Frees the scene's (or the generated specimen's) list of disks: the engine holds them.
+  void release_scene_disks();
   void set_traced_ids();
   /// Runs f on rank 0 and rethrows its error on every rank, so that a failure there cannot
   /// leave the other ranks waiting in a collective call. Collective.
@@ -129,7 +150,7 @@ class Simulation {
   void flush_events();
   void write_final_state(const std::string& path);
 
-  const Scene& scene_;
+  Scene scene_;  ///< without its disks once they are in the engine (release_scene_disks)
   const Comm& comm_;
   Engine engine_;
   Domain domain_;

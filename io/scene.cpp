@@ -582,6 +582,32 @@ struct Origin {
   std::string key;  ///< "particles[3].id" or "column id"
 };
 
+/// Where every particle was defined, in particle order: the entries of particles = [...] first,
+/// then the rows of the packing file (a line number each, the text only made for a message), or
+/// one origin for all (a generated specimen).
+class Origins {
+ public:
+  void add_listed(Origin o) { listed_.push_back(std::move(o)); }
+  void set_csv_file(const std::string& file) { csv_file_ = file; }
+  void add_csv_line(std::size_t line) { csv_line_.push_back(line); }
+  void set_all(Origin o) {
+    listed_.clear();
+    csv_line_.clear();
+    all_ = std::move(o);
+  }
+  [[nodiscard]] Origin operator[](std::size_t k) const {
+    if (all_) return *all_;
+    if (k < listed_.size()) return listed_[k];
+    return {fmt::format("{}:{}", csv_file_, csv_line_.at(k - listed_.size())), "column id"};
+  }
+
+ private:
+  std::vector<Origin> listed_;
+  std::string csv_file_;
+  std::vector<std::size_t> csv_line_;
+  std::optional<Origin> all_;
+};
+
 /// Refuses a radius whose disk has no usable mass or moment of inertia.
 std::optional<std::string> mass_problem(const MaterialParams& mat, double r) {
   const double m = mat.density * M_PI * r * r * mat.thickness;
@@ -595,7 +621,7 @@ std::optional<std::string> mass_problem(const MaterialParams& mat, double r) {
 }
 
 void read_particle_csv(const std::string& file, const MaterialParams& mat, std::vector<ParticleSpec>& out,
-                       std::vector<Origin>& origin) {
+                       Origins& origin) {
   std::ifstream in(file);
   std::string line;
   std::vector<std::string> cols;
@@ -633,6 +659,7 @@ void read_particle_csv(const std::string& file, const MaterialParams& mat, std::
       throw SceneError(fmt::format("{}:{}: header: missing column '{}' (need id,x,y,r; optional vx,vy,omega,fixed)",
                                    file, lineno, need));
   const std::size_t before = out.size();
+  origin.set_csv_file(file);
   while (std::getline(in, line)) {
     ++lineno;
     const std::string t = trim(line);
@@ -677,7 +704,7 @@ void read_particle_csv(const std::string& file, const MaterialParams& mat, std::
                                    show_str(f[col["fixed"]])));
     if (fixed == 1) p.motion = Motion::Prescribed;
     out.push_back(p);
-    origin.push_back({fmt::format("{}:{}", file, lineno), "column id"});
+    origin.add_csv_line(lineno);
   }
   if (out.size() == before)
     throw SceneError(fmt::format("{}:{}: the file has a header but no particles", file, header_line));
@@ -807,7 +834,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
   if (bond_stage) s.bonds_possible = true;
 
   // particles = [...] and [packing]
-  std::vector<Origin> origin;
+  Origins origin;
   if (const auto* arr = top.array("particles")) {
     std::size_t k = 0;
     for (const auto& e : *arr) {
@@ -835,7 +862,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
                fmt::format("expected \"free\", \"fixed\" or \"prescribed\", got {}", show_str(motion)));
       }
       s.particles.push_back(p);
-      origin.push_back({src.at(*t.get("id")), t.key("id")});
+      origin.add_listed({src.at(*t.get("id")), t.key("id")});
     }
   }
   if (auto t = top.table("packing")) {
@@ -878,7 +905,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
     specimen_box(sp, radii, w, h);
     for (std::size_t k = 0; k < radii.size(); ++k)
       s.particles.push_back({static_cast<Gid>(k + 1), 0.5 * w, 0.5 * h, radii[k], 0, 0, 0, Motion::Free});
-    origin.assign(radii.size(), {t->at(), t->key("count")});
+    origin.set_all({t->at(), t->key("count")});
     s.walls.push_back({"bottom", 0, 0, 0, 1, 0, 0, kw, true});
     s.walls.push_back({"top", 0, h, 0, -1, 0, 0, kw, true});
     s.walls.push_back({"left", 0, 0, 1, 0, 0, 0, kw, true});
@@ -890,20 +917,23 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
         fmt::format("{}: particles: the scene has no particles; give particles = [...] above the first [table] header, "
                     "or a [packing] file",
                     path));
-  {
-    std::vector<std::size_t> order(s.particles.size());
-    for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
-    std::stable_sort(order.begin(), order.end(),
-                     [&](std::size_t a, std::size_t b) { return s.particles[a].id < s.particles[b].id; });
-    for (std::size_t k = 1; k < order.size(); ++k) {
-      const std::size_t a = order[k - 1], b = order[k];
-      if (s.particles[a].id == s.particles[b].id)
-        throw SceneError(fmt::format("{}: {}: duplicate particle id {} (also at {})", origin[b].at, origin[b].key,
-                                     s.particles[b].id, origin[a].at));
-    }
+  // Particles by id: for the duplicate check and the look-up of bonded pairs.
+  std::vector<std::size_t> by_id(s.particles.size());
+  for (std::size_t k = 0; k < by_id.size(); ++k) by_id[k] = k;
+  std::stable_sort(by_id.begin(), by_id.end(),
+                   [&](std::size_t a, std::size_t b) { return s.particles[a].id < s.particles[b].id; });
+  for (std::size_t k = 1; k < by_id.size(); ++k) {
+    const std::size_t a = by_id[k - 1], b = by_id[k];
+    if (s.particles[a].id == s.particles[b].id)
+      throw SceneError(fmt::format("{}: {}: duplicate particle id {} (also at {})", origin[b].at, origin[b].key,
+                                   s.particles[b].id, origin[a].at));
   }
-  std::unordered_map<Gid, std::size_t> index;
-  for (std::size_t k = 0; k < s.particles.size(); ++k) index[s.particles[k].id] = k;
+  auto index_of = [&](Gid g) -> std::optional<std::size_t> {
+    const auto it =
+        std::lower_bound(by_id.begin(), by_id.end(), g, [&](std::size_t k, Gid v) { return s.particles[k].id < v; });
+    if (it == by_id.end() || s.particles[*it].id != g) return std::nullopt;
+    return *it;
+  };
 
   // walls: the [box] shortcut and [[walls]]
   std::map<std::string, std::string> wall_at;  // name -> where it was defined
@@ -974,9 +1004,9 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
     const auto& k = s.bond_pairs[q];
     const std::string name = fmt::format("pairs[{}]", q);
     for (Gid g : {k.lo, k.hi})
-      if (!index.count(g)) bond_tab->fail(*pair_at[q], name, fmt::format("no particle with id {}", g));
-    const auto& a = s.particles[index[k.lo]];
-    const auto& b = s.particles[index[k.hi]];
+      if (!index_of(g)) bond_tab->fail(*pair_at[q], name, fmt::format("no particle with id {}", g));
+    const auto& a = s.particles[*index_of(k.lo)];
+    const auto& b = s.particles[*index_of(k.hi)];
     const double gap = std::hypot(b.x - a.x, b.y - a.y) - a.r - b.r;
     if (gap >= bond.Rt / bond.knt)
       bond_tab->fail(*pair_at[q], name,
@@ -1193,7 +1223,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
       for (const auto& e : *arr) {
         const std::string name = fmt::format("trace_particles[{}]", k++);
         const Gid g = t->gid(e, name);
-        if (!index.count(g)) t->fail(e, name, fmt::format("no particle with id {}", g));
+        if (!index_of(g)) t->fail(e, name, fmt::format("no particle with id {}", g));
         if (auto it = seen.find(g); it != seen.end())
           t->fail(e, name, fmt::format("particle {} is listed twice (also at {})", g, t->at(*it->second)));
         seen[g] = &e;
@@ -1207,7 +1237,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
         const std::string name = fmt::format("trace_pairs[{}]", k++);
         const PairKey key = t->pair(e, name, "trace_pairs = [[1, 2]]");
         for (Gid g : {key.lo, key.hi})
-          if (!index.count(g)) t->fail(e, name, fmt::format("no particle with id {}", g));
+          if (!index_of(g)) t->fail(e, name, fmt::format("no particle with id {}", g));
         if (auto it = seen.find(key); it != seen.end())
           t->fail(e, name,
                   fmt::format("the pair [{}, {}] is listed twice (also at {})", key.lo, key.hi, t->at(*it->second)));
