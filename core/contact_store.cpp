@@ -83,6 +83,13 @@ void ContactStore::rebuild(const ParticleStore& p, double skin, std::vector<Pair
   release(hflags_);
 
   const std::size_t n = i.size();
+  // The first build (or one that grew far beyond the last) doubled its way up: trim to size.
+  if (i.capacity() > n + n / 8) {
+    i.shrink_to_fit();
+    j.shrink_to_fit();
+    us.shrink_to_fit();
+    flags.shrink_to_fit();
+  }
   last_rows_ = n;
   fn.assign(n, 0.0);
   fs.assign(n, 0.0);
