@@ -20,13 +20,16 @@ class CellList {
   /// of which at least one is owned (ghost-ghost pairs are left to their owners), oriented so
   /// that id[a] < id[b], in increasing (id[a], id[b]): PairKey order.
   /// \param skin extra range, m (>= 0)
+  /// \param scratch storage for the cells and the id order (about 2.6 entries per particle); its
+  ///        contents are overwritten, its capacity reused
   /// \throws std::runtime_error if two particles share a global id
   template <class Emit>
-  void for_each_pair(const ParticleStore& p, double skin, Emit&& emit);
+  void for_each_pair(const ParticleStore& p, double skin, std::vector<std::uint32_t>& scratch, Emit&& emit);
 
  private:
-  /// Lays the grid over the particles, fills the cells and orders the particles by id.
-  void build(const ParticleStore& p, double skin);
+  /// Lays the grid over the particles and fills `scratch` with the particles in increasing id
+  /// (n entries), the particles grouped by cell (n entries) and the CSR offsets of the cells.
+  void build(const ParticleStore& p, double skin, std::vector<std::uint32_t>& scratch);
   [[nodiscard]] std::int64_t cell_x(double x) const {
     return std::min<std::int64_t>(static_cast<std::int64_t>((x - x0_) / h_), nx_ - 1);
   }
@@ -36,19 +39,21 @@ class CellList {
 
   double h_ = 0.0, x0_ = 0.0, y0_ = 0.0;
   std::int64_t nx_ = 0, ny_ = 0;
-  std::vector<std::uint32_t> start_;  // CSR offsets, size cells+1
-  std::vector<Index> items_;          // particle indices grouped by cell
-  std::vector<Index> by_id_;          // particle indices in increasing global id
 };
 
 template <class Emit>
-void CellList::for_each_pair(const ParticleStore& p, double skin, Emit&& emit) {
-  if (p.size() < 2) return;
-  build(p, skin);
+void CellList::for_each_pair(const ParticleStore& p, double skin, std::vector<std::uint32_t>& scratch, Emit&& emit) {
+  const std::size_t n = p.size();
+  if (n < 2) return;
+  build(p, skin, scratch);
+  const Index* const by_id = scratch.data();
+  const Index* const items = by_id + n;
+  const std::uint32_t* const start = items + n;
   const std::size_t n_owned = p.n_owned();
   std::vector<Index> near;
   near.reserve(64);
-  for (const Index a : by_id_) {
+  for (std::size_t q = 0; q < n; ++q) {
+    const Index a = by_id[q];
     const Gid ida = p.id[a];
     const double xa = p.x[a], ya = p.y[a], ra = p.r[a];
     const bool a_owned = a < n_owned;
@@ -57,8 +62,8 @@ void CellList::for_each_pair(const ParticleStore& p, double skin, Emit&& emit) {
     for (std::int64_t oy = std::max<std::int64_t>(cy - 1, 0); oy <= std::min(cy + 1, ny_ - 1); ++oy)
       for (std::int64_t ox = std::max<std::int64_t>(cx - 1, 0); ox <= std::min(cx + 1, nx_ - 1); ++ox) {
         const auto o = static_cast<std::size_t>(oy * nx_ + ox);
-        for (std::uint32_t t = start_[o]; t < start_[o + 1]; ++t) {
-          const Index b = items_[t];
+        for (std::uint32_t t = start[o]; t < start[o + 1]; ++t) {
+          const Index b = items[t];
           if (p.id[b] <= ida || (!a_owned && b >= n_owned)) continue;
           // The same expressions whichever of the two is a: |dx| and r_a + r_b are exact either way.
           const double dx = p.x[b] - xa, dy = p.y[b] - ya;

@@ -1,100 +1,142 @@
 #include "core/contact_store.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <stdexcept>
+#include <type_traits>
 
 #include "core/cell_list.hpp"
 
 namespace bdem {
 
 namespace {
-/// Frees a vector's storage (clear() keeps it).
+/// Room for n elements, with a sixteenth to spare when the vector has to grow, so that the next
+/// build, a little larger or smaller, fits the same storage (no new pages to fault in).
 template <class V>
-void release(V& v) {
-  V().swap(v);
+void room(V& v, std::size_t n) {
+  if (v.capacity() < n) v.reserve(n + n / 16 + 16);
 }
 }  // namespace
 
+PairKey ContactStore::hist_key(std::size_t h) const { return {std::bit_cast<Gid>(fxj[h]), std::bit_cast<Gid>(fyj[h])}; }
+
+std::uint8_t ContactStore::hist_flags(std::size_t h) const {
+  return static_cast<std::uint8_t>(std::bit_cast<std::uint64_t>(fs[h]));
+}
+
+void ContactStore::set_hist(std::size_t h, const PairKey& k, double u, std::uint8_t f) {
+  fxj[h] = std::bit_cast<double>(k.lo);
+  fyj[h] = std::bit_cast<double>(k.hi);
+  fn[h] = u;
+  fs[h] = std::bit_cast<double>(static_cast<std::uint64_t>(f));
+}
+
+void ContactStore::move_hist(std::size_t from, std::size_t to) {
+  fxj[to] = fxj[from];
+  fyj[to] = fyj[from];
+  fn[to] = fn[from];
+  fs[to] = fs[from];
+}
+
 void ContactStore::to_history(const ParticleStore& p) {
   const std::size_t n = i.size();
-  // The force results and the adjacency are rebuilt from scratch: free them before the history
-  // is allocated, so that the two never coexist.
-  for (auto* v : {&fn, &fs, &fxj, &fyj}) release(*v);
-  release(adj_start);
-  release(adj);
   if (n == 0) return;
-  if (!hkey_.empty()) throw std::logic_error("ContactStore::to_history: history not merged yet");
   // A row has history if u_s is anything but +0 (a -0 is carried as it is) or a flag is set.
-  auto has_state = [&](std::size_t k) { return flags[k] != 0 || us[k] != 0.0 || std::signbit(us[k]); };
-  std::size_t m = 0;
-  for (std::size_t k = 0; k < n; ++k) m += has_state(k) ? 1 : 0;
-  hkey_.reserve(m);
-  hus_.reserve(m);
-  hflags_.reserve(m);
+  // Row k's history goes to h <= k of the force columns, which hold n rows.
+  for (auto* v : {&fn, &fs, &fxj, &fyj}) v->resize(n);
+  std::size_t h = 0;
   for (std::size_t k = 0; k < n; ++k)
-    if (has_state(k)) {
-      hkey_.push_back(key(p, k));
-      hus_.push_back(us[k]);
-      hflags_.push_back(flags[k]);
-    }
+    if (flags[k] != 0 || us[k] != 0.0 || std::signbit(us[k])) set_hist(h++, key(p, k), us[k], flags[k]);
+  n_hist_ = h;
   last_rows_ = n;
-  release(i);
-  release(j);
-  release(us);
-  release(flags);
+  i.clear();
+  j.clear();
+  us.clear();
+  flags.clear();
+}
+
+void ContactStore::import_history(std::vector<HistoryRow> rows) {
+  if (rows.empty()) return;
+  if (!i.empty()) throw std::logic_error("ContactStore::import_history with a neighbour list");
+  std::sort(rows.begin(), rows.end(), [](const HistoryRow& a, const HistoryRow& b) { return a.key < b.key; });
+  rows.erase(
+      std::unique(rows.begin(), rows.end(), [](const HistoryRow& a, const HistoryRow& b) { return a.key == b.key; }),
+      rows.end());
+  // Merged in place from the back; a key already present keeps its row, which leaves a gap at
+  // the front that is closed at the end.
+  const std::size_t total = n_hist_ + rows.size();
+  for (auto* v : {&fn, &fs, &fxj, &fyj})
+    if (v->size() < total) {
+      room(*v, total);
+      v->resize(total);
+    }
+  std::size_t a = n_hist_, b = rows.size(), w = total;
+  while (b > 0) {
+    if (a > 0 && rows[b - 1].key < hist_key(a - 1)) {
+      move_hist(--a, --w);
+    } else if (a > 0 && rows[b - 1].key == hist_key(a - 1)) {
+      --b;  // already here
+    } else {
+      --b;
+      set_hist(--w, rows[b].key, rows[b].us, rows[b].flags);
+    }
+  }
+  // Rows [0, a) are in place; the merged ones, at [w, total), close the gap of the keys dropped.
+  const std::size_t gap = w - a;
+  if (gap > 0)
+    for (std::size_t k = w; k < total; ++k) move_hist(k, k - gap);
+  n_hist_ = total - gap;
 }
 
 void ContactStore::rebuild(const ParticleStore& p, double skin, std::vector<PairKey>* dropped_bonds) {
   to_history(p);
-  // The new rows come in key order: merge-join with the history as they come.
-  const std::size_t guess = last_rows_ + last_rows_ / 16 + 16;
-  i.reserve(guess);
-  j.reserve(guess);
-  us.reserve(guess);
-  flags.reserve(guess);
+  // The new rows come in key order: merge-join with the history as they come. The columns keep
+  // their storage from build to build.
+  for (auto* v : {&i, &j}) room(*v, last_rows_);
+  room(us, last_rows_);
+  room(flags, last_rows_);
   std::size_t o = 0;
-  const std::size_t n_old = hkey_.size();
-  {
-    CellList cells;
-    cells.for_each_pair(p, skin, [&](Index a, Index b) {
-      const PairKey k = key(p, a, b);
-      while (o < n_old && hkey_[o] < k) {
-        if (dropped_bonds && (hflags_[o] & kBonded)) dropped_bonds->push_back(hkey_[o]);
-        ++o;
-      }
-      double u = 0.0;
-      std::uint8_t f = 0;
-      if (o < n_old && hkey_[o] == k) {
-        u = hus_[o];
-        f = hflags_[o];
-        ++o;
-      }
-      i.push_back(a);
-      j.push_back(b);
-      us.push_back(u);
-      flags.push_back(f);
-    });
-  }
+  const std::size_t n_old = n_hist_;
+  CellList cells;
+  cells.for_each_pair(p, skin, adj, [&](Index a, Index b) {
+    const PairKey k = key(p, a, b);
+    for (; o < n_old && hist_key(o) < k; ++o)
+      if (dropped_bonds && (hist_flags(o) & kBonded)) dropped_bonds->push_back(hist_key(o));
+    double u = 0.0;
+    std::uint8_t f = 0;
+    if (o < n_old && hist_key(o) == k) {
+      u = fn[o];
+      f = hist_flags(o);
+      ++o;
+    }
+    i.push_back(a);
+    j.push_back(b);
+    us.push_back(u);
+    flags.push_back(f);
+  });
   for (; o < n_old; ++o)
-    if (dropped_bonds && (hflags_[o] & kBonded)) dropped_bonds->push_back(hkey_[o]);
-  release(hkey_);
-  release(hus_);
-  release(hflags_);
+    if (dropped_bonds && (hist_flags(o) & kBonded)) dropped_bonds->push_back(hist_key(o));
+  n_hist_ = 0;
 
   const std::size_t n = i.size();
-  // The first build (or one that grew far beyond the last) doubled its way up: trim to size.
-  if (i.capacity() > n + n / 8) {
-    i.shrink_to_fit();
-    j.shrink_to_fit();
-    us.shrink_to_fit();
-    flags.shrink_to_fit();
-  }
+  // The first build (or one that grew far beyond the last) doubled its way up: trim.
+  auto trim = [n](auto& v) {
+    if (v.capacity() <= n + n / 8 + 16) return;
+    std::remove_reference_t<decltype(v)> t;
+    t.reserve(n + n / 16 + 16);
+    t.assign(v.begin(), v.end());
+    v.swap(t);
+  };
+  trim(i);
+  trim(j);
+  trim(us);
+  trim(flags);
   last_rows_ = n;
-  fn.assign(n, 0.0);
-  fs.assign(n, 0.0);
-  fxj.assign(n, 0.0);
-  fyj.assign(n, 0.0);
+  for (auto* v : {&fn, &fs, &fxj, &fyj}) {
+    room(*v, n);
+    v->assign(n, 0.0);
+  }
 
   // Adjacency by counting sort. Rows are in key order, so appending in row order yields, for
   // each particle, partners with smaller ids (rows where it is j, ascending lo) before partners
@@ -109,45 +151,17 @@ void ContactStore::rebuild(const ParticleStore& p, double skin, std::vector<Pair
     if (j[k] < n_owned) ++adj_start[j[k]];
   }
   for (std::size_t q = 1; q <= n_owned; ++q) adj_start[q] += adj_start[q - 1];
+  if (adj.capacity() < adj_start[n_owned]) {
+    adj.clear();
+    adj.shrink_to_fit();
+    room(adj, adj_start[n_owned]);
+  }
   adj.resize(adj_start[n_owned]);
   for (std::size_t k = n; k-- > 0;) {
     const auto row = static_cast<std::uint32_t>(k) << 1;
     if (j[k] < n_owned) adj[--adj_start[j[k]]] = row | 1u;
     if (i[k] < n_owned) adj[--adj_start[i[k]]] = row;
   }
-}
-
-void ContactStore::import_history(std::vector<HistoryRow> rows) {
-  if (rows.empty()) return;
-  if (!i.empty()) throw std::logic_error("ContactStore::import_history with a neighbour list");
-  std::sort(rows.begin(), rows.end(), [](const HistoryRow& a, const HistoryRow& b) { return a.key < b.key; });
-  std::vector<PairKey> k2;
-  std::vector<double> u2;
-  std::vector<std::uint8_t> f2;
-  const std::size_t n = hkey_.size();
-  k2.reserve(n + rows.size());
-  u2.reserve(n + rows.size());
-  f2.reserve(n + rows.size());
-  std::size_t a = 0, b = 0;
-  while (a < n || b < rows.size()) {
-    if (b == rows.size() || (a < n && hkey_[a] < rows[b].key)) {
-      k2.push_back(hkey_[a]);
-      u2.push_back(hus_[a]);
-      f2.push_back(hflags_[a++]);
-    } else if (a < n && hkey_[a] == rows[b].key) {
-      ++b;  // already here
-    } else {
-      if (k2.empty() || k2.back() != rows[b].key) {
-        k2.push_back(rows[b].key);
-        u2.push_back(rows[b].us);
-        f2.push_back(rows[b].flags);
-      }
-      ++b;
-    }
-  }
-  hkey_.swap(k2);
-  hus_.swap(u2);
-  hflags_.swap(f2);
 }
 
 std::int64_t ContactStore::find(const ParticleStore& p, const PairKey& k) const {

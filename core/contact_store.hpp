@@ -12,6 +12,8 @@
 /// The table stores no keys: a row's key is the global ids of its two particles, read through
 /// the local indices while they are valid. At a rebuild the table turns into its history (key,
 /// u_s and flags of the rows that have any), and the neighbour list is built afresh from it.
+/// The history lives in the storage of the force columns, the cell search in that of the
+/// adjacency, both dead during a rebuild: a rebuild needs no memory beyond the table's own.
 #include <cstdint>
 #include <vector>
 
@@ -60,8 +62,8 @@ class ContactStore {
   };
 
   /// Turns the neighbour list into its history: the key, u_s and flags of every row that has
-  /// any (u_s not +0 or a flag set), in key order; the neighbour list and the force results are
-  /// released. Does nothing if the table holds no neighbour list.
+  /// any (u_s not +0 or a flag set), in key order; the neighbour list, the force results and
+  /// the adjacency are void until rebuild(). Does nothing if the table holds no neighbour list.
   /// \pre `p` holds the particles at the local indices of the table (call it before particles
   ///      move between ranks or ghosts are dropped)
   void to_history(const ParticleStore& p);
@@ -79,9 +81,14 @@ class ContactStore {
   void rebuild(const ParticleStore& p, double skin, std::vector<PairKey>* dropped_bonds);
 
  private:
-  std::vector<PairKey> hkey_;  // history, sorted by key
-  std::vector<double> hus_;
-  std::vector<std::uint8_t> hflags_;
+  // The history, between to_history() and rebuild(): n_hist_ rows sorted by key, row h in the
+  // force columns (dead then) as the bits of key.lo in fxj[h] and of key.hi in fyj[h], u_s in
+  // fn[h] and the flags in the bits of fs[h]. Only copied, never computed with.
+  [[nodiscard]] PairKey hist_key(std::size_t h) const;
+  [[nodiscard]] std::uint8_t hist_flags(std::size_t h) const;
+  void set_hist(std::size_t h, const PairKey& k, double u, std::uint8_t f);
+  void move_hist(std::size_t from, std::size_t to);
+  std::size_t n_hist_ = 0;
   std::size_t last_rows_ = 0;  // rows of the last neighbour list, to reserve for the next one
 };
 
