@@ -145,6 +145,7 @@ void ContactStore::rebuild(const ParticleStore& p, double skin, std::vector<Pair
   // leaves adj_start[q] at the first entry of particle q.
   if (n > (1u << 31)) throw std::length_error("ContactStore: more than 2^31 pairs on one rank");
   const std::size_t n_owned = p.n_owned();
+  room(adj_start, n_owned + 1);  // with room to spare: disks arrive, and a new list beside the old costs
   adj_start.assign(n_owned + 1, 0);
   for (std::size_t k = 0; k < n; ++k) {
     if (i[k] < n_owned) ++adj_start[i[k]];

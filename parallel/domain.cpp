@@ -280,13 +280,19 @@ void Domain::update_ghosts(Engine& e) {
 void Domain::prune_bonds(Engine& e) {
   if (e.bonds.size() == 0) return;
   const auto& p = e.particles;
-  std::vector<Gid> owned(p.id.begin(), p.id.begin() + static_cast<std::ptrdiff_t>(p.n_owned()));
-  std::sort(owned.begin(), owned.end());
-  // The registry is sorted by lo: a cursor finds lo; hi needs a search only where lo is not owned.
-  std::size_t at = 0;
+  // The owned ids: a prefix in increasing id (the disks held since the start, in scene order)
+  // and the arrivals since, sorted here; the registry is sorted by lo, so a cursor over the
+  // prefix finds lo, and hi needs a search only where lo is not owned.
+  const auto first = p.id.begin(), last = first + static_cast<std::ptrdiff_t>(p.n_owned());
+  const auto mid = std::is_sorted_until(first, last);
+  std::vector<Gid> tail(mid, last);
+  std::sort(tail.begin(), tail.end());
+  auto in_tail = [&](Gid g) { return std::binary_search(tail.begin(), tail.end(), g); };
+  auto at = first;
   e.bonds.retain([&](const PairKey& k) {
-    while (at < owned.size() && owned[at] < k.lo) ++at;
-    return (at < owned.size() && owned[at] == k.lo) || std::binary_search(owned.begin(), owned.end(), k.hi);
+    while (at != mid && *at < k.lo) ++at;
+    if ((at != mid && *at == k.lo) || in_tail(k.lo)) return true;
+    return std::binary_search(first, mid, k.hi) || in_tail(k.hi);
   });
 }
 
