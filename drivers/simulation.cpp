@@ -633,6 +633,9 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
         cursor_.vside = g.max_wall_speed > 0 ? g.max_wall_speed : std::max(vmax, 4.0 * strain_rate_ * box_state_.lx);
       }
       const double v = 0.5 * strain_rate_ * cursor_.h0;
+      // Ramp: the speed grows linearly over ramp_steps steps, in which the walls cover ramp_strain
+      // (half of what they would at full speed), so that the stage does not start with a jolt.
+      const double ramp_steps = 2.0 * g.ramp_strain / (strain_rate_ * scene_.model.dt);
       auto& top = engine_.walls[static_cast<std::size_t>(box_.top)];
       auto& bottom = engine_.walls[static_cast<std::size_t>(box_.bottom)];
       const double target[4] = {g.confining, g.confining, 0, 0};
@@ -640,8 +643,9 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
       const double h_end = ly0_ * (1.0 - g.axial_strain);
       for (std::int64_t n = cursor_.n + 1;; ++n) {
         top.vx = bottom.vx = 0.0;
-        top.vy = -v;
-        bottom.vy = v;
+        const double vn = static_cast<double>(n) < ramp_steps ? v * (static_cast<double>(n) / ramp_steps) : v;
+        top.vy = -vn;
+        bottom.vy = vn;
         servo(box_state_, target, sides, g.servo_gain, cursor_.vside);
         advance();
         cursor_.n = n;

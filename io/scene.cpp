@@ -77,10 +77,11 @@ const std::vector<TableKeys>& schema() {
       {"specimen",
        {"count", "d_min", "d_max", "seed", "width", "void_ratio", "layers", "undercompaction", "compaction_speed",
         "friction", "rotation", "kn"}},
-      {"stages[]", {"kind",      "name",        "stress",         "stress_x",     "stress_y",       "pressures",
-                    "confining", "strain_rate", "inertial",       "axial_strain", "steps",          "Rt",
-                    "Rs",        "stress_tol",  "unbalanced_tol", "servo_gain",   "max_wall_speed", "check_every",
-                    "max_steps", "zero_strain", "local_damping",  "friction",     "rotation",       "damping_frame"}},
+      {"stages[]",
+       {"kind",           "name",       "stress",         "stress_x",    "stress_y",  "pressures",   "confining",
+        "strain_rate",    "inertial",   "axial_strain",   "steps",       "Rt",        "Rs",          "stress_tol",
+        "unbalanced_tol", "servo_gain", "max_wall_speed", "check_every", "max_steps", "zero_strain", "local_damping",
+        "friction",       "rotation",   "damping_frame",  "ramp_strain"}},
   };
   return s;
 }
@@ -1123,7 +1124,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
           {K::Consolidate, {"stress", "stress_x", "stress_y"}},
           {K::Bond, {"Rt", "Rs"}},
           {K::Isotropic, {"pressures"}},
-          {K::Biaxial, {"confining", "strain_rate", "inertial", "axial_strain"}},
+          {K::Biaxial, {"confining", "strain_rate", "inertial", "axial_strain", "ramp_strain"}},
           {K::Run, {"steps"}}};
       for (const auto& [other, keys] : own)
         if (other != g.kind)
@@ -1200,6 +1201,11 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
           g.axial_strain = t.in_range("axial_strain", 0.0, 0.0, 0.9, true, false);
           g.strain_rate = t.positive("strain_rate", 0.0);
           g.inertial = t.in_range("inertial", 0.0, 0.0, 1.0, true, false);
+          g.ramp_strain = t.in_range("ramp_strain", 0.0, 0.0, 1.0, false, false);
+          if (g.ramp_strain >= g.axial_strain)
+            t.fail(*t.get("ramp_strain"), "ramp_strain",
+                   fmt::format("the ramp ({}) must end before the stage does (axial_strain = {})", g.ramp_strain,
+                               g.axial_strain));
           break;
         case K::Run:
           if (!t.has("steps")) t.missing("steps", "give the number of steps to run");
@@ -1384,6 +1390,7 @@ std::string describe(const Scene& s) {
                              g.strain_rate > 0 ? fmt::format("strain rate {} 1/s", g.strain_rate)
                                                : fmt::format("inertial number {}", g.inertial),
                              g.axial_strain);
+          if (g.ramp_strain > 0) what += fmt::format(", speed ramped up over axial strain {}", g.ramp_strain);
           break;
         case StageSpec::Kind::Run:
           what = fmt::format("{} steps", g.steps);

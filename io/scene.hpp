@@ -59,8 +59,11 @@ struct StageSpec {
   double strain_rate = 0;             ///< biaxial: axial strain rate, 1/s (0: from inertial)
   double inertial = 0;                ///< biaxial: target inertial number I = eps_dot d sqrt(rho/p)
   double axial_strain = 0;            ///< biaxial: the stage ends at this axial strain
-  std::int64_t steps = 0;             ///< run: number of steps with the walls at rest
-  double Rt = -1, Rs = -1;            ///< bond: strengths (N); < 0 keeps [bond]'s
+  /// biaxial: axial strain over which the axial walls' speed grows linearly from 0 to full (0: full
+  /// speed from the first step)
+  double ramp_strain = 0;
+  std::int64_t steps = 0;   ///< run: number of steps with the walls at rest
+  double Rt = -1, Rs = -1;  ///< bond: strengths (N); < 0 keeps [bond]'s
   // Equilibrium and servo control (consolidate, isotropic; the servo also in biaxial).
   double stress_tol = 0.01;          ///< |sigma_wall - target| / target at equilibrium
   double unbalanced_tol = 0.005;     ///< unbalanced-force ratio at equilibrium

@@ -272,6 +272,55 @@ axial_strain = 0.03
   CHECK(rel[1][0] > 0.15);  // from rest: the drag shows
 }
 
+TEST_CASE("a biaxial stage's ramp_strain raises the axial wall speed linearly from zero", "[stages]") {
+  // With zero_strain the axial strain is the walls' travel over the stage's start height h0:
+  // step k moves each wall by v_k dt, v_k = (rate h0 / 2) min(k / R, 1), so after n steps
+  // eps_a = rate dt sum_{k <= n} min(k / R, 1), R = 2 ramp_strain / (rate dt): n (n + 1) / (2 R)
+  // rate dt on the ramp, rate dt n without one.
+  const std::string head = R"(
+[[stages]]
+kind = "consolidate"
+stress = 50e3
+
+[[stages]]
+kind = "biaxial"
+confining = 50e3
+strain_rate = 1.0
+axial_strain = 0.004
+zero_strain = true
+)";
+  for (int k = 0; k < 2; ++k) {
+    std::string scene = box_scene(16, 16, head + (k == 1 ? "ramp_strain = 0.002\n" : ""));
+    scene.replace(scene.find("every = 500"), 11, "every = 25");
+    const auto r = run_box(k == 0 ? "stages/ramp_none" : "stages/ramp", scene);
+    INFO(r.err);
+    REQUIRE(r.exit_code == 0);
+    const std::string summary = read_text(r.out_dir / "summary.json");
+    const auto at = summary.find("\"dt\": ");
+    REQUIRE(at != std::string::npos);
+    const double dt = std::stod(summary.substr(at + 6));
+    const double R = k == 0 ? 0.0 : 2.0 * 0.002 / (1.0 * dt);
+    const auto st = stages_csv(r);
+    REQUIRE(st.rows() == 2);
+    const double start = st["steps"][0], end = st["steps"][1];
+    const auto h = Csv::read(r.out_dir / "history.csv");
+    int checked = 0, on_ramp = 0;
+    for (std::size_t i = 0; i < h.rows(); ++i) {
+      const double n = h["step"][i] - start;
+      if (n <= 0 || h["step"][i] > end) continue;
+      const double m = std::ceil(R) - 1;  // steps on the ramp (k < R)
+      const double sum = R == 0 ? n : n < R ? n * (n + 1) / (2.0 * R) : m * (m + 1) / (2.0 * R) + (n - m);
+      const double expect = 1.0 * dt * sum;
+      CAPTURE(k, n, R, h["eps_a"][i], expect);
+      CHECK(h["eps_a"][i] == Approx(expect).epsilon(1e-9));
+      ++checked;
+      if (n < R) ++on_ramp;
+    }
+    CHECK(checked >= 5);
+    if (k == 1) CHECK(on_ramp >= 3);
+  }
+}
+
 TEST_CASE("undercompaction reaches its target void ratio, by the walls and by the disks' areas", "[stages]") {
   const auto r = run_scene("stages/ucm", R"(
 [specimen]
