@@ -19,6 +19,10 @@
 # hooke on four planes, masses set by density/disc. bdem: `bdem run` with [packing] and [box].
 # The two codes run alternately, R times each; the best run of each is reported as particle-steps
 # per second per core (LAMMPS's "Loop time", bdem's step_loop_seconds: both without set-up).
+# bdem also runs the same problem fully bonded (every touching pair bonded, R_t = 20 kN so that
+# none breaks; the study's bond stiffnesses, whose largest, k_nc = 2.1e8 N/m, is the k_n above, so
+# dt and skin are the same), set beside LAMMPS's unbonded speed. The 2-rank rows also give each
+# code's parallel efficiency, rate per core on 2 ranks over that on 1.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="$root/build/release"
@@ -87,10 +91,16 @@ every = 1000000000
 stage_end = false
 seconds = 0
 EOT
+  bonded="$work/bdem_${n}_bonded.toml"
+  sed 's/^\[run\]$/[bond]\nall_contacts = true\nRt = 20e3\n[run]/' "$scene" >"$bonded"
   check=$("$bdem" check "$scene")
   dt=$(echo "$check" | awk '$1 == "dt" {print $2; exit}')
   skin=$(echo "$check" | awk '$1 == "skin" {print $2; exit}')
   [[ -n "$dt" && -n "$skin" ]] || { echo "run_lammps.sh: cannot read dt and skin from bdem check" >&2; exit 1; }
+  check=$("$bdem" check "$bonded")
+  [[ "$(echo "$check" | awk '$1 == "dt" {print $2; exit}')" == "$dt" &&
+    "$(echo "$check" | awk '$1 == "skin" {print $2; exit}')" == "$skin" ]] ||
+    { echo "run_lammps.sh: the bonded scene has another dt or skin than the unbonded one" >&2; exit 1; }
   # LAMMPS data file and input deck.
   data="$work/lammps_$n.data"
   /usr/bin/python3 - "$packing" "$data" <<'EOPY'
@@ -135,11 +145,15 @@ EOT
       d="$work/runs/${n}_np${np}_r$rep"
       rm -rf "$d"
       mkdir -p "$d"
-      # bdem
-      if [[ $np == 1 ]]; then "$bdem" run "$scene" --out "$d/bdem" -q; else mpirun -n "$np" "$bdem" run "$scene" --out "$d/bdem" -q; fi
-      loop=$(grep -o '"step_loop_seconds": [0-9.e+-]*' "$d/bdem/summary.json" | awk '{print $2}')
-      echo "bdem,$n,$np,$rep,$s,$loop,$(awk -v n="$n" -v s="$s" -v t="$loop" -v p="$np" 'BEGIN {printf "%.6g", n * s / t / p}')" |
-        tee -a "$work/raw.csv"
+      # bdem, unbonded and fully bonded
+      for code in bdem bdem_bonded; do
+        sc=$scene
+        [[ $code == bdem_bonded ]] && sc=$bonded
+        if [[ $np == 1 ]]; then "$bdem" run "$sc" --out "$d/$code" -q; else mpirun -n "$np" "$bdem" run "$sc" --out "$d/$code" -q; fi
+        loop=$(grep -o '"step_loop_seconds": [0-9.e+-]*' "$d/$code/summary.json" | awk '{print $2}')
+        echo "$code,$n,$np,$rep,$s,$loop,$(awk -v n="$n" -v s="$s" -v t="$loop" -v p="$np" 'BEGIN {printf "%.6g", n * s / t / p}')" |
+          tee -a "$work/raw.csv"
+      done
       # LAMMPS
       (cd "$d" && mpirun -n "$np" "$lmp" -in "$deck" -log log.lammps -screen none)
       loop=$(awk '/^Loop time of/ {print $4}' "$d/log.lammps")
@@ -154,9 +168,15 @@ best = {}
 for r in csv.DictReader(open(sys.argv[1])):
     k = (int(r["size"]), int(r["ranks"]), r["code"])
     best[k] = max(best.get(k, 0.0), float(r["particle_steps_per_second_per_core"]))
-print("| disks | ranks | bdem (particle-steps/s/core) | LAMMPS | bdem / LAMMPS |")
-print("|---|---|---|---|---|")
+nan = float("nan")
+def ratio(a, b):
+    return a / b if a and b else nan
+def eff(n, np, code):  # rate per core on np ranks over the rate on 1 rank
+    return ratio(best.get((n, np, code), 0), best.get((n, 1, code), 0))
+print("| disks | ranks | bdem unbonded (particle-steps/s/core) | bdem bonded | LAMMPS | bdem / LAMMPS | bdem bonded / LAMMPS | efficiency bdem / bonded / LAMMPS |")
+print("|---|---|---|---|---|---|---|---|")
 for n, np in sorted({(k[0], k[1]) for k in best}):
-    b, l = best.get((n, np, "bdem"), 0), best.get((n, np, "lammps"), 0)
-    print(f"| {n:,} | {np} | {b:.3g} | {l:.3g} | {b / l if l else float('nan'):.2f} |")
+    b, bb, l = (best.get((n, np, c), 0) for c in ("bdem", "bdem_bonded", "lammps"))
+    e = "" if np == 1 else " / ".join(f"{100 * eff(n, np, c):.0f} %" for c in ("bdem", "bdem_bonded", "lammps"))
+    print(f"| {n:,} | {np} | {b:.3g} | {bb:.3g} | {l:.3g} | {ratio(b, l):.2f} | {ratio(bb, l):.2f} | {e} |")
 EOPY
