@@ -260,8 +260,16 @@ void Engine::compute_forces(double dt_shear, std::int64_t step) {
   broken_here_.clear();
   const bool has_bonds = bonds.size() > 0;
   const bool viscous = model.damping.viscous();
+#ifdef BDEM_NO_BOND_KERNEL
+  // Benchmark build only (benchmarks/RESULTS.md, "A scene pays only for what it uses"): the
+  // bonded kernels are not compiled at all, to measure what their presence costs a scene
+  // without bonds. Such a build refuses bonds.
+  if (has_bonds) throw std::logic_error("bdem was built with BDEM_NO_BOND_KERNEL: no bond law");
+  if (false) {
+#else
   if (has_bonds) {
     viscous ? pair_forces<true, true>(dt_shear, step) : pair_forces<true, false>(dt_shear, step);
+#endif
   } else {
     viscous ? pair_forces<false, true>(dt_shear, step) : pair_forces<false, false>(dt_shear, step);
   }
