@@ -294,20 +294,7 @@ void Simulation::restore(const Checkpoint& ck) {
   if (ck.walls.size() != engine_.walls.size())
     throw CheckpointError(
         fmt::format("the checkpoint has {} walls, the scene {}", ck.walls.size(), engine_.walls.size()));
-  std::vector<double> x, y, wx, wy;
-  DiskSums sums;
-  x.reserve(ck.particles.size() + ck.walls.size());
-  y.reserve(ck.particles.size() + ck.walls.size());
-  for (const auto& r : ck.particles) {
-    x.push_back(r.x);
-    y.push_back(r.y);
-    sums.add(r.r);
-  }
-  for (const auto& w : ck.walls) {
-    wx.push_back(w.px);
-    wy.push_back(w.py);
-  }
-  partition_over(std::move(x), std::move(y), sums.r_max, wx, wy);
+  const DiskSums sums = partition_disks(ck.particles, ck.walls);
   restore_particles(ck, engine_, comm_, [&](double x, double y) { return domain_.owner(x, y) == comm_.rank(); });
   domain_.rebuild(engine_);  // migration and ghosts, on an empty pair table
   restore_pairs(ck, engine_);

@@ -79,22 +79,7 @@ void Simulation::setup() {
   const auto& mat = scene_.model.material;
   // The partition needs every disk's centre on every rank; those copies go before the engine's
   // particle arrays are filled.
-  DiskSums sums;
-  {
-    std::vector<double> x, y, wx, wy;
-    x.reserve(disks.size() + scene_.walls.size());
-    y.reserve(disks.size() + scene_.walls.size());
-    for (const auto& s : disks) {
-      x.push_back(s.x);
-      y.push_back(s.y);
-      sums.add(s.r);
-    }
-    for (const auto& w : scene_.walls) {
-      wx.push_back(w.px);
-      wy.push_back(w.py);
-    }
-    partition_over(std::move(x), std::move(y), sums.r_max, wx, wy);
-  }
+  const DiskSums sums = partition_disks(disks, scene_.walls);
   std::size_t mine = 0;
   for (const auto& s : disks) mine += domain_.owner(s.x, s.y) == comm_.rank() ? 1 : 0;
   p.reserve(mine);

@@ -134,6 +134,27 @@ class Simulation {
   /// walls' anchor points. Collective; every rank passes the same values.
   void partition_over(std::vector<double> x, std::vector<double> y, double r_max, const std::vector<double>& wall_x,
                       const std::vector<double>& wall_y);
+  /// partition_over the centres of `disks` (each with x, y, r) and the anchors of `walls` (each
+  /// with px, py), from copies that are gone when it returns; the disks' sums as well.
+  /// Collective; every rank passes the same disks and walls.
+  template <class Disks, class Walls>
+  DiskSums partition_disks(const Disks& disks, const Walls& walls) {
+    DiskSums sums;
+    std::vector<double> x, y, wx, wy;
+    x.reserve(disks.size() + walls.size());
+    y.reserve(disks.size() + walls.size());
+    for (const auto& d : disks) {
+      x.push_back(d.x);
+      y.push_back(d.y);
+      sums.add(d.r);
+    }
+    for (const auto& w : walls) {
+      wx.push_back(w.px);
+      wy.push_back(w.py);
+    }
+    partition_over(std::move(x), std::move(y), sums.r_max, wx, wy);
+    return sums;
+  }
   /// What follows from the disks and walls once they are in place: the wall box, the sum of disk
   /// areas, mean and smallest diameter (exact sums: the same from any source order), the traced
   /// ids.
