@@ -265,14 +265,12 @@ void Engine::compute_forces(double dt_shear, std::int64_t step) {
   // bonded kernels are not compiled at all, to measure what their presence costs a scene
   // without bonds. Such a build refuses bonds.
   if (has_bonds) throw std::logic_error("bdem was built with BDEM_NO_BOND_KERNEL: no bond law");
-  if (false) {
+  const bool bonded = false;
 #else
-  if (has_bonds) {
-    viscous ? pair_forces<true, true>(dt_shear, step) : pair_forces<true, false>(dt_shear, step);
+  const bool bonded = has_bonds;
+  if (bonded) viscous ? pair_forces<true, true>(dt_shear, step) : pair_forces<true, false>(dt_shear, step);
 #endif
-  } else {
-    viscous ? pair_forces<false, true>(dt_shear, step) : pair_forces<false, false>(dt_shear, step);
-  }
+  if (!bonded) viscous ? pair_forces<false, true>(dt_shear, step) : pair_forces<false, false>(dt_shear, step);
   gather_and_walls();
   for (const auto& [key, mode] : broken_here_) bonds.mark_broken(key, mode);
   for (const auto& ev : events) ++counts.broken[static_cast<int>(ev.mode)];

@@ -390,6 +390,38 @@ double cheb_u_prev(long n, double c) {
 
 constexpr double kBondR = 0.004, kBondKn = 2.1e8, kBondKnt = 8e7, kRt = 1e4, kRs = 1.75e4;
 
+/// Disk 2 (radius r, at x2 on the x axis, `motion2` appended to its entry) bonded to the fixed
+/// disk 1 at the origin, pulled along x by the body force of the gravity gx, traced every step.
+/// `bond_extra` is appended to [bond] (whose shear stiffness is ks).
+std::string bonded_pair_scene(double r, double x2, const std::string& motion2, double ks, const std::string& bond_extra,
+                              long steps, double dt, double gx) {
+  return fmt::format(R"(particles = [
+  {{id = 1, x = 0.0, y = 0.0, r = {}, motion = "fixed"}},
+  {{id = 2, x = {}, y = 0.0, r = {}{}}},
+]
+{}
+[bond]
+knc = {}
+knt = {}
+ks = {}
+Rt = {}
+Rs = {}
+{}pairs = [[1, 2]]
+
+[run]
+steps = {}
+dt = {}
+gravity = [{}, 0.0]
+
+[output]
+every = 1000
+trace_every = 1
+trace_pairs = [[1, 2]]
+)",
+                     num(r), num(x2), num(r), motion2, bdem::testing::material_table(kRho, 1.0, kBondKn, 6e7, 0.2),
+                     num(kBondKn), num(kBondKnt), num(ks), num(kRt), num(kRs), bond_extra, steps, num(dt), num(gx));
+}
+
 /// Disk 2 hangs on a bond to the fixed disk 1, pulled away by a body force. It starts at rest at
 /// the stretch s0 = Rt / (2 knt); the force puts the equilibrium at s_eq, so that the stretch
 /// oscillates between s0 and 2 s_eq - s0 = f Rt / knt: s_n = s_eq + (s0 - s_eq) T_n(c),
@@ -404,32 +436,7 @@ struct Hanging {
     seq = 0.5 * (f + 0.5) * su;
     dt = 0.2 * std::sqrt(2 * m / kBondKn);
     c = 1 - (kBondKnt / m) * dt * dt / 2;
-    scene = fmt::format(R"(particles = [
-  {{id = 1, x = 0.0, y = 0.0, r = {}, motion = "fixed"}},
-  {{id = 2, x = {}, y = 0.0, r = {}}},
-]
-{}
-[bond]
-knc = {}
-knt = {}
-ks = 6e7
-Rt = {}
-Rs = {}
-pairs = [[1, 2]]
-
-[run]
-steps = {}
-dt = {}
-gravity = [{}, 0.0]
-
-[output]
-every = 1000
-trace_every = 1
-trace_pairs = [[1, 2]]
-)",
-                        num(kBondR), num(2 * kBondR + s0), num(kBondR),
-                        bdem::testing::material_table(kRho, 1.0, kBondKn, 6e7, 0.2), num(kBondKn), num(kBondKnt),
-                        num(kRt), num(kRs), steps, num(dt), num(kBondKnt * seq / m));
+    scene = bonded_pair_scene(kBondR, 2 * kBondR + s0, "", 6e7, "", steps, dt, kBondKnt * seq / m);
   }
   [[nodiscard]] double stretch(long n) const { return seq + (s0 - seq) * cheb_t(n, c); }
 };
@@ -508,33 +515,8 @@ struct Sheared {
     dt = 0.2 * std::min(std::sqrt(2 * m / kBondKn), 2 / std::sqrt(6 * kKs / m));
     c = 1 - (3 * kKs / m) * dt * dt / 2;
     a = f * rsb * std::sin(std::acos(c)) / (3 * kKs * dt);
-    scene = fmt::format(R"(particles = [
-  {{id = 1, x = 0.0, y = 0.0, r = {}, motion = "fixed"}},
-  {{id = 2, x = {}, y = 0.0, r = {}, vy = {}, omega = {}}},
-]
-{}
-[bond]
-knc = {}
-knt = {}
-ks = {}
-Rt = {}
-Rs = {}
-n = {}
-pairs = [[1, 2]]
-
-[run]
-steps = {}
-dt = {}
-gravity = [{}, 0.0]
-
-[output]
-every = 1000
-trace_every = 1
-trace_pairs = [[1, 2]]
-)",
-                        num(r), num(2 * r + s), num(r), num(a), num(-2 * a / r),
-                        bdem::testing::material_table(kRho, 1.0, kBondKn, 6e7, 0.2), num(kBondKn), num(kBondKnt),
-                        num(kKs), num(kRt), num(kRs), num(kN), steps, num(dt), num(-kFn / m));
+    scene = bonded_pair_scene(r, 2 * r + s, fmt::format(", vy = {}, omega = {}", num(a), num(-2 * a / r)), kKs,
+                              fmt::format("n = {}\n", num(kN)), steps, dt, -kFn / m);
   }
   [[nodiscard]] double fs(long n) const { return kKs * 3 * a * dt * cheb_u_prev(n, c); }
 };
