@@ -69,6 +69,17 @@ class ParticleStore {
   /// Appends a ghost copy of a particle owned elsewhere (kinematics and shape only).
   void add_ghost(Gid gid, double x0, double y0, double r0, double mass, Motion mot, double vx0, double vy0, double w0);
 
+  /// Gives disk k (owned or ghost) the radius r0 and mass `mass`, with the inverse mass and
+  /// inertia add_owned would give it (a disk growing in a specimen generation). The same call on
+  /// an owned disk and its ghost copies keeps them byte-identical.
+  void set_size(std::size_t k, double r0, double mass) {
+    r[k] = r0;
+    m[k] = mass;
+    const bool free = motion[k] == Motion::Free;
+    inv_m[k] = free ? 1.0 / mass : 0.0;
+    inv_I[k] = free ? 2.0 / (mass * r0 * r0) : 0.0;
+  }
+
   /// Removes all ghosts; owned particles keep their order.
   void drop_ghosts() { resize(n_owned_); }
 

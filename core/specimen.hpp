@@ -1,14 +1,21 @@
 #pragma once
 /// \file specimen.hpp
-/// Parameters and grading of a specimen made by multi-layer undercompaction (UCM).
+/// Parameters and grading of a generated specimen: by multi-layer undercompaction (UCM), or by
+/// radius expansion in the final box.
 ///
-/// Reference: M. J. Jiang, J. M. Konrad and S. Leroueil (2003), "An efficient technique for
+/// Undercompaction reference: M. J. Jiang, J. M. Konrad and S. Leroueil (2003), "An efficient technique for
 /// generating homogeneous specimens for DEM studies", Computers and Geotechnics 30, 579-597.
 /// The box of width W is filled in n layers; layer i (1 = bottom) is compacted to the height
 /// h_i = (H/n) (i + U_i), where H is the final height and the undercompaction U_i falls linearly
 /// from U_1 at the bottom to 0 at the top, so that compacting the layers above brings the lower
 /// ones to the same final density. H follows from the target planar void ratio e:
 /// W H = (1 + e) sum(pi r^2).
+///
+/// Radius expansion (a standard DEM preparation, e.g. PFC's radius expansion; see also
+/// Jiang et al. 2003 for its comparison with undercompaction): the disks are placed by random
+/// sequential addition in the final box at a fraction s0 of their radii, then grow together at a
+/// uniform rate to their full size. No wall moves, so the steps it takes do not grow with the
+/// specimen, and the decomposed step loop runs it on every rank.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -16,7 +23,14 @@
 
 namespace bdem {
 
+/// How a specimen is generated.
+enum class SpecimenMethod : std::uint8_t {
+  Undercompaction = 0,  ///< layer by layer, compacted by the top wall (serial, every rank)
+  Expansion = 1,        ///< all disks grown in the final box (decomposed over the ranks)
+};
+
 struct SpecimenSpec {
+  SpecimenMethod method = SpecimenMethod::Undercompaction;
   std::int64_t count = 0;         ///< number of disks
   double d_min = 0.006;           ///< smallest diameter, m
   double d_max = 0.009;           ///< largest diameter, m (diameters uniform in [d_min, d_max])
@@ -25,7 +39,8 @@ struct SpecimenSpec {
   double void_ratio = 0.28;       ///< target planar void ratio e
   int layers = 5;                 ///< n
   double undercompaction = 0.0;   ///< U_1 of the bottom layer (see docs/scene-format.md for the default)
-  double compaction_speed = 0.2;  ///< speed of the compacting top wall, m/s
+  double compaction_speed = 0.2;  ///< speed of the compacting top wall, or (expansion) growth rate of d_max, m/s
+  double start_fraction = 0.40;   ///< expansion: area fraction of the disks as placed, before they grow
   double friction = -1;           ///< friction during generation (< 0: the material's)
   bool rotation = true;           ///< whether disks turn during generation
 };
@@ -54,6 +69,12 @@ inline void specimen_box(const SpecimenSpec& s, const std::vector<double>& r, do
   const double total = (1.0 + s.void_ratio) * area;
   width = s.width > 0 ? s.width : std::sqrt(total);
   height = total / width;
+}
+
+/// Expansion: the fraction s0 of the full radii at which the disks are placed, so that they
+/// cover `start_fraction` of the final box, whose area fraction is 1 / (1 + e).
+inline double expansion_start_scale(const SpecimenSpec& s) {
+  return std::min(1.0, std::sqrt(s.start_fraction * (1.0 + s.void_ratio)));
 }
 
 /// Undercompaction of layer i (1-based) of n.

@@ -47,8 +47,9 @@ void Simulation::release_scene_disks() {
 
 void Simulation::setup() {
   engine_.configure(scene_.model);
-  if (scene_.specimen) {
-    const auto t0 = std::chrono::steady_clock::now();
+  const bool expansion = scene_.specimen && scene_.specimen->method == SpecimenMethod::Expansion;
+  const auto t0 = std::chrono::steady_clock::now();
+  if (scene_.specimen && !expansion) {
     // A stop signal during the generation ends the run there: there is no state to checkpoint
     // yet, and the generation is repeated from the start when the run is started again.
     specimen_ = generate_ucm(*scene_.specimen, scene_.model, scene_.walls.front().kn, [](const std::string& where) {
@@ -58,40 +59,36 @@ void Simulation::setup() {
                         "was written: run the scene again (without --resume) to start over",
                         sig, where));
     });
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (comm_.root()) {
-      CsvFile f((std::filesystem::path(out_dir_) / "specimen.csv").string(), {"layer", "y_bottom", "y_top", "e"});
-      const auto n = specimen_.layer_void_ratio.size();
-      for (std::size_t b = 0; b < n; ++b)
-        f.row(fmt::format("{},{},{},{}", b + 1, specimen_.height * static_cast<double>(b) / static_cast<double>(n),
-                          specimen_.height * static_cast<double>(b + 1) / static_cast<double>(n),
-                          specimen_.layer_void_ratio[b]));
-      if (!quiet_)
-        fmt::print(
-            "bdem: specimen of {} disks by undercompaction in {} layers: e = {:.4f} (layers {:.4f}), C = "
-            "{:.3f}, {} steps, {:.1f} s\n",
-            specimen_.particles.size(), n, specimen_.void_ratio, fmt::join(specimen_.layer_void_ratio, ", "),
-            specimen_.coordination, specimen_.steps, secs);
-    }
+    report_specimen(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
+  if (expansion) specimen_ = place_expansion(*scene_.specimen);
   const auto& disks = scene_.specimen ? specimen_.particles : scene_.particles;
   auto& p = engine_.particles;
   const auto& mat = scene_.model.material;
   // The partition needs every disk's centre on every rank; those copies go before the engine's
-  // particle arrays are filled.
+  // particle arrays are filled. (An expanding specimen is partitioned for its disks' full size.)
   const DiskSums sums = partition_disks(disks, scene_.walls);
   std::size_t mine = 0;
   for (const auto& s : disks) mine += domain_.owner(s.x, s.y) == comm_.rank() ? 1 : 0;
   p.reserve(mine);
+  const double scale = expansion ? specimen_.start_scale : 1.0;
   for (const auto& s : disks) {
     if (domain_.owner(s.x, s.y) != comm_.rank()) continue;
-    const double mass = mat.density * M_PI * s.r * s.r * mat.thickness;
-    p.add_owned(s.id, s.x, s.y, s.r, mass, s.motion, s.vx, s.vy, s.w);
+    const double r = scale * s.r;
+    const double mass = mat.density * M_PI * r * r * mat.thickness;
+    p.add_owned(s.id, s.x, s.y, r, mass, s.motion, s.vx, s.vy, s.w);
   }
+  std::vector<double> full_radius;  // expansion: the full radius of disk id, at id - 1
+  if (expansion)
+    for (const auto& s : disks) full_radius.push_back(s.r);
   release_scene_disks();
   for (const auto& w : scene_.walls) engine_.walls.push_back(to_wall(w));
   domain_.rebuild(engine_);
   derive_run_constants(sums);
+  if (expansion) {
+    grow_specimen(full_radius);
+    report_specimen(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
   if (!scene_.bond_pairs.empty()) engine_.form_bonds(scene_.bond_pairs);
   if (scene_.bond_all_contacts) engine_.form_touching_bonds();
   engine_.compute_forces(0.0, 0);
@@ -102,6 +99,141 @@ void Simulation::setup() {
     lx0_ = box_state_.lx;
     ly0_ = box_state_.ly;
   }
+}
+
+void Simulation::report_specimen(double seconds) {
+  if (!comm_.root()) return;
+  const auto& g = specimen_;
+  CsvFile f((std::filesystem::path(out_dir_) / "specimen.csv").string(), {"layer", "y_bottom", "y_top", "e"});
+  const auto n = g.layer_void_ratio.size();
+  for (std::size_t b = 0; b < n; ++b)
+    f.row(fmt::format("{},{},{},{}", b + 1, g.height * static_cast<double>(b) / static_cast<double>(n),
+                      g.height * static_cast<double>(b + 1) / static_cast<double>(n), g.layer_void_ratio[b]));
+  if (quiet_) return;
+  const bool expansion = scene_.specimen->method == SpecimenMethod::Expansion;
+  fmt::print("bdem: specimen of {} disks by {}: e = {:.4f} ({} {:.4f}), C = {:.3f}, {} steps, {:.1f} s\n",
+             scene_.specimen->count,
+             expansion ? fmt::format("radius expansion from {:.3f} r", g.start_scale)
+                       : fmt::format("undercompaction in {} layers", n),
+             g.void_ratio, expansion ? fmt::format("{} bands", n) : std::string("layers"),
+             fmt::join(g.layer_void_ratio, ", "), g.coordination, g.steps, seconds);
+}
+
+void Simulation::grow_specimen(const std::vector<double>& full_radius) {
+  const SpecimenSpec& spec = *scene_.specimen;
+  const ModelParams gm = generation_model(scene_.model, spec);
+  engine_.configure(gm);
+  engine_.frame = DampingFrame{};
+  auto& p = engine_.particles;
+  const auto& mat = gm.material;
+  const double dt = gm.dt, s0 = specimen_.start_scale;
+  const double r_max = 0.5 * spec.d_max;
+  // The scale s of every radius grows linearly in time, the largest diameter at compaction_speed;
+  // the last growth step sets s = 1 exactly, so the disks end at their full radii.
+  const auto growth_steps = std::max<std::int64_t>(
+      1, static_cast<std::int64_t>(std::ceil(spec.d_max * (1.0 - s0) / (spec.compaction_speed * dt))));
+  auto scale_at = [&](std::int64_t n) {
+    return n >= growth_steps ? 1.0 : s0 + (1.0 - s0) * static_cast<double>(n) / static_cast<double>(growth_steps);
+  };
+  auto unbalanced = [&] {
+    ExactSum sums[2];  // sum |F_net| over free owned disks, sum |F_contact| over owned pairs
+    std::int64_t counts[2] = {0, 0};
+    const auto& c = engine_.contacts;
+    for (std::size_t k = 0; k < p.n_owned(); ++k)
+      if (p.motion[k] == Motion::Free) {
+        sums[0].add(std::hypot(p.fx[k], p.fy[k]));
+        ++counts[0];
+      }
+    for (std::size_t k = 0; k < c.size(); ++k)
+      if (c.i[k] < p.n_owned() && (c.fn[k] != 0.0 || c.fs[k] != 0.0)) {
+        sums[1].add(std::hypot(c.fn[k], c.fs[k]));
+        ++counts[1];
+      }
+    comm_.sum(sums, 2);
+    comm_.sum(counts, 2);
+    if (counts[0] == 0 || counts[1] == 0) return 0.0;
+    return (sums[0].value() / static_cast<double>(counts[0])) / (sums[1].value() / static_cast<double>(counts[1]));
+  };
+  constexpr std::int64_t kRelaxSteps = 200000;  // as each layer of undercompaction
+  double s_rebuilt = s0;                        // the scale at the last rebuild
+  std::int64_t n = 0;
+  engine_.compute_forces(0.0, 0);
+  for (;;) {
+    ++n;
+    const double d2 = engine_.kick_drift();
+    domain_.update_ghosts(engine_);
+    const double s = scale_at(n);
+    if (n <= growth_steps)
+      for (std::size_t k = 0; k < p.size(); ++k) {
+        const double r = full_radius[static_cast<std::size_t>(p.id[k] - 1)] * s;
+        p.set_size(k, r, mat.density * M_PI * r * r * mat.thickness);
+      }
+    // Growth closes a gap as motion does: a disk's surface has advanced by at most
+    // r_max (s - s_rebuilt) since the last rebuild.
+    const double reach = std::sqrt(std::isnan(d2) ? 0.0 : d2) + r_max * (s - s_rebuilt);
+    int bits = engine_.needs_rebuild(reach * reach) ? 1 : 0;
+    if (stop_signal() != 0) bits |= 2;
+    if (std::isnan(d2)) bits |= 8;
+    bits = comm_.any_bits(bits);
+    if (bits & 8)
+      throw DivergedError(
+          fmt::format("step {} of the specimen generation: a disk ran away (its position is not "
+                      "finite or beyond any bound); nothing was written",
+                      n));
+    if (bits & 2)
+      throw Interrupted(
+          fmt::format("stopped by a signal during the specimen generation (radius expansion, step {} "
+                      "of at least {}); no checkpoint was written: run the scene again (without "
+                      "--resume) to start over",
+                      n, growth_steps));
+    if (bits & 1) {
+      domain_.rebuild(engine_);
+      s_rebuilt = s;
+    }
+    engine_.compute_forces(dt, n);
+    engine_.kick();
+    if (n > growth_steps && (n - growth_steps) % 500 == 0 && (unbalanced() < 0.01 || n - growth_steps >= kRelaxSteps))
+      break;
+  }
+  specimen_.steps = n;
+  // The specimen at rest, in the run's own model.
+  for (std::size_t k = 0; k < p.n_owned(); ++k) p.vx[k] = p.vy[k] = p.w[k] = p.theta[k] = 0.0;
+  engine_.configure(scene_.model);
+  domain_.rebuild(engine_);  // ghosts at rest too
+  engine_.compute_forces(0.0, 0);
+  // Coordination, void ratio of `layers` bands of equal height, and a packing jammed short of
+  // the target (as undercompaction reports it).
+  const int bands = spec.layers;
+  const double height = specimen_.height;
+  std::vector<ExactSum> solid(static_cast<std::size_t>(bands) + 1);
+  for (std::size_t k = 0; k < p.n_owned(); ++k)
+    for (int b = 0; b < bands; ++b) {
+      const double a = height * b / bands, c = height * (b + 1) / bands;
+      if (p.y[k] + p.r[k] > a && p.y[k] - p.r[k] < c)
+        solid[static_cast<std::size_t>(b)].add(disk_area_between(p.y[k], p.r[k], a, c));
+    }
+  std::int64_t contacts = 0;
+  for (std::size_t k = 0; k < engine_.contacts.size(); ++k)
+    if (engine_.contacts.i[k] < p.n_owned() && engine_.contacts.fn[k] > 0.0) ++contacts;
+  comm_.sum(solid.data(), static_cast<int>(solid.size()));
+  comm_.sum(&contacts, 1);
+  specimen_.coordination = 2.0 * static_cast<double>(contacts) / static_cast<double>(spec.count);
+  specimen_.layer_void_ratio.assign(static_cast<std::size_t>(bands), 0.0);
+  ExactSum total;
+  for (int b = 0; b < bands; ++b) {
+    const double v = solid[static_cast<std::size_t>(b)].value();
+    specimen_.layer_void_ratio[static_cast<std::size_t>(b)] = (specimen_.width * height / bands - v) / v;
+    total.add(v);
+  }
+  specimen_.void_ratio = (specimen_.width * height - total.value()) / total.value();
+  const BoxState b = measure_box();
+  const double sigma = 0.5 * (b.sxx() + b.syy());
+  if (sigma > 5e6)
+    throw SceneError(
+        fmt::format("specimen: the target void ratio {} is too dense for these disks: the packing jams "
+                    "first (mean wall stress {:.3g} Pa at full size); choose a larger void_ratio or a "
+                    "lower friction",
+                    spec.void_ratio, sigma));
 }
 
 void Simulation::partition_over(std::vector<double> x, std::vector<double> y, double rmax,

@@ -108,6 +108,13 @@ class Simulation {
 
  private:
   void setup();
+  /// Radius expansion, second part: grows the placed disks (at start_scale of `full_radius`, the
+  /// full radius of disk id at id - 1) to their full size in the box, then relaxes them until the
+  /// unbalanced-force ratio is under 0.01; leaves them at rest with the run's model. Collective.
+  /// \throws Interrupted on a stop signal, DivergedError, SceneError if the packing jams
+  void grow_specimen(const std::vector<double>& full_radius);
+  /// Rank 0: specimen.csv and the specimen's line on the terminal.
+  void report_specimen(double seconds);
   Stats gather_stats();
   /// One time step, with its outputs at their intervals. Collective.
   void advance();

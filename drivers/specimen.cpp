@@ -78,6 +78,54 @@ double unbalanced(const Engine& e) {
 
 }  // namespace
 
+ModelParams generation_model(const ModelParams& model_in, const SpecimenSpec& spec) {
+  ModelParams model = model_in;
+  model.damping = DampingParams{};
+  model.damping.local_alpha = 0.7;
+  model.gx = model.gy = 0.0;
+  if (spec.friction >= 0) model.material.mu = spec.friction;
+  model.rotation = spec.rotation;
+  return model;
+}
+
+GeneratedSpecimen place_expansion(const SpecimenSpec& spec) {
+  GeneratedSpecimen g;
+  const auto r = specimen_radii(spec);
+  specimen_box(spec, r, g.width, g.height);
+  g.start_scale = expansion_start_scale(spec);
+  const std::size_t n = r.size();
+  // Placed largest first (random sequential addition fills more of the box that way), the disk
+  // of grading index k at placement index k's place in this order.
+  std::vector<std::size_t> by_size(n);
+  for (std::size_t k = 0; k < n; ++k) by_size[k] = k;
+  std::stable_sort(by_size.begin(), by_size.end(), [&](std::size_t a, std::size_t b) { return r[a] > r[b]; });
+  std::vector<double> rs(n), x(n, 0.0), y(n, 0.0);
+  for (std::size_t k = 0; k < n; ++k) rs[k] = g.start_scale * r[by_size[k]];
+  if (!place_layer(spec, rs, 0, n, g.width, 0.0, g.height, x, y, 0))
+    throw SceneError(fmt::format(
+        "specimen: the {} disks cannot be placed without overlap at an area fraction of {} (random sequential "
+        "addition fills about 0.5 at most); choose a lower start_fraction",
+        n, spec.start_fraction));
+  // Spatial order: bands of one largest diameter from the bottom, by x within a band.
+  std::vector<std::size_t> order(n);
+  for (std::size_t k = 0; k < n; ++k) order[k] = k;
+  const double band = spec.d_max;
+  auto band_of = [&](std::size_t k) { return static_cast<std::int64_t>(std::floor(y[k] / band)); };
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    const auto ba = band_of(a), bb = band_of(b);
+    return ba != bb ? ba < bb : (x[a] != x[b] ? x[a] < x[b] : a < b);
+  });
+  g.particles.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    auto& q = g.particles[k];
+    q.id = static_cast<Gid>(k + 1);
+    q.x = x[order[k]];
+    q.y = y[order[k]];
+    q.r = r[by_size[order[k]]];
+  }
+  return g;
+}
+
 GeneratedSpecimen generate_ucm(const SpecimenSpec& spec, const ModelParams& model_in, double wall_kn,
                                const std::function<void(const std::string& where)>& poll) {
   GeneratedSpecimen g;
@@ -86,12 +134,7 @@ GeneratedSpecimen generate_ucm(const SpecimenSpec& spec, const ModelParams& mode
   const std::size_t n = r.size();
   const int layers = spec.layers;
 
-  ModelParams model = model_in;
-  model.damping = DampingParams{};
-  model.damping.local_alpha = 0.7;  // preparation is quasi-static: damp it hard
-  model.gx = model.gy = 0.0;
-  if (spec.friction >= 0) model.material.mu = spec.friction;
-  model.rotation = spec.rotation;
+  const ModelParams model = generation_model(model_in, spec);
   Engine e;
   e.configure(model);
   auto wall = [&](const char* name, double px, double py, double nx, double ny) {

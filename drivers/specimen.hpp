@@ -1,8 +1,10 @@
 #pragma once
 /// \file specimen.hpp
-/// Generation of a specimen by multi-layer undercompaction (core/specimen.hpp), with bdem's
-/// own engine on one rank. Every rank generates the same specimen (same inputs, same serial
-/// arithmetic), so the specimen does not depend on the rank count.
+/// Generation of a specimen (core/specimen.hpp). Undercompaction runs bdem's own engine on one
+/// rank; every rank generates the same specimen (same inputs, same serial arithmetic), so the
+/// specimen does not depend on the rank count. Radius expansion places the disks here (the same on
+/// every rank) and grows them in the decomposed step loop (Simulation), which is rank-count
+/// independent by construction.
 #include <functional>
 #include <string>
 #include <vector>
@@ -20,7 +22,19 @@ struct GeneratedSpecimen {
   double void_ratio = 0;                 ///< e of the whole box
   double coordination = 0;               ///< 2 N_c / N at the end
   std::int64_t steps = 0;                ///< steps the generation took
+  double start_scale = 1.0;              ///< expansion: the disks are placed at this fraction of r
 };
+
+/// The model of a generation: the run's material and time step, the generation's friction and
+/// rotation, no gravity, and local damping 0.7 (the preparation is quasi-static: damp it hard).
+ModelParams generation_model(const ModelParams& model, const SpecimenSpec& spec);
+
+/// Radius expansion, first part: the disks of the grading placed by random sequential addition in
+/// the final box at expansion_start_scale(spec) of their radii, without overlap. `particles`
+/// hold the full radii; ids follow space (bands of one largest diameter from the bottom, by x in a
+/// band), so that neighbours in the store are neighbours in the box at any specimen size.
+/// \throws SceneError if the disks cannot be placed at that area fraction (start_fraction too high)
+GeneratedSpecimen place_expansion(const SpecimenSpec& spec);
 
 /// Runs the undercompaction method. `model` gives the material, the time step and the skin.
 /// `poll`, if given, is called every 1,000 steps with where the generation is ("layer 2 of 5,

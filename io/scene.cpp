@@ -75,8 +75,8 @@ const std::vector<TableKeys>& schema() {
       {"checkpoint", {"every", "seconds", "stage_end", "keep"}},
       {"parallel", {"repartition", "imbalance", "blocks_per_rank"}},
       {"specimen",
-       {"count", "d_min", "d_max", "seed", "width", "void_ratio", "layers", "undercompaction", "compaction_speed",
-        "friction", "rotation", "kn"}},
+       {"count", "method", "start_fraction", "d_min", "d_max", "seed", "width", "void_ratio", "layers",
+        "undercompaction", "compaction_speed", "friction", "rotation", "kn"}},
       {"stages[]",
        {"kind",           "name",       "stress",         "stress_x",    "stress_y",  "pressures",   "confining",
         "strain_rate",    "inertial",   "axial_strain",   "steps",       "Rt",        "Rs",          "stress_tol",
@@ -887,6 +887,21 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
     if (!t->has("count")) t->missing("count", "give the number of disks to generate");
     SpecimenSpec sp;
     sp.count = t->integer("count", 0, 1, std::int64_t{1} << 31);
+    if (t->has("method")) {
+      const std::string m = t->string("method", "");
+      if (m == "expansion")
+        sp.method = SpecimenMethod::Expansion;
+      else if (m != "undercompaction")
+        t->fail(*t->get("method"), "method",
+                fmt::format("expected \"undercompaction\" or \"expansion\", got \"{}\"", m));
+    }
+    const bool expansion = sp.method == SpecimenMethod::Expansion;
+    for (const char* k : {"undercompaction"})
+      if (expansion && t->has(k))
+        t->fail(*t->get(k), k, "undercompaction applies to method = \"undercompaction\" only");
+    if (!expansion && t->has("start_fraction"))
+      t->fail(*t->get("start_fraction"), "start_fraction", "start_fraction applies to method = \"expansion\" only");
+    sp.start_fraction = t->in_range("start_fraction", sp.start_fraction, 0.05, 0.6, false, true);
     sp.d_min = t->positive("d_min", sp.d_min);
     sp.d_max = t->positive("d_max", std::max(sp.d_max, sp.d_min));
     if (sp.d_max < sp.d_min)
@@ -1342,10 +1357,16 @@ std::string describe(const Scene& s) {
   if (s.specimen) {
     const auto& g = *s.specimen;
     const double w = s.walls[3].px, h = s.walls[1].py;
-    line(
-        fmt::format("specimen         undercompaction: {} disks, d {}-{} m, e {}, {} layers, U1 {}, seed {}, "
-                    "box {:.6g} x {:.6g} m",
-                    g.count, g.d_min, g.d_max, g.void_ratio, g.layers, g.undercompaction, g.seed, w, h));
+    if (g.method == SpecimenMethod::Expansion)
+      line(
+          fmt::format("specimen         radius expansion: {} disks, d {}-{} m, e {}, placed at area fraction {}, "
+                      "seed {}, box {:.6g} x {:.6g} m",
+                      g.count, g.d_min, g.d_max, g.void_ratio, g.start_fraction, g.seed, w, h));
+    else
+      line(
+          fmt::format("specimen         undercompaction: {} disks, d {}-{} m, e {}, {} layers, U1 {}, seed {}, "
+                      "box {:.6g} x {:.6g} m",
+                      g.count, g.d_min, g.d_max, g.void_ratio, g.layers, g.undercompaction, g.seed, w, h));
   }
   std::vector<std::string> names;
   for (const auto& w : s.walls) names.push_back(w.name);

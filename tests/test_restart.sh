@@ -124,19 +124,26 @@ signals)
   }
   term_run "new run"
   # SIGTERM during the specimen generation (a larger specimen, so that it lasts): exit 75 with a
-  # message, before the generation ends, and nothing written that --resume could take.
-  "$bdem" run "$scene" -q --out gen --set specimen.count=4000 2>gen.err &
-  pid=$!
-  sleep 1
-  kill -TERM "$pid"
-  code=0
-  wait "$pid" || code=$?
-  [ "$code" = 75 ] || fail "SIGTERM in the generation: exit code $code, expected 75 ($(cat gen.err))"
-  grep -q "during the specimen generation (layer [0-9]* of [0-9]*, generation step [0-9]*)" gen.err ||
-    fail "SIGTERM in the generation: no message naming where it stopped: $(cat gen.err)"
-  [ ! -e gen/specimen.csv ] || fail "SIGTERM in the generation: the generation ran to its end first"
-  ls gen/checkpoints/ckpt_*.h5 >/dev/null 2>&1 && fail "SIGTERM in the generation: a checkpoint was written"
-  echo "SIGTERM in the generation: exit 75 at $(grep -o 'layer [0-9]* of [0-9]*, generation step [0-9]*' gen.err)"
+  # message naming where it stopped, before the generation ends, and nothing written that
+  # --resume could take. Undercompaction (every rank alone) and radius expansion (the decomposed
+  # generation: the ranks stop together).
+  gen_term() {  # NAME SCENE COUNT WHERE (a grep pattern of the place in the message)
+    local name=$1 what=$2 where=$4
+    "$bdem" run "$what" -q --out "$name" --set specimen.count="$3" 2>"$name.err" &
+    pid=$!
+    sleep 1
+    kill -TERM "$pid"
+    code=0
+    wait "$pid" || code=$?
+    [ "$code" = 75 ] || fail "SIGTERM in the generation ($name): exit code $code, expected 75 ($(cat "$name.err"))"
+    grep -q "during the specimen generation ($where)" "$name.err" ||
+      fail "SIGTERM in the generation ($name): no message naming where it stopped: $(cat "$name.err")"
+    [ ! -e "$name/specimen.csv" ] || fail "SIGTERM in the generation ($name): the generation ran to its end first"
+    ls "$name"/checkpoints/ckpt_*.h5 >/dev/null 2>&1 && fail "SIGTERM in the generation ($name): a checkpoint was written"
+    echo "SIGTERM in the generation ($name): exit 75 at $(grep -o "$where" "$name.err")"
+  }
+  gen_term gen "$scene" 4000 "layer [0-9]* of [0-9]*, generation step [0-9]*"
+  gen_term genx "$here/scenes/expansion_biaxial.toml" 40000 "radius expansion, step [0-9]* of at least [0-9]*"
   # --overwrite: the earlier run's checkpoints go, so a stop and --resume continue the new run.
   term_run "after --overwrite" --overwrite
   # kill -9 at random moments, checkpoints every 100 steps; resume until the run completes.

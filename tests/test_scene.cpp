@@ -299,6 +299,27 @@ TEST_CASE("scene: a stage's damping frame and rotation", "[scene]") {
   });
 }
 
+TEST_CASE("scene: a specimen's method and the keys of each method", "[scene]") {
+  const std::string base =
+      "[specimen]\ncount = 50\n\n[run]\ndt_factor = 0.2\n\n[[stages]]\nkind = \"run\"\nsteps = 5\n";
+  const std::string bad = edit(base, "count = 50\n", "count = 50\nmethod = \"expand\"\n");
+  const std::string ucm_key = edit(base, "count = 50\n", "count = 50\nmethod = \"expansion\"\nundercompaction = 0.1\n");
+  const std::string exp_key = edit(base, "count = 50\n", "count = 50\nstart_fraction = 0.3\n");
+  const std::string range = edit(base, "count = 50\n", "count = 50\nmethod = \"expansion\"\nstart_fraction = 0.6\n");
+  expect_refused({
+      {"specimen_method_unknown", bad, {at(bad, "method", "specimen.method"), "\"undercompaction\" or \"expansion\""}},
+      in_process({"specimen_undercompaction_in_expansion",
+                  ucm_key,
+                  {at(ucm_key, "undercompaction =", "specimen.undercompaction"), "method = \"undercompaction\" only"}}),
+      in_process({"specimen_start_fraction_in_undercompaction",
+                  exp_key,
+                  {at(exp_key, "start_fraction", "specimen.start_fraction"), "method = \"expansion\" only"}}),
+      in_process({"specimen_start_fraction_range",
+                  range,
+                  {at(range, "start_fraction", "specimen.start_fraction"), "[0.05, 0.6)"}}),
+  });
+}
+
 TEST_CASE("scene: radii, masses and finite numbers", "[scene]") {
   const std::string r0 =
       edit(kBase, "{id = 2, x = 0.01, y = 0.01, r = 0.005}", "{id = 2, x = 0.01, y = 0.01, r = 0.0}");

@@ -1,5 +1,7 @@
 // Load stages through the command line (docs/physics.md §5-§6): servo walls, equilibrium,
 // Love-Weber against wall stress, bond statistics, and the effect of bonding on strength.
+#include <fmt/format.h>
+
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <fstream>
@@ -44,6 +46,12 @@ Run run_box(const std::string& name, const std::string& scene) {
   write_file(dir, "pack.csv", packing_csv(16, 16, 4));
   write_file(dir, "scene.toml", scene);
   return run_bdem(dir, {"run", "scene.toml", "--out", "out", "--quiet"});
+}
+
+/// A scene of a generated specimen ([specimen] keys in `specimen`) run for one step.
+std::string specimen_scene(const std::string& specimen) {
+  return "[specimen]\n" + specimen +
+         "\n[run]\ndt_factor = 0.25\n\n[output]\nevery = 100\n\n[[stages]]\nkind = \"run\"\nsteps = 1\n";
 }
 
 }  // namespace
@@ -322,23 +330,7 @@ zero_strain = true
 }
 
 TEST_CASE("undercompaction reaches its target void ratio, by the walls and by the disks' areas", "[stages]") {
-  const auto r = run_scene("stages/ucm", R"(
-[specimen]
-count = 600
-void_ratio = 0.30
-layers = 3
-seed = 5
-
-[run]
-dt_factor = 0.25
-
-[output]
-every = 100
-
-[[stages]]
-kind = "run"
-steps = 1
-)");
+  const auto r = run_scene("stages/ucm", specimen_scene("count = 600\nvoid_ratio = 0.30\nlayers = 3\nseed = 5\n"));
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
   // The box: e = A / A_s - 1 with the walls' area.
@@ -414,4 +406,98 @@ TEST_CASE(
   CAPTURE(e[1][before] - e[0][before], e[1][last] - e[0][last]);
   CHECK(e[1][before] - e[0][before] > 0.02);
   CHECK(std::fabs(e[1][last] - e[0][last]) < 0.3 * (e[1][before] - e[0][before]));
+}
+
+TEST_CASE("radius expansion fills the box at the target void ratio, at full radii, in uniform bands, ids in space",
+          "[stages]") {
+  const auto r = run_scene("stages/expansion", specimen_scene("method = \"expansion\"\ncount = 800\nvoid_ratio = "
+                                                              "0.30\nlayers = 4\nseed = 3\nfriction = 0.35\n"));
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const auto h = Csv::read(r.out_dir / "history.csv");
+  const auto fin = Csv::read(r.out_dir / "final.csv");
+  const auto s = Csv::read(r.out_dir / "specimen.csv");
+  REQUIRE(fin.rows() == 800);
+  REQUIRE(s.rows() == 4);
+  // Every disk at its full size: the grading's range, and the box the walls enclose equals
+  // (1 + e) times the disks' area (it would be 2 % too large with every radius 1 % short).
+  double solid = 0, dmax_seen = 0;
+  for (std::size_t k = 0; k < fin.rows(); ++k) {
+    const double rk = fin["r"][k];
+    CHECK(rk >= 0.003);
+    CHECK(rk <= 0.0045);
+    dmax_seen = std::max(dmax_seen, 2 * rk);
+    solid += kPi * rk * rk;
+  }
+  const double height = s["y_top"][3], width = height;  // a square box (no width given)
+  CHECK(std::fabs(width * height / solid - 1.30) <= 1e-9);
+  CHECK(std::fabs(h["e"][0] - 0.30) <= 1e-9);
+  double solid_bands = 0;
+  for (std::size_t b = 0; b < 4; ++b) {
+    const double band = width * (s["y_top"][b] - s["y_bottom"][b]);
+    solid_bands += band / (1.0 + s["e"][b]);
+    CHECK(std::fabs(s["e"][b] - 0.30) < 0.03);  // no wall moved: no band is compacted more
+  }
+  CHECK(std::fabs(solid_bands / solid - 1.0) < 1e-9);
+  // The disks grew into each other without a large overlap, and at rest.
+  CHECK(h["overlap_max"][0] < 0.01 * 0.006);
+  // Ids follow space: consecutive ids lie in the same band of one largest diameter or the next
+  // (their mean vertical distance is a fraction of a diameter; in random order it is H / 3).
+  double dy = 0;
+  for (std::size_t k = 1; k < fin.rows(); ++k) dy += std::fabs(fin["y"][k] - fin["y"][k - 1]);
+  CHECK(dy / static_cast<double>(fin.rows() - 1) < 0.5 * dmax_seen);
+}
+
+TEST_CASE("an expanded specimen consolidated at its generation friction keeps its target void ratio (0.28 to 0.34)",
+          "[stages]") {
+  // Generation with free rotation, consolidation at 12.5 kPa with rotation held, the same
+  // friction in both (docs/scene-format.md, [specimen]).
+  auto scene = [](double e, double mu, int seed) {
+    return fmt::format(R"([specimen]
+method = "expansion"
+count = 1000
+void_ratio = {}
+seed = {}
+friction = {}
+
+[material]
+stiffness_set = "rod_per_length"
+
+[run]
+dt_factor = 0.25
+
+[output]
+every = 1000
+
+[[stages]]
+kind = "consolidate"
+stress = 12.5e3
+max_wall_speed = 0.5
+friction = {}
+rotation = false
+)",
+                       e, seed, mu, mu);
+  };
+  const double e[3] = {0.28, 0.32, 0.34};
+  const auto runs = run_scenes({{"stages/expansion_e28", scene(0.28, 0.35, 2)},
+                                {"stages/expansion_e32", scene(0.32, 0.5, 1)},
+                                {"stages/expansion_e34", scene(0.34, 0.8, 2)}});
+  for (int k = 0; k < 3; ++k) {
+    const auto& run = runs[static_cast<std::size_t>(k)];
+    INFO("target e = " << e[k] << ": " << run.err);
+    REQUIRE(run.exit_code == 0);
+    const auto st = stages_csv(run);
+    REQUIRE(st.rows() == 1);
+    CHECK(std::fabs(st["p"][0] - 12.5e3) <= 0.01 * 12.5e3);
+    CHECK(std::fabs(st["e"][0] - e[k]) <= 0.005);
+    CHECK(st["e"][0] <= e[k]);  // a consolidation compacts, never loosens
+  }
+}
+
+TEST_CASE("radius expansion refuses a start fraction random addition cannot place", "[stages]") {
+  const auto r = run_scene("stages/expansion_too_dense",
+                           specimen_scene("method = \"expansion\"\ncount = 400\nstart_fraction = 0.59\n"));
+  CHECK(r.exit_code == 2);
+  CHECK(r.err.find("cannot be placed without overlap at an area fraction of 0.59") != std::string::npos);
+  CHECK(r.err.find("lower start_fraction") != std::string::npos);
 }
