@@ -43,6 +43,8 @@ bdem="$build/drivers/bdem"
 [[ -x "$bdem" ]] || { echo "run_generation.sh: $bdem not built (cmake --build $build)" >&2; exit 2; }
 [[ -x /usr/bin/time ]] || { echo "run_generation.sh: needs /usr/bin/time (apt-get install time)" >&2; exit 2; }
 mkdir -p "$work"
+# shellcheck source=timed_ranks.sh
+. "$root/benchmarks/timed_ranks.sh"
 
 echo "disks,ranks,steps,wall_s,generation_s,peak_rss_kib,e,band_min,band_max,coordination" >"$work/generation.csv"
 for n in $sizes; do
@@ -64,13 +66,7 @@ stiffness_set = "rod_per_length"
 dt_factor = 0.25
 steps = 1
 EOF
-  cmd=("$bdem" run "$d/scene.toml" --out "$d/out" --overwrite)
-  if (( np == 1 )); then
-    /usr/bin/time -f "%e %M" -o "$d/time.0" "${cmd[@]}" >"$d/stdout.txt" 2>"$d/stderr.txt"
-  else
-    mpirun -np "$np" sh -c 'exec /usr/bin/time -f "%e %M" -o "$0.${OMPI_COMM_WORLD_RANK:-${PMI_RANK:-0}}" "$@"' \
-      "$d/time" "${cmd[@]}" >"$d/stdout.txt" 2>"$d/stderr.txt"
-  fi
+  timed_ranks "$np" "$d/time" "$d/stdout.txt" "$d/stderr.txt" "$bdem" run "$d/scene.toml" --out "$d/out" --overwrite
   wall=$(awk '{ if ($1 > w) w = $1 } END { print w }' "$d"/time.*)
   kib=$(awk '{ k += $2 } END { print k }' "$d"/time.*)
   line=$(grep -m1 "specimen of" "$d/stdout.txt")

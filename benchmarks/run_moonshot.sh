@@ -12,6 +12,8 @@
 #   --unbalanced-tol U equilibrium tolerance of the consolidation and isotropic stages (default
 #                      0.005, the study's; large specimens relax slowly, see RESULTS.md)
 #   --axial-strain S   end of the biaxial stage (default 0.16)
+#   --ramp-strain R    the biaxial walls reach their speed over this axial strain (default 0, the
+#                      study's; the speed at I = 1e-3 grows with the specimen's height)
 #
 # The programme is scenes/study/biax_e28_rt10_s100.toml's (e0 = 0.28, R_t = 10 kN/m, sigma_3 =
 # 100 kPa) on a specimen made by radius expansion (the study's undercompaction takes steps that
@@ -33,6 +35,7 @@ dtf=0.25
 inertial=1e-3
 tol=0.005
 strain=0.16
+ramp=0
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --build) build="$(cd "$2" && pwd)"; shift 2 ;;
@@ -43,7 +46,8 @@ while [[ $# -gt 0 ]]; do
     --inertial) inertial="$2"; shift 2 ;;
     --unbalanced-tol) tol="$2"; shift 2 ;;
     --axial-strain) strain="$2"; shift 2 ;;
-    -h|--help) sed -n '2,25p' "$0"; exit 0 ;;
+    --ramp-strain) ramp="$2"; shift 2 ;;
+    -h|--help) sed -n '2,27p' "$0"; exit 0 ;;
     *) echo "run_moonshot.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -97,16 +101,15 @@ kind = "biaxial"
 confining = 100000
 inertial = $inertial
 axial_strain = $strain
+ramp_strain = $ramp
 EOF
 out="$work/run_${n}_np${np}"
 cmd=("$bdem" run "$scene" --out "$out" --overwrite)
 echo "run_moonshot.sh: ${cmd[*]} on $np rank(s), started $(date -u +%FT%TZ)"
-if (( np == 1 )); then
-  /usr/bin/time -f "%e %M" -o "$work/time.0" "${cmd[@]}" >"$work/stdout.txt" 2>"$work/stderr.txt"
-else
-  mpirun -np "$np" sh -c 'exec /usr/bin/time -f "%e %M" -o "$0.${OMPI_COMM_WORLD_RANK:-${PMI_RANK:-0}}" "$@"' \
-    "$work/time" "${cmd[@]}" >"$work/stdout.txt" 2>"$work/stderr.txt"
-fi
+rm -f "$work"/time.*
+# shellcheck source=timed_ranks.sh
+. "$root/benchmarks/timed_ranks.sh"
+timed_ranks "$np" "$work/time" "$work/stdout.txt" "$work/stderr.txt" "${cmd[@]}"
 /usr/bin/python3 - "$work" "$out" "$n" "$np" <<'PY'
 import csv, glob, json, re, sys
 work, out, n, np = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]

@@ -515,7 +515,7 @@ class Figures:
         if not runs:
             self.rep.skip("specimen layers", "no specimen.csv")
             return
-        self.rep.out("== specimen (multi-layer undercompaction)")
+        self.rep.out("== specimen (void ratios of the horizontal bands of specimen.csv)")
         fig, ax = plt.subplots(figsize=(4.5, 4.5))
         for run in runs:
             s = run.specimen
