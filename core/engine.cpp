@@ -10,8 +10,6 @@
 namespace bdem {
 
 namespace {
-/// Cundall's local damping of one force component: f - alpha |f| sign(v), without the int-to-double
-/// conversion of a sign function.
 /// Cundall's local damping: f - alpha |f| sign(v). Without branches: in a quasi-static packing the
 /// signs of the velocities are random, and a branch on each mispredicts about half the time
 /// (measured: the two kicks took half of a specimen generation's time). Multiplying by the sign,

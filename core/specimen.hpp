@@ -92,4 +92,29 @@ inline double disk_area_between(double yc, double r, double a, double b) {
   return below(b) - below(a);
 }
 
+/// Calls add(b, area) with the area of the disk (centre height yc, radius r) inside band b, for
+/// each of `bands` horizontal bands of equal height over [0, height] that the disk reaches.
+template <class Add>
+void for_each_band_area(double yc, double r, double height, int bands, Add&& add) {
+  for (int b = 0; b < bands; ++b) {
+    const double lo = height * b / bands, hi = height * (b + 1) / bands;
+    if (yc + r > lo && yc - r < hi) add(b, disk_area_between(yc, r, lo, hi));
+  }
+}
+
+/// The void ratio of each band (into `e`) and of the whole box of width x height, from the solid
+/// area of each band (bands as for_each_band_area's).
+inline double band_void_ratios(double width, double height, const std::vector<double>& solid, std::vector<double>& e) {
+  const int bands = static_cast<int>(solid.size());
+  e.assign(solid.size(), 0.0);
+  double total = 0;
+  for (int b = 0; b < bands; ++b) {
+    const double lo = height * b / bands, hi = height * (b + 1) / bands;
+    const double v = solid[static_cast<std::size_t>(b)];
+    e[static_cast<std::size_t>(b)] = (width * (hi - lo) - v) / v;
+    total += v;
+  }
+  return (width * height - total) / total;
+}
+
 }  // namespace bdem

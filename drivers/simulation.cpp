@@ -135,25 +135,6 @@ void Simulation::grow_specimen(const std::vector<double>& full_radius) {
   auto scale_at = [&](std::int64_t n) {
     return n >= growth_steps ? 1.0 : s0 + (1.0 - s0) * static_cast<double>(n) / static_cast<double>(growth_steps);
   };
-  auto unbalanced = [&] {
-    ExactSum sums[2];  // sum |F_net| over free owned disks, sum |F_contact| over owned pairs
-    std::int64_t counts[2] = {0, 0};
-    const auto& c = engine_.contacts;
-    for (std::size_t k = 0; k < p.n_owned(); ++k)
-      if (p.motion[k] == Motion::Free) {
-        sums[0].add(std::hypot(p.fx[k], p.fy[k]));
-        ++counts[0];
-      }
-    for (std::size_t k = 0; k < c.size(); ++k)
-      if (c.i[k] < p.n_owned() && (c.fn[k] != 0.0 || c.fs[k] != 0.0)) {
-        sums[1].add(std::hypot(c.fn[k], c.fs[k]));
-        ++counts[1];
-      }
-    comm_.sum(sums, 2);
-    comm_.sum(counts, 2);
-    if (counts[0] == 0 || counts[1] == 0) return 0.0;
-    return (sums[0].value() / static_cast<double>(counts[0])) / (sums[1].value() / static_cast<double>(counts[1]));
-  };
   constexpr std::int64_t kRelaxSteps = 200000;  // as each layer of undercompaction
   double s_rebuilt = s0;                        // the scale at the last rebuild
   std::int64_t n = 0;
@@ -192,40 +173,28 @@ void Simulation::grow_specimen(const std::vector<double>& full_radius) {
     }
     engine_.compute_forces(dt, n);
     engine_.kick();
-    if (n > growth_steps && (n - growth_steps) % 500 == 0 && (unbalanced() < 0.01 || n - growth_steps >= kRelaxSteps))
+    if (n > growth_steps && (n - growth_steps) % 500 == 0 &&
+        (gather_stats().unbalanced < 0.01 || n - growth_steps >= kRelaxSteps))
       break;
   }
   specimen_.steps = n;
   // The specimen at rest, in the run's own model.
   for (std::size_t k = 0; k < p.n_owned(); ++k) p.vx[k] = p.vy[k] = p.w[k] = p.theta[k] = 0.0;
   engine_.configure(scene_.model);
-  domain_.rebuild(engine_);  // ghosts at rest too
+  domain_.update_ghosts(engine_);  // ghosts at rest too
   engine_.compute_forces(0.0, 0);
-  // Coordination, void ratio of `layers` bands of equal height, and a packing jammed short of
-  // the target (as undercompaction reports it).
+  // Coordination, void ratio of `layers` bands of equal height (exact sums over the ranks), and
+  // a packing jammed short of the target (as undercompaction reports them).
   const int bands = spec.layers;
-  const double height = specimen_.height;
-  std::vector<ExactSum> solid(static_cast<std::size_t>(bands) + 1);
+  std::vector<ExactSum> solid(static_cast<std::size_t>(bands));
   for (std::size_t k = 0; k < p.n_owned(); ++k)
-    for (int b = 0; b < bands; ++b) {
-      const double a = height * b / bands, c = height * (b + 1) / bands;
-      if (p.y[k] + p.r[k] > a && p.y[k] - p.r[k] < c)
-        solid[static_cast<std::size_t>(b)].add(disk_area_between(p.y[k], p.r[k], a, c));
-    }
-  std::int64_t contacts = 0;
-  for (std::size_t k = 0; k < engine_.contacts.size(); ++k)
-    if (engine_.contacts.i[k] < p.n_owned() && engine_.contacts.fn[k] > 0.0) ++contacts;
-  comm_.sum(solid.data(), static_cast<int>(solid.size()));
-  comm_.sum(&contacts, 1);
-  specimen_.coordination = 2.0 * static_cast<double>(contacts) / static_cast<double>(spec.count);
-  specimen_.layer_void_ratio.assign(static_cast<std::size_t>(bands), 0.0);
-  ExactSum total;
-  for (int b = 0; b < bands; ++b) {
-    const double v = solid[static_cast<std::size_t>(b)].value();
-    specimen_.layer_void_ratio[static_cast<std::size_t>(b)] = (specimen_.width * height / bands - v) / v;
-    total.add(v);
-  }
-  specimen_.void_ratio = (specimen_.width * height - total.value()) / total.value();
+    for_each_band_area(p.y[k], p.r[k], specimen_.height, bands,
+                       [&](int b, double area) { solid[static_cast<std::size_t>(b)].add(area); });
+  comm_.sum(solid.data(), bands);
+  std::vector<double> solid_v;
+  for (const auto& v : solid) solid_v.push_back(v.value());
+  specimen_.void_ratio = band_void_ratios(specimen_.width, specimen_.height, solid_v, specimen_.layer_void_ratio);
+  specimen_.coordination = 2.0 * static_cast<double>(gather_stats().contacts) / static_cast<double>(spec.count);
   const BoxState b = measure_box();
   const double sigma = 0.5 * (b.sxx() + b.syy());
   if (sigma > 5e6)

@@ -229,17 +229,11 @@ GeneratedSpecimen generate_ucm(const SpecimenSpec& spec, const ModelParams& mode
     q.r = p.r[k];
   }
   // Uniformity: void ratio of n horizontal bands of equal height (solid area by exact segments).
-  g.layer_void_ratio.assign(static_cast<std::size_t>(layers), 0.0);
-  double solid_total = 0;
-  for (int b = 0; b < layers; ++b) {
-    const double a = g.height * b / layers, c = g.height * (b + 1) / layers;
-    double solid = 0;
-    for (std::size_t k = 0; k < n; ++k)
-      if (p.y[k] + p.r[k] > a && p.y[k] - p.r[k] < c) solid += disk_area_between(p.y[k], p.r[k], a, c);
-    g.layer_void_ratio[static_cast<std::size_t>(b)] = (g.width * (c - a) - solid) / solid;
-    solid_total += solid;
-  }
-  g.void_ratio = (g.width * g.height - solid_total) / solid_total;
+  std::vector<double> solid(static_cast<std::size_t>(layers), 0.0);
+  for (std::size_t k = 0; k < n; ++k)
+    for_each_band_area(p.y[k], p.r[k], g.height, layers,
+                       [&](int b, double area) { solid[static_cast<std::size_t>(b)] += area; });
+  g.void_ratio = band_void_ratios(g.width, g.height, solid, g.layer_void_ratio);
   return g;
 }
 

@@ -896,9 +896,9 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
                 fmt::format("expected \"undercompaction\" or \"expansion\", got \"{}\"", m));
     }
     const bool expansion = sp.method == SpecimenMethod::Expansion;
-    for (const char* k : {"undercompaction"})
-      if (expansion && t->has(k))
-        t->fail(*t->get(k), k, "undercompaction applies to method = \"undercompaction\" only");
+    if (expansion && t->has("undercompaction"))
+      t->fail(*t->get("undercompaction"), "undercompaction",
+              "undercompaction applies to method = \"undercompaction\" only");
     if (!expansion && t->has("start_fraction"))
       t->fail(*t->get("start_fraction"), "start_fraction", "start_fraction applies to method = \"expansion\" only");
     sp.start_fraction = t->in_range("start_fraction", sp.start_fraction, 0.05, 0.6, false, true);
