@@ -64,6 +64,17 @@ struct DampingFrame {
   double exx = 0.0, eyy = 0.0;  ///< velocity gradient dvx/dx, dvy/dy, 1/s (> 0: extension)
 };
 
+/// Gershgorin bound on the highest angular frequency of the linearised contact network, over one
+/// rank's owned disks (Engine::network_bound). omega^2 <= omega2 for every mode of the undamped
+/// system, so the central-difference scheme is stable for dt < 2/sqrt(omega2): a conservative
+/// (lower) estimate of the critical step of the packing as it stands, where the two-disk estimate
+/// of core/timestep.hpp ignores that a disk has several contacts (a triangular lattice of equal
+/// disks: omega^2 = 6 k/m against 2 k/m for two disks).
+struct NetworkBound {
+  double omega2 = 0.0;  ///< largest Gershgorin row sum of M^-1/2 K M^-1/2, rad^2/s^2 (0: no contact)
+  Gid disk = 0;         ///< the owned disk of that row (the lowest id on a tie)
+};
+
 /// Counts of one rank (owned contacts and bonds); sum them over ranks as integers.
 struct LocalCounts {
   std::int64_t contacts = 0;  ///< pairs carrying force, counted by the owner of the lower id
@@ -132,6 +143,14 @@ class Engine {
   [[nodiscard]] std::vector<PairKey> touching_pairs() const;
 
   [[nodiscard]] std::int64_t rebuilds() const { return rebuilds_; }
+
+  /// The network's frequency bound over the owned disks' rows (NetworkBound), from the pair table
+  /// and the wall candidates as they stand (call after compute_forces or rebuild). Every touching
+  /// pair counts with the stiffness of its law: an unbonded one with material kn and ks, an intact
+  /// bond (touching or not) with max(knc, knt) and bond ks; a wall with its kn on an overlapping
+  /// disk. Spins count only with rotation on; prescribed disks are fixed. Each row is summed in
+  /// the disk's partner order, so the result is the same on any number of ranks.
+  [[nodiscard]] NetworkBound network_bound() const;
 
  private:
   template <bool kBonds, bool kViscous>

@@ -47,4 +47,13 @@ inline CriticalStep critical_step(double m_min, double kn_max, double ks_max, do
   return c;
 }
 
+/// Critical step of a contact network whose highest angular frequency is at most sqrt(omega2)
+/// (Engine::network_bound): 2/sqrt(omega2), lowered by the dashpot factors as critical_step lowers
+/// the two-disk modes (the smaller of the normal and the shear factor, since a network mode mixes
+/// both).
+inline double network_critical_step(double omega2, double beta_n = 0.0, double beta_s = 0.0) {
+  const double f = std::min(damped_limit_factor(beta_n), damped_limit_factor(std::sqrt(3.0) * beta_s));
+  return f * 2.0 / std::sqrt(omega2);
+}
+
 }  // namespace bdem

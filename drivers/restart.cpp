@@ -142,6 +142,7 @@ void Simulation::checkpoint() {
   d.reals["box"] = {b.lx, b.ly, b.sigma[0], b.sigma[1], b.sigma[2], b.sigma[3], b.gap[0], b.gap[1], b.gap[2], b.gap[3]};
   d.reals["strain_reference"] = {lx0_, ly0_};
   d.reals["strain_rate"] = {strain_rate_};
+  d.reals["dt_bound_min"] = {dt_bound_min_};
   d.reals["servo_integral"] = {servo_integral_[0], servo_integral_[1], servo_integral_[2], servo_integral_[3]};
   d.reals["cursor"] = {cursor_.h0, cursor_.vside};
   const auto& m = engine_.model;
@@ -323,6 +324,9 @@ void Simulation::restore(const Checkpoint& ck) {
   lx0_ = sr[0];
   ly0_ = sr[1];
   strain_rate_ = reals("strain_rate", 1)[0];
+  // Checkpoints written before the network bound lack it.
+  if (const auto it = d.reals.find("dt_bound_min"); it != d.reals.end() && it->second.size() == 1)
+    dt_bound_min_ = it->second[0];
   const auto& si = reals("servo_integral", 4);
   for (int k = 0; k < 4; ++k) servo_integral_[k] = si[static_cast<std::size_t>(k)];
   if (const auto it = d.reals.find("snapshot_strains"); it == d.reals.end() || it->second != scene_.snapshot_strains) {

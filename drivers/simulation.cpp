@@ -277,6 +277,14 @@ Stats Simulation::gather_stats() {
   st.unbalanced = mean_contact > 0 ? mean_net / mean_contact : 0.0;
   st.overlap_max = comm_.max(ov_max);
   st.free_disks = ints[6];
+  const NetworkBound nb = engine_.network_bound();
+  const double w2 = comm_.max(nb.omega2);
+  if (w2 > 0.0) {
+    const auto& dmp = scene_.model.damping;
+    st.dt_bound = network_critical_step(w2, dmp.normal_ratio, dmp.shear_ratio);
+    const double id = nb.omega2 == w2 ? -static_cast<double>(nb.disk) : -std::numeric_limits<double>::infinity();
+    st.bound_disk = static_cast<Gid>(-comm_.max(id));
+  }
   if (has_box_) {
     if (!box_every_step_) box_state_ = measure_box();
     const BoxState& b = box_state_;
@@ -290,9 +298,9 @@ Stats Simulation::gather_stats() {
 
 std::string Simulation::history_row(std::int64_t step, const Stats& st) {
   const std::int64_t broken = st.broken[1] + st.broken[2] + st.broken[3];
-  std::string row = fmt::format("{},{},{},{},{},{},{},{},{},{},{}", step, static_cast<double>(step) * scene_.model.dt,
-                                st.ke, st.contacts, st.bonds_intact, broken, st.broken[1], st.broken[2], st.broken[3],
-                                st.unbalanced, st.overlap_max);
+  std::string row = fmt::format(
+      "{},{},{},{},{},{},{},{},{},{},{},{}", step, static_cast<double>(step) * scene_.model.dt, st.ke, st.contacts,
+      st.bonds_intact, broken, st.broken[1], st.broken[2], st.broken[3], st.unbalanced, st.overlap_max, st.dt_bound);
   if (has_box_) {
     const BoxState& b = box_state_;
     const double eps_a = (ly0_ - b.ly) / ly0_;
@@ -543,6 +551,19 @@ void Simulation::advance() {
                      "beyond the 5 %% the contact model assumes (stiffer contacts or lower stresses keep it "
                      "smaller)\n",
                      static_cast<long long>(step_), st.overlap_max, 100.0 * st.overlap_max / d_min_);
+    }
+    // The two-disk critical step does not see that a disk has several contacts; the network's
+    // bound does (conservatively: Gershgorin). Say once when dt passes it.
+    dt_bound_min_ = std::min(dt_bound_min_, st.dt_bound);
+    if (!bound_warned_ && scene_.model.dt > st.dt_bound) {
+      bound_warned_ = true;
+      if (comm_.root())
+        std::fprintf(stderr,
+                     "bdem: warning: step %lld: dt = %.4g s is %.3g times the stability bound of the contact "
+                     "network as it stands, %.4g s (highest at disk %llu); the bound is conservative (a "
+                     "Gershgorin bound, docs/model.md), but if the run diverges, lower run.dt_factor\n",
+                     static_cast<long long>(step_), scene_.model.dt, scene_.model.dt / st.dt_bound, st.dt_bound,
+                     static_cast<unsigned long long>(st.bound_disk));
     }
     write_history(step_, st);
   }
@@ -822,7 +843,8 @@ void Simulation::run(const RunOptions& opt) {
                                      "broken_tension_shear",
                                      "broken_compression_shear",
                                      "unbalanced",
-                                     "overlap_max"};
+                                     "overlap_max",
+                                     "dt_bound"};
     if (has_box_)
       for (const char* c :
            {"eps_a", "eps_v", "e", "sxx", "syy", "sxy", "wall_sxx", "wall_syy", "p", "q", "C", "Cb", "m", "inertial"})
@@ -908,10 +930,11 @@ void Simulation::run(const RunOptions& opt) {
         "  \"neighbour_rebuilds\": {},\n  \"repartitions\": {},\n  \"bonds_formed\": {},\n"
         "  \"ghost_exchange_seconds\": {:.6f},\n  \"rebuild_seconds\": {:.6f},\n"
         "  \"checkpoints_written\": {},\n  \"checkpoint_seconds\": {:.6f},\n  \"restart_read_seconds\": {:.6f},\n"
-        "  \"snapshot_seconds\": {:.6f}\n}}\n",
+        "  \"snapshot_seconds\": {:.6f},\n  \"dt_bound_min\": {}\n}}\n",
         kVersion, scene_.path, comm_.size(), totals[0], step_, secs, loop_secs, rate, scene_.model.dt,
         scene_.critical.dt, engine_.rebuilds(), domain_.repartitions(), totals[1], comm_seconds_, rebuild_seconds_,
-        checkpoints_written_, checkpoint_seconds_, restart_seconds_, snapshot_seconds_);
+        checkpoints_written_, checkpoint_seconds_, restart_seconds_, snapshot_seconds_,
+        std::isfinite(dt_bound_min_) ? fmt::format("{}", dt_bound_min_) : std::string("null"));
     write_file_atomic((fs::path(opt.out_dir) / "summary.json").string(), json);
     if (progress_) std::fprintf(stdout, "\r%-100s\r", "");
     if (!opt.quiet)

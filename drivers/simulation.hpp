@@ -78,6 +78,10 @@ struct Stats {
   double overlap_max = 0.0;  ///< largest overlap, m
   std::int64_t free_disks = 0;
   double lw[3] = {0, 0, 0};  ///< Love-Weber stress xx, yy, xy (symmetric part), Pa, > 0 compression
+  /// Stability bound on dt of the contact network as it stands (NetworkBound, lowered for the
+  /// dashpots as the two-disk estimate is), s; +infinity with no contact.
+  double dt_bound = std::numeric_limits<double>::infinity();
+  Gid bound_disk = 0;  ///< the disk of the highest frequency bound
 };
 
 /// Sums over the radii of every disk of a run (exact: the same in any order, on any rank).
@@ -209,9 +213,10 @@ class Simulation {
   WallBox box_;
   bool has_box_ = false;
   bool box_every_step_ = false;
-  bool affine_damping_ = false;
-  bool overlap_warned_ = false;  ///< the overlap warning has been printed  ///< the stage's local damping is measured
-                                 ///< from the box's deformation
+  bool affine_damping_ = false;  ///< the stage's local damping is measured from the box's deformation
+  bool overlap_warned_ = false;  ///< the overlap warning has been printed
+  bool bound_warned_ = false;    ///< the network time-step warning has been printed
+  double dt_bound_min_ = std::numeric_limits<double>::infinity();  ///< smallest Stats::dt_bound seen, s
   BoxState box_state_;
   double solid_area_ = 0;          ///< sum of disk areas, m^2
   double d_mean_ = 0, d_min_ = 0;  ///< mean and smallest diameter, m

@@ -14,7 +14,8 @@ add_executable(bdem_tests
   test_physics_dt.cpp
   test_stages.cpp
   test_stability.cpp
-  test_stability_limits.cpp)
+  test_stability_limits.cpp
+  test_network_dt.cpp)
 target_link_libraries(bdem_tests PRIVATE bdem_drivers Catch2::Catch2 fmt::fmt)
 target_compile_definitions(bdem_tests PRIVATE
   BDEM_EXE="$<TARGET_FILE:bdem>"
