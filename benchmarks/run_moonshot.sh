@@ -14,14 +14,18 @@
 #   --axial-strain S   end of the biaxial stage (default 0.16)
 #   --ramp-strain R    the biaxial walls reach their speed over this axial strain (default 0, the
 #                      study's; the speed at I = 1e-3 grows with the specimen's height)
+#   --resume           continue a stopped run in WORK from its newest checkpoint (give the same
+#                      options); the wall time is summed over the segments, a killed segment's up
+#                      to the checkpoint the next one continued from
 #
 # The programme is scenes/study/biax_e28_rt10_s100.toml's (e0 = 0.28, R_t = 10 kN/m, sigma_3 =
 # 100 kPa) on a specimen made by radius expansion (the study's undercompaction takes steps that
 # grow with the specimen's height): generation with friction 0.35 and free rotation,
 # consolidation at 12.5 kPa with friction 0.35 and rotation held, bonding, isotropic compression
 # to 100 kPa, biaxial compression at the given inertial number. A checkpoint every 30 minutes, so
-# that a stopped run continues (`bdem run SCENE --out DIR --resume`). The wall time comes from
-# /usr/bin/time, the stages from stages.csv; results in WORK/moonshot.md.
+# that a stopped run continues (this script with --resume). The wall time comes from
+# /usr/bin/time (WORK/time.SEGMENT.RANK, with WORK/segments.txt), the stages from stages.csv;
+# results in WORK/moonshot.md.
 #
 # MPI runs as root need OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 in the
 # environment; on a machine with fewer cores than ranks also OMPI_MCA_rmaps_base_oversubscribe=1.
@@ -36,6 +40,7 @@ inertial=1e-3
 tol=0.005
 strain=0.16
 ramp=0
+resume=0
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --build) build="$(cd "$2" && pwd)"; shift 2 ;;
@@ -47,7 +52,8 @@ while [[ $# -gt 0 ]]; do
     --unbalanced-tol) tol="$2"; shift 2 ;;
     --axial-strain) strain="$2"; shift 2 ;;
     --ramp-strain) ramp="$2"; shift 2 ;;
-    -h|--help) sed -n '2,27p' "$0"; exit 0 ;;
+    --resume) resume=1; shift ;;
+    -h|--help) sed -n '2,30p' "$0"; exit 0 ;;
     *) echo "run_moonshot.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -104,33 +110,74 @@ axial_strain = $strain
 ramp_strain = $ramp
 EOF
 out="$work/run_${n}_np${np}"
-cmd=("$bdem" run "$scene" --out "$out" --overwrite)
-echo "run_moonshot.sh: ${cmd[*]} on $np rank(s), started $(date -u +%FT%TZ)"
-rm -f "$work"/time.*
+segments="$work/segments.txt"
+if ((resume)); then
+  [[ -f "$segments" && -d "$out/checkpoints" ]] || { echo "run_moonshot.sh: --resume: no earlier run in $work" >&2; exit 2; }
+  cmp -s "$scene" "$scene.first" || { echo "run_moonshot.sh: --resume: the options give another scene than the first segment's ($scene.first)" >&2; exit 2; }
+  k=$(grep -c '^start' "$segments")
+  newest=$(ls "$out"/checkpoints/ckpt_*.h5 | tail -1)
+  from="$(basename "$newest" .h5) $(stat -c %Y "$newest")"
+  cmd=("$bdem" run "$scene" --out "$out" --resume)
+else
+  k=0
+  cp "$scene" "$scene.first"
+  rm -f "$work"/time.* "$work"/stdout.* "$work"/stderr.* "$segments"
+  from="- -"
+  cmd=("$bdem" run "$scene" --out "$out" --overwrite)
+fi
+echo "run_moonshot.sh: ${cmd[*]} on $np rank(s), segment $k, started $(date -u +%FT%TZ)"
+echo "start $k $(date +%s) $from" >>"$segments"
 # shellcheck source=timed_ranks.sh
 . "$root/benchmarks/timed_ranks.sh"
-timed_ranks "$np" "$work/time" "$work/stdout.txt" "$work/stderr.txt" "${cmd[@]}"
+rc=0
+timed_ranks "$np" "$work/time.$k" "$work/stdout.$k.txt" "$work/stderr.$k.txt" "${cmd[@]}" || rc=$?
+echo "end $k $(date +%s) $rc" >>"$segments"
+((rc == 0)) || { echo "run_moonshot.sh: bdem exited with $rc; continue with --resume and the same options" >&2; exit "$rc"; }
 /usr/bin/python3 - "$work" "$out" "$n" "$np" <<'PY'
 import csv, glob, json, re, sys
 work, out, n, np = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
-times = [open(f).read().split() for f in glob.glob(f"{work}/time.*")]
-wall = max(float(t[0]) for t in times)
-rss = sum(int(t[1]) for t in times) / 1024
-gen = re.search(r"specimen of .*", open(f"{work}/stdout.txt").read()).group(0)
+# Wall time: the segments' own times; a segment that was killed counts up to the checkpoint the
+# next one continued from (the steps after it were computed again, and count there).
+seg = {}
+for line in open(f"{work}/segments.txt"):
+    f = line.split()
+    d = seg.setdefault(int(f[1]), {})
+    if f[0] == "start":
+        d["start"] = int(f[2])
+        d["from"] = None if f[4] == "-" else int(f[4])
+    else:
+        d["end"] = int(f[2])
+walls, rss = [], 0.0
+for k in sorted(seg):
+    times = [open(t).read().split() for t in glob.glob(f"{work}/time.{k}.*")]
+    times = [t for t in times if len(t) == 2 and "Command" not in t[0]]
+    if "end" in seg[k] and times:
+        walls.append(max(float(t[0]) for t in times))
+        rss = max(rss, sum(int(t[1]) for t in times) / 1024)
+    else:
+        walls.append(seg[k + 1]["from"] - seg[k]["start"])
+wall = sum(walls)
+gen = re.search(r"specimen of .*", open(f"{work}/stdout.0.txt").read()).group(0)
 gen_s = float(re.search(r"([0-9.]+) s$", gen).group(1))
 rows = list(csv.DictReader(open(f"{out}/stages.csv")))
 summary = json.load(open(f"{out}/summary.json"))
-lines = [f"{n:,} disks on {np} rank(s): wall time {wall:.0f} s ({wall / 3600:.2f} h), peak RSS {rss:.0f} MiB (sum of ranks)",
+parts = " + ".join(f"{w:.0f}" for w in walls)
+lines = [f"{n:,} disks on {np} rank(s): wall time {wall:.0f} s ({wall / 3600:.2f} h"
+         + (f"; segments {parts} s" if len(walls) > 1 else "") + f"), peak RSS {rss:.0f} MiB (sum of ranks)",
          f"generation: {gen}", "",
          "| stage | kind | p (kPa) | q (kPa) | e | C | C_b | m | steps to its end |",
          "|---:|---|---:|---:|---:|---:|---:|---:|---:|"]
 for r in rows:
     lines.append(f"| {r['stage']} | {r['kind']} | {float(r['p']) / 1e3:.2f} | {float(r['q']) / 1e3:.2f} | {float(r['e']):.4f} | "
                  f"{float(r['C']):.3f} | {float(r['Cb']):.3f} | {float(r['m']):.4f} | {int(r['steps']):,} |")
-loop = summary["step_loop_seconds"]
 lines.append("")
-lines.append(f"step loop: {summary['steps']:,} steps in {loop:.0f} s, {n * summary['steps'] / loop:.2e} "
-             f"particle-steps/s; generation {gen_s:.0f} s; the rest (set-up, outputs) {wall - loop - gen_s:.0f} s")
+if len(walls) == 1:
+    loop = summary["step_loop_seconds"]
+    lines.append(f"step loop: {summary['steps']:,} steps in {loop:.0f} s, {n * summary['steps'] / loop:.2e} "
+                 f"particle-steps/s; generation {gen_s:.0f} s; the rest (set-up, outputs) {wall - loop - gen_s:.0f} s")
+else:
+    lines.append(f"{summary['steps']:,} steps in all, {n * summary['steps'] / wall:.2e} particle-steps/s over the wall "
+                 f"time; generation {gen_s:.0f} s; summary.json is the last segment's")
 lines.append("summary.json: " + ", ".join(f"{k} {v}" for k, v in summary.items() if isinstance(v, (int, float))))
 open(f"{work}/moonshot.md", "w").write("\n".join(lines) + "\n")
 print("\n".join(lines))

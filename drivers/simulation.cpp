@@ -636,14 +636,21 @@ void Simulation::record_stage(std::size_t index, const StageSpec& g, double targ
   stages_.flush();
 }
 
-void Simulation::stage_failed(const StageSpec& g, double target, const BoxState& b, double unbalanced) {
+double Simulation::stress_mismatch(const Stats& st) const {
+  const BoxState& b = box_state_;
+  return std::max(std::fabs(st.lw[0] - b.sxx()) / std::fabs(b.sxx()),
+                  std::fabs(st.lw[1] - b.syy()) / std::fabs(b.syy()));
+}
+
+void Simulation::stage_failed(const StageSpec& g, double target, const BoxState& b, double unbalanced,
+                              double mismatch) {
   double worst = 0;
   for (int k = 0; k < 4; ++k) worst = std::max(worst, std::fabs(b.sigma[k] - target) / target);
   throw StageError(
       fmt::format("{}: stage '{}' did not reach equilibrium at {:.6g} Pa within {} steps (stress error "
-                  "{:.3g} %, unbalanced-force ratio {:.3g}); state saved in {}; raise max_steps or "
-                  "relax stress_tol / unbalanced_tol",
-                  g.where, g.name, target, g.max_steps, 100 * worst, unbalanced, out_dir_));
+                  "{:.3g} %, contact stress off the wall stress by {:.3g} %, unbalanced-force ratio {:.3g}); "
+                  "state saved in {}; raise max_steps or relax stress_tol / unbalanced_tol / balance_tol",
+                  g.where, g.name, target, g.max_steps, 100 * worst, 100 * mismatch, unbalanced, out_dir_));
 }
 
 void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
@@ -687,10 +694,16 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
         const Stats st = gather_stats();
         bool ok = st.unbalanced <= g.unbalanced_tol;
         for (int k = 0; k < 4; ++k) ok = ok && std::fabs(box_state_.sigma[k] - target[k]) <= g.stress_tol * target[k];
+        // The contacts' (Love-Weber) stress must agree with the walls' as well (docs/physics.md
+        // §5: at equilibrium the two agree). The unbalanced-force ratio is a mean over all disks:
+        // in a large specimen it is small while the inside, at rest, has not yet taken up the
+        // walls' stress (docs/scene-format.md, "balance_tol").
+        const double mismatch = stress_mismatch(st);
+        ok = ok && mismatch <= g.balance_tol;
         if (ok) break;
         if (n >= g.max_steps) {
           stop_walls();
-          stage_failed(g, report, box_state_, st.unbalanced);
+          stage_failed(g, report, box_state_, st.unbalanced, mismatch);
         }
       }
       poll();
@@ -855,7 +868,7 @@ void Simulation::run(const RunOptions& opt) {
     auto open = [&](CsvFile& f, const std::string& name, const std::vector<std::string>& columns) {
       const std::string path = (d / name).string();
       const auto len = resume ? lengths.at(name) : -1;
-      f = len < 0 ? CsvFile(path, columns) : CsvFile::resume(path, len);
+      f = len < 0 ? CsvFile(path, columns) : CsvFile::resume(path, len, columns);
     };
     open(history_, "history.csv", cols);
     if (!scene_.trace_particles.empty())

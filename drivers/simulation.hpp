@@ -182,7 +182,11 @@ class Simulation {
   static void install_stop_handlers();
   static int stop_signal();
   void record_stage(std::size_t index, const StageSpec& g, double target);
-  [[noreturn]] void stage_failed(const StageSpec& g, double target, const BoxState& b, double unbalanced);
+  /// The larger relative difference between the contacts' (Love-Weber) and the walls' normal
+  /// stresses, xx and yy (needs a box of walls).
+  [[nodiscard]] double stress_mismatch(const Stats& st) const;
+  [[noreturn]] void stage_failed(const StageSpec& g, double target, const BoxState& b, double unbalanced,
+                                 double mismatch);
   std::string history_row(std::int64_t step, const Stats& st);
   void show_progress();
   /// Stops every rank together on a failed numerical check (collective; throws DivergedError).

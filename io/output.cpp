@@ -47,7 +47,7 @@ void CsvFile::sync() {
 
 std::int64_t CsvFile::tell() const { return f_ ? static_cast<std::int64_t>(std::ftell(f_)) : -1; }
 
-CsvFile CsvFile::resume(const std::string& path, std::int64_t length) {
+CsvFile CsvFile::resume(const std::string& path, std::int64_t length, const std::vector<std::string>& columns) {
   namespace fs = std::filesystem;
   std::error_code ec;
   const auto size = fs::file_size(path, ec);
@@ -55,6 +55,18 @@ CsvFile CsvFile::resume(const std::string& path, std::int64_t length) {
   if (static_cast<std::int64_t>(size) < length)
     throw OutputError(fmt::format("cannot continue {}: it holds {} bytes, fewer than the {} it had at the checkpoint",
                                   path, size, length));
+  const std::string header = fmt::format("{}", fmt::join(columns, ","));
+  std::string first;
+  {
+    std::ifstream in(path);
+    std::getline(in, first);
+  }
+  if (first != header)
+    throw OutputError(
+        fmt::format("cannot continue {}: its columns are not the ones this bdem writes (the file has "
+                    "'{}', this version writes '{}'): it was written by another version of bdem; "
+                    "continue with that version, or start the run anew",
+                    path, first, header));
   fs::resize_file(path, static_cast<std::uintmax_t>(length), ec);
   if (ec) throw OutputError(fmt::format("cannot continue {}: {}", path, ec.message()));
   CsvFile f;

@@ -41,8 +41,10 @@ class CsvFile {
   /// Bytes written so far (after flush()).
   [[nodiscard]] std::int64_t tell() const;
   /// Reopens a file written before, cut back to its first `length` bytes, for appending.
-  /// Throws OutputError if the file is missing or shorter than `length`.
-  static CsvFile resume(const std::string& path, std::int64_t length);
+  /// Throws OutputError if the file is missing, shorter than `length`, or does not start with the
+  /// header of `columns` (a file of a bdem that writes other columns: appending would misalign
+  /// them).
+  static CsvFile resume(const std::string& path, std::int64_t length, const std::vector<std::string>& columns);
 
  private:
   std::FILE* f_ = nullptr;

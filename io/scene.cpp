@@ -78,10 +78,10 @@ const std::vector<TableKeys>& schema() {
        {"count", "method", "start_fraction", "d_min", "d_max", "seed", "width", "void_ratio", "layers",
         "undercompaction", "compaction_speed", "friction", "rotation", "kn"}},
       {"stages[]",
-       {"kind",           "name",       "stress",         "stress_x",    "stress_y",  "pressures",   "confining",
-        "strain_rate",    "inertial",   "axial_strain",   "steps",       "Rt",        "Rs",          "stress_tol",
-        "unbalanced_tol", "servo_gain", "max_wall_speed", "check_every", "max_steps", "zero_strain", "local_damping",
-        "friction",       "rotation",   "damping_frame",  "ramp_strain"}},
+       {"kind",           "name",       "stress",         "stress_x",    "stress_y",   "pressures",   "confining",
+        "strain_rate",    "inertial",   "axial_strain",   "steps",       "Rt",         "Rs",          "stress_tol",
+        "unbalanced_tol", "servo_gain", "max_wall_speed", "check_every", "max_steps",  "zero_strain", "local_damping",
+        "friction",       "rotation",   "damping_frame",  "ramp_strain", "balance_tol"}},
   };
   return s;
 }
@@ -1147,7 +1147,8 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
             if (t.has(key)) t.fail(*t.get(key), key, fmt::format("not a key of a stage of kind {}", show_str(kind)));
       const bool servo = g.kind == K::Consolidate || g.kind == K::Isotropic || g.kind == K::Biaxial;
       if (!servo)
-        for (const char* key : {"stress_tol", "unbalanced_tol", "servo_gain", "max_wall_speed", "check_every"})
+        for (const char* key :
+             {"stress_tol", "unbalanced_tol", "balance_tol", "servo_gain", "max_wall_speed", "check_every"})
           if (t.has(key)) t.fail(*t.get(key), key, fmt::format("not a key of a stage of kind {}", show_str(kind)));
       if (servo && box_walls < 4)
         t.fail(e, "kind",
@@ -1155,6 +1156,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
                            kind));
       g.stress_tol = t.in_range("stress_tol", g.stress_tol, 0.0, 1.0, true, false);
       g.unbalanced_tol = t.in_range("unbalanced_tol", g.unbalanced_tol, 0.0, 1.0, true, false);
+      g.balance_tol = t.in_range("balance_tol", g.balance_tol, 0.0, 1.0, true, false);
       g.servo_gain = t.in_range("servo_gain", g.servo_gain, 0.0, 1.0, true, false);
       g.max_wall_speed = t.non_negative("max_wall_speed", 0.0);
       g.check_every = t.integer("check_every", g.check_every, 1, kMaxSteps);

@@ -65,8 +65,11 @@ struct StageSpec {
   std::int64_t steps = 0;   ///< run: number of steps with the walls at rest
   double Rt = -1, Rs = -1;  ///< bond: strengths (N); < 0 keeps [bond]'s
   // Equilibrium and servo control (consolidate, isotropic; the servo also in biaxial).
-  double stress_tol = 0.01;          ///< |sigma_wall - target| / target at equilibrium
-  double unbalanced_tol = 0.005;     ///< unbalanced-force ratio at equilibrium
+  double stress_tol = 0.01;       ///< |sigma_wall - target| / target at equilibrium
+  double unbalanced_tol = 0.005;  ///< unbalanced-force ratio at equilibrium
+  /// |sigma_contacts - sigma_walls| / sigma_walls (xx and yy) at equilibrium: the walls' stress
+  /// has reached the inside of the specimen
+  double balance_tol = 0.2;
   double servo_gain = 0.3;           ///< alpha: the stress error shrinks by (1 - alpha) a step
   double max_wall_speed = 0;         ///< m/s cap of a servo wall; 0: 1e-4 d_min per step
   std::int64_t check_every = 100;    ///< steps between equilibrium checks

@@ -213,6 +213,13 @@ with h5py.File("version.h5", "r+") as f:
 EOF
   expect "fails its checksum" "$scene" --restart flip.h5 --out ref --set checkpoint.every=2000
   expect "schema version 2" "$scene" --restart version.h5 --out ref --set checkpoint.every=2000
+  # A folder whose history.csv has another version's columns: refused before anything is cut.
+  cp -r ref oldcols
+  sed -i '1s/,dt_bound,/,dt_old_x,/' oldcols/history.csv
+  cp oldcols/history.csv oldcols_history.csv
+  expect "columns are not the ones this bdem writes" "$scene" --restart "$(ls oldcols/checkpoints/ckpt_*.h5 | head -1)" \
+    --out oldcols --set checkpoint.every=2000
+  cmp -s oldcols/history.csv oldcols_history.csv || fail "a refused continuation changed history.csv"
   sed 's/^Rt = 5e3/Rt = 6e3/' "$scene" >other.toml
   expect "another scene: 'stages\[1\].Rt'" other.toml --restart "$last" --out ref --set checkpoint.every=2000
   expect "give --force" "$scene" --restart "$last" --out ref --set checkpoint.every=1000

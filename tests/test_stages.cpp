@@ -54,6 +54,38 @@ std::string specimen_scene(const std::string& specimen) {
          "\n[run]\ndt_factor = 0.25\n\n[output]\nevery = 100\n\n[[stages]]\nkind = \"run\"\nsteps = 1\n";
 }
 
+/// A specimen made by radius expansion (generation with free rotation) and consolidated at
+/// 12.5 kPa with rotation held, the same friction in both (docs/scene-format.md, [specimen]);
+/// `stage_keys` are added to the consolidation stage.
+std::string expansion_consolidation(int count, double e, double mu, int seed, int every,
+                                    const std::string& stage_keys = "") {
+  return fmt::format(R"([specimen]
+method = "expansion"
+count = {}
+void_ratio = {}
+seed = {}
+friction = {}
+
+[material]
+stiffness_set = "rod_per_length"
+
+[run]
+dt_factor = 0.25
+
+[output]
+every = {}
+
+[[stages]]
+kind = "consolidate"
+stress = 12.5e3
+max_wall_speed = 0.5
+friction = {}
+rotation = false
+{}
+)",
+                     count, e, seed, mu, every, mu, stage_keys);
+}
+
 }  // namespace
 
 TEST_CASE("servo walls consolidate to the target and hold it without growing oscillation", "[stages]") {
@@ -114,6 +146,38 @@ stress_tol = 0.005
     // and the void ratio is the area inside the walls over the disks' area, minus one
     CHECK(row["e"][0] > 0.1);
   }
+}
+
+TEST_CASE("a consolidation ends only when the contacts carry the walls' stress (balance_tol)", "[stages]") {
+  // A freshly expanded specimen touches almost nowhere; the walls' stress reaches its inside
+  // through the consolidation. The mean unbalanced-force ratio falls under 0.02 before the
+  // contacts' stress has caught up with the walls': with the balance condition effectively off
+  // (1.0) the stage ends with the two further apart than 0.02, with it at 0.02 it ends later, with
+  // them within 0.02.
+  auto scene = [](double balance) {
+    return expansion_consolidation(2000, 0.28, 0.35, 1, 100,
+                                   fmt::format("unbalanced_tol = 0.02\nbalance_tol = {}", balance));
+  };
+  const auto runs = run_scenes({{"stages/balance_off", scene(1.0)}, {"stages/balance_002", scene(0.02)}});
+  double mismatch[2], steps[2];
+  for (int k = 0; k < 2; ++k) {
+    const auto& run = runs[static_cast<std::size_t>(k)];
+    INFO(run.err);
+    REQUIRE(run.exit_code == 0);
+    const auto st = stages_csv(run);
+    REQUIRE(st.rows() == 1);
+    const auto row = Csv::read(run.out_dir / "history.csv").where("step", st["steps"][0]);
+    REQUIRE(row.rows() == 1);
+    CHECK(row["unbalanced"][0] <= 0.02);
+    CHECK(std::fabs(row["wall_syy"][0] - 12.5e3) <= 0.01 * 12.5e3);
+    mismatch[k] = std::max(std::fabs(row["sxx"][0] / row["wall_sxx"][0] - 1.0),
+                           std::fabs(row["syy"][0] / row["wall_syy"][0] - 1.0));
+    steps[k] = st["steps"][0];
+  }
+  CAPTURE(mismatch[0], mismatch[1], steps[0], steps[1]);
+  CHECK(mismatch[0] > 0.02);
+  CHECK(mismatch[1] <= 0.02);
+  CHECK(steps[1] > steps[0]);
 }
 
 TEST_CASE("bond statistics: m never decreases, Cb <= C, no bond re-forms", "[stages]") {
@@ -450,34 +514,7 @@ TEST_CASE("radius expansion fills the box at the target void ratio, at full radi
 
 TEST_CASE("an expanded specimen consolidated at its generation friction keeps its target void ratio (0.28 to 0.34)",
           "[stages]") {
-  // Generation with free rotation, consolidation at 12.5 kPa with rotation held, the same
-  // friction in both (docs/scene-format.md, [specimen]).
-  auto scene = [](double e, double mu, int seed) {
-    return fmt::format(R"([specimen]
-method = "expansion"
-count = 1000
-void_ratio = {}
-seed = {}
-friction = {}
-
-[material]
-stiffness_set = "rod_per_length"
-
-[run]
-dt_factor = 0.25
-
-[output]
-every = 1000
-
-[[stages]]
-kind = "consolidate"
-stress = 12.5e3
-max_wall_speed = 0.5
-friction = {}
-rotation = false
-)",
-                       e, seed, mu, mu);
-  };
+  auto scene = [](double e, double mu, int seed) { return expansion_consolidation(1000, e, mu, seed, 1000); };
   const double e[3] = {0.28, 0.32, 0.34};
   const auto runs = run_scenes({{"stages/expansion_e28", scene(0.28, 0.35, 2)},
                                 {"stages/expansion_e32", scene(0.32, 0.5, 1)},
