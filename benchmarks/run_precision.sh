@@ -21,6 +21,12 @@
 # e = 0.279) replaces it in both scenes. A run that stops (a stage that does not converge) is
 # listed with bdem's message instead of its errors.
 # --quick: N = 300, two biaxial points and two tolerances (a smoke test of the script).
+# --seeds "1 2 3": instead, the biaxial points once per specimen seed, to measure the spread
+# between specimens beside the error: per seed, the reference is I = 1e-4 at dt_factor 0.25 (the
+# same prepared specimen as the rate points, so that their difference is the rate's alone), the
+# rate points I = 1e-2, 3e-3, 1e-3, 3e-4 at dt_factor 0.25, and dt_factor 0.1 and 0.5 at I = 1e-3
+# (each of those prepares its own specimen at its own step). History rows about 400 per shear
+# stage; the peak is also given as the running mean over 1 % of axial strain. No isotropic runs.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="$root/build/release"
@@ -30,6 +36,7 @@ np=1
 jobs=2
 quick=0
 prep=0.2
+seeds=""
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --build) build="$(cd "$2" && pwd)"; shift 2 ;;
@@ -39,7 +46,8 @@ while [[ $# -gt 0 ]]; do
     --jobs) jobs="$2"; shift 2 ;;
     --prep-friction) prep="$2"; shift 2 ;;
     --quick) quick=1; count=300; prep=0.2; shift ;;
-    -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
+    --seeds) seeds="$2"; shift 2 ;;
+    -h|--help) sed -n '2,29p' "$0"; exit 0 ;;
     *) echo "run_precision.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -59,11 +67,18 @@ for f in "$biax" "$iso"; do
 done
 grep -q '^inertial = 1e-3$' "$biax" || { echo "run_precision.sh: $biax has no 'inertial = 1e-3'" >&2; exit 1; }
 
-# biax NAME INERTIAL DT_FACTOR; iso NAME TOL_SCALE
+grep -q '^seed = 1$' "$biax" && grep -q '^every = 2000$' "$biax" ||
+  { echo "run_precision.sh: $biax no longer has 'seed = 1' and 'every = 2000'" >&2; exit 1; }
+
+# biax NAME INERTIAL DT_FACTOR [SEED EVERY]; iso NAME TOL_SCALE
 biax() {
   sed -e "s/^count = 5000$/count = $count/" -e "s/^dt_factor = 0.25$/dt_factor = $3/" -e "s/^friction = 0.35$/friction = $prep/" \
-    -e "s/^inertial = 1e-3$/inertial = $2/" -e '/^snapshot_strains/d' "$biax" > "$work/scenes/$1.toml"
+    -e "s/^inertial = 1e-3$/inertial = $2/" -e '/^snapshot_strains/d' -e "s/^seed = 1$/seed = ${4:-1}/" \
+    -e "s/^every = 2000$/every = ${5:-2000}/" "$biax" > "$work/scenes/$1.toml"
 }
+# About 400 history rows over the shear stage: its steps scale as 1/(I dt_factor) (130,933 at
+# I = 1e-3 and 0.25 on 1,000 disks).
+every_for() { awk -v I="$1" -v f="$2" 'BEGIN { e = int(130933 * (1e-3 / I) * (0.25 / f) / 400); print (e < 10 ? 10 : e) }'; }
 iso() {
   local st su
   st=$(awk -v s="$2" 'BEGIN { printf "%.6g", 0.01 * s }')
@@ -72,7 +87,12 @@ iso() {
     -e "/^kind = \"\\(consolidate\\|isotropic\\)\"$/a stress_tol = $st\\nunbalanced_tol = $su\\nmax_steps = 50000000" \
     "$iso" > "$work/scenes/$1.toml"
 }
-if [ "$quick" = 1 ]; then
+if [ -n "$seeds" ]; then
+  for sd in $seeds; do
+    for I in 1e-4 1e-2 3e-3 1e-3 3e-4; do biax "b_I${I}_f0.25_s$sd" "$I" 0.25 "$sd" "$(every_for "$I" 0.25)"; done
+    for f in 0.1 0.5; do biax "b_I1e-3_f${f}_s$sd" 1e-3 "$f" "$sd" "$(every_for 1e-3 "$f")"; done
+  done
+elif [ "$quick" = 1 ]; then
   biax b_ref 1e-3 0.25
   biax b_I1e-2_f0.25 1e-2 0.25
   iso i_ref 0.5
@@ -132,7 +152,54 @@ for d in sorted(os.listdir(runs)):
     if os.path.isdir(os.path.join(runs, d)) and d not in names and os.path.exists(err):
         lines = [l.strip() for l in open(err) if l.strip()]
         print(f"{d}: did not finish: {lines[-1] if lines else '(no message)'}\n")
-bn = [n for n in names if n.startswith("b_")]
+def running_peak(name):
+    st = rows(os.path.join(runs, name, "stages.csv"))
+    k = [i for i, r in enumerate(st) if r["kind"] == "biaxial"][0]
+    a, b = int(st[k - 1]["steps"]), int(st[k]["steps"])
+    h = [r for r in rows(os.path.join(runs, name, "history.csv")) if a < int(r["step"]) <= b]
+    ea, q = [float(r["eps_a"]) for r in h], [float(r["q"]) for r in h]
+    best = 0.0
+    for x in ea:
+        w = [qq for e, qq in zip(ea, q) if abs(e - x) <= 0.005]
+        best = max(best, sum(w) / len(w))
+    return best
+
+seeded = sorted({n.rsplit("_s", 1)[0] for n in names if n.startswith("b_") and "_s" in n})
+if seeded:
+    import statistics
+    seeds = sorted({n.rsplit("_s", 1)[1] for n in names if n.startswith("b_") and "_s" in n}, key=int)
+    ref_key = "b_I1e-4_f0.25"
+    def val(n):
+        b = biaxial(n)
+        b["rpeak"] = running_peak(n)
+        b["wall"] = summary(n)["wall_seconds"]
+        return b
+    data = {(k, sd): val(f"{k}_s{sd}") for k in seeded for sd in seeds if f"{k}_s{sd}" in names}
+    print(f"Biaxial, {summary(next(iter(n for n in names if '_s' in n)))['particles']} disks, seeds {' '.join(seeds)}; "
+          f"mean (sample standard deviation) over the seeds; errors against the same seed's reference "
+          f"({ref_key}: I = 1e-4, dt_factor 0.25), mean |error| over the seeds\n")
+    print("| I | dt_factor | seeds | peak q, running mean (kPa) | its error | q16 (kPa) | its error | eps_v16 (%) | m16 | shear steps | wall s, mean |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    def ms(xs, scale=1.0):
+        xs = [x * scale for x in xs]
+        return f"{statistics.mean(xs):.4g} ({statistics.stdev(xs):.2g})" if len(xs) > 1 else f"{xs[0]:.4g}"
+    order = [ref_key] + [k for k in seeded if k != ref_key]
+    for k in order:
+        have = [sd for sd in seeds if (k, sd) in data]
+        if not have:
+            continue
+        v = [data[(k, sd)] for sd in have]
+        errs_p = [rel(data[(k, sd)]["rpeak"], data[(ref_key, sd)]["rpeak"]) for sd in have if (ref_key, sd) in data]
+        errs_q = [rel(data[(k, sd)]["q16"], data[(ref_key, sd)]["q16"]) for sd in have if (ref_key, sd) in data]
+        I, f = k.split("_")[1][1:], k.split("_")[2][1:]
+        ep = f"{100 * statistics.mean(errs_p):.1f} %" if k != ref_key and errs_p else "–"
+        eq = f"{100 * statistics.mean(errs_q):.1f} %" if k != ref_key and errs_q else "–"
+        print(f"| {I} | {f} | {len(have)} | {ms([x['rpeak'] for x in v], 1e-3)} | {ep} | {ms([x['q16'] for x in v], 1e-3)} | {eq} | "
+              f"{ms([x['ev16'] for x in v], 100)} | {ms([x['m16'] for x in v])} | {int(statistics.mean(x['steps'] for x in v))} | "
+              f"{statistics.mean(x['wall'] for x in v):.0f} |")
+    print()
+
+bn = [n for n in names if n.startswith("b_") and "_s" not in n]
 if "b_ref" in bn:
     ref = biaxial("b_ref")
     sref = summary("b_ref")
