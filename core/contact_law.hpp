@@ -86,6 +86,12 @@ inline double bond_shear_strength(const BondParams& b, double fn) { return b.Rs 
 struct BondLaw {
   BondParams bond;
   FrictionalLaw residual;  ///< the law the contact follows once the bond has failed
+  /// sqrt of knc, knt and ks, for the dashpots (taken once: the same bits as per evaluation)
+  double sq_knc = 0.0, sq_knt = 0.0, sq_ks = 0.0;
+
+  BondLaw() = default;
+  BondLaw(const BondParams& b, const FrictionalLaw& r)
+      : bond(b), residual(r), sq_knc(std::sqrt(b.knc)), sq_knt(std::sqrt(b.knt)), sq_ks(std::sqrt(b.ks)) {}
 
   /// Result of one bonded-contact evaluation.
   struct Result {
@@ -102,13 +108,14 @@ struct BondLaw {
   Result operator()(double un, double& us, double vn_rate, double vs, double cn_ratio, double cs_ratio,
                     bool clip_normal) const {
     Result r;
-    const double kn = un >= 0.0 ? bond.knc : bond.knt;
+    const bool compressed = un >= 0.0;
+    const double kn = compressed ? bond.knc : bond.knt;
     const double fn_el = kn * un;
     const double fs_el = bond.ks * us;
     r.broke = bond_failure(bond, fn_el, fs_el);
     if (r.broke == BreakMode::None) {
-      r.force.fn = fn_el + (cn_ratio != 0.0 ? cn_ratio * std::sqrt(kn) * vn_rate : 0.0);
-      r.force.fs = fs_el + (cs_ratio != 0.0 ? cs_ratio * std::sqrt(bond.ks) * vs : 0.0);
+      r.force.fn = fn_el + (cn_ratio != 0.0 ? cn_ratio * (compressed ? sq_knc : sq_knt) * vn_rate : 0.0);
+      r.force.fs = fs_el + (cs_ratio != 0.0 ? cs_ratio * sq_ks * vs : 0.0);
       return r;
     }
     r.at_failure = {fn_el, fs_el};
