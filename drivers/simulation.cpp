@@ -174,7 +174,7 @@ void Simulation::grow_specimen(const std::vector<double>& full_radius) {
     engine_.compute_forces(dt, n);
     engine_.kick();
     if (n > growth_steps && (n - growth_steps) % 500 == 0 &&
-        (gather_stats().unbalanced < 0.01 || n - growth_steps >= kRelaxSteps))
+        (gather_stats(false).unbalanced < 0.01 || n - growth_steps >= kRelaxSteps))
       break;
   }
   specimen_.steps = n;
@@ -194,7 +194,7 @@ void Simulation::grow_specimen(const std::vector<double>& full_radius) {
   std::vector<double> solid_v;
   for (const auto& v : solid) solid_v.push_back(v.value());
   specimen_.void_ratio = band_void_ratios(specimen_.width, specimen_.height, solid_v, specimen_.layer_void_ratio);
-  specimen_.coordination = 2.0 * static_cast<double>(gather_stats().contacts) / static_cast<double>(spec.count);
+  specimen_.coordination = 2.0 * static_cast<double>(gather_stats(false).contacts) / static_cast<double>(spec.count);
   const BoxState b = measure_box();
   const double sigma = 0.5 * (b.sxx() + b.syy());
   if (sigma > 5e6)
@@ -238,7 +238,7 @@ void Simulation::set_traced_ids() {
   traced_ids_.erase(std::unique(traced_ids_.begin(), traced_ids_.end()), traced_ids_.end());
 }
 
-Stats Simulation::gather_stats() {
+Stats Simulation::gather_stats(bool network) {
   const auto& p = engine_.particles;
   const auto& c = engine_.contacts;
   const std::size_t n = p.n_owned();
@@ -277,8 +277,8 @@ Stats Simulation::gather_stats() {
   st.unbalanced = mean_contact > 0 ? mean_net / mean_contact : 0.0;
   st.overlap_max = comm_.max(ov_max);
   st.free_disks = ints[6];
-  const NetworkBound nb = engine_.network_bound();
-  const double w2 = comm_.max(nb.omega2);
+  const NetworkBound nb = network ? engine_.network_bound() : NetworkBound{};
+  const double w2 = network ? comm_.max(nb.omega2) : 0.0;
   if (w2 > 0.0) {
     const auto& dmp = scene_.model.damping;
     st.dt_bound = network_critical_step(w2, dmp.normal_ratio, dmp.shear_ratio);
@@ -691,7 +691,7 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
       advance();
       cursor_.n = n;
       if (n % g.check_every == 0) {
-        const Stats st = gather_stats();
+        const Stats st = gather_stats(false);
         bool ok = st.unbalanced <= g.unbalanced_tol;
         for (int k = 0; k < 4; ++k) ok = ok && std::fabs(box_state_.sigma[k] - target[k]) <= g.stress_tol * target[k];
         // The contacts' (Love-Weber) stress must agree with the walls' as well (docs/physics.md

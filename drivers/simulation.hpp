@@ -119,7 +119,9 @@ class Simulation {
   void grow_specimen(const std::vector<double>& full_radius);
   /// Rank 0: specimen.csv and the specimen's line on the terminal.
   void report_specimen(double seconds);
-  Stats gather_stats();
+  /// \param network also the contact network's time-step bound (Stats::dt_bound), which only the
+  ///        rows of history.csv need (one more pass over the pairs and two reductions)
+  Stats gather_stats(bool network = true);
   /// One time step, with its outputs at their intervals. Collective.
   void advance();
   BoxState measure_box();
