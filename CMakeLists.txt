@@ -16,7 +16,10 @@ option(BDEM_BUILD_BENCHMARKS "Build the benchmarks" ON)
 
 # Results must be bitwise reproducible across rank counts and builds of the same compiler:
 # no value-changing optimisation, no fused multiply-add contraction (docs/determinism.md).
-add_compile_options(-Wall -Wextra -Wpedantic -ffp-contract=off -fno-fast-math)
+# -fno-math-errno changes no value: std::sqrt of a negative number is NaN either way, only errno
+# is no longer set (bdem never reads it), which lets sqrt compile to one instruction without a
+# test and a library call around it.
+add_compile_options(-Wall -Wextra -Wpedantic -ffp-contract=off -fno-fast-math -fno-math-errno)
 
 find_package(MPI REQUIRED COMPONENTS C CXX)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

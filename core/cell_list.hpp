@@ -50,35 +50,45 @@ void CellList::for_each_pair(const ParticleStore& p, double skin, std::vector<st
   const Index* const items = by_id + n;
   const std::uint32_t* const start = items + n;
   const std::size_t n_owned = p.n_owned();
-  std::vector<Index> near;
-  near.reserve(64);
+  std::vector<Index> near(64);
   for (std::size_t q = 0; q < n; ++q) {
     const Index a = by_id[q];
     const Gid ida = p.id[a];
     const double xa = p.x[a], ya = p.y[a], ra = p.r[a];
     const bool a_owned = a < n_owned;
     const std::int64_t cx = cell_x(xa), cy = cell_y(ya);
-    near.clear();
-    for (std::int64_t oy = std::max<std::int64_t>(cy - 1, 0); oy <= std::min(cy + 1, ny_ - 1); ++oy)
-      for (std::int64_t ox = std::max<std::int64_t>(cx - 1, 0); ox <= std::min(cx + 1, nx_ - 1); ++ox) {
-        const auto o = static_cast<std::size_t>(oy * nx_ + ox);
-        for (std::uint32_t t = start[o]; t < start[o + 1]; ++t) {
-          const Index b = items[t];
-          if (p.id[b] <= ida || (!a_owned && b >= n_owned)) continue;
-          // The same expressions whichever of the two is a: |dx| and r_a + r_b are exact either way.
-          const double dx = p.x[b] - xa, dy = p.y[b] - ya;
-          const double reach = ra + p.r[b] + skin;
-          if (dx * dx + dy * dy < reach * reach) near.push_back(b);
-        }
+    const std::int64_t x_lo = std::max<std::int64_t>(cx - 1, 0), x_hi = std::min(cx + 1, nx_ - 1);
+    const std::int64_t y_lo = std::max<std::int64_t>(cy - 1, 0), y_hi = std::min(cy + 1, ny_ - 1);
+    std::size_t room = 0;
+    for (std::int64_t oy = y_lo; oy <= y_hi; ++oy)
+      room += start[static_cast<std::size_t>(oy * nx_ + x_hi) + 1] - start[static_cast<std::size_t>(oy * nx_ + x_lo)];
+    if (near.size() < room) near.resize(2 * room);
+    // Every candidate is written and kept by advancing the count or not: whether a neighbour
+    // has the larger id, and whether it is in range, are unpredictable, and branches on them
+    // mispredicted about half the time.
+    std::size_t found = 0;
+    for (std::int64_t oy = y_lo; oy <= y_hi; ++oy) {
+      // The cells of a row are consecutive in the grid, so their members are too.
+      const std::uint32_t t0 = start[static_cast<std::size_t>(oy * nx_ + x_lo)];
+      const std::uint32_t t1 = start[static_cast<std::size_t>(oy * nx_ + x_hi) + 1];
+      for (std::uint32_t t = t0; t < t1; ++t) {
+        const Index b = items[t];
+        // The same expressions whichever of the two is a: |dx| and r_a + r_b are exact either way.
+        const double dx = p.x[b] - xa, dy = p.y[b] - ya;
+        const double reach = ra + p.r[b] + skin;
+        const bool keep = (p.id[b] > ida) & (a_owned | (b < n_owned)) & (dx * dx + dy * dy < reach * reach);
+        near[found] = b;
+        found += keep ? 1 : 0;
       }
+    }
     // Insertion sort by id: a disk has a handful of partners.
-    for (std::size_t s = 1; s < near.size(); ++s) {
+    for (std::size_t s = 1; s < found; ++s) {
       const Index b = near[s];
       std::size_t t = s;
       for (; t > 0 && p.id[near[t - 1]] > p.id[b]; --t) near[t] = near[t - 1];
       near[t] = b;
     }
-    for (const Index b : near) emit(a, b);
+    for (std::size_t s = 0; s < found; ++s) emit(a, near[s]);
   }
 }
 

@@ -148,13 +148,14 @@ void Engine::rebuild() {
 
 template <bool kBonds, bool kViscous>
 void Engine::pair_forces(double dt_shear, std::int64_t step) {
-  const auto& p = particles;
+  auto& p = particles;
   auto& c = contacts;
   const std::size_t rows = c.size();
   const std::size_t n_owned = p.n_owned();
   const bool clip = model.damping.clip_normal;
   const double bn = 2.0 * model.damping.normal_ratio, bs = 2.0 * model.damping.shear_ratio;
   const double sqkn = std::sqrt(model.material.kn), sqks = std::sqrt(model.material.ks);
+  double *pfx = p.fx.data(), *pfy = p.fy.data(), *ptq = p.tq.data();
   for (std::size_t k = 0; k < rows; ++k) {
     const Index i = c.i[k], j = c.j[k];
     const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i];
@@ -198,36 +199,35 @@ void Engine::pair_forces(double dt_shear, std::int64_t step) {
     } else {
       f = friction_(un, c.us[k], cn * sqkn * un_rate, cs * sqks * vs, clip);
     }
+    const double fxj = f.fn * nx + f.fs * ny, fyj = f.fn * ny - f.fs * nx;
     c.fn[k] = f.fn;
     c.fs[k] = f.fs;
-    c.fxj[k] = f.fn * nx + f.fs * ny;
-    c.fyj[k] = f.fn * ny - f.fs * nx;
+    c.fxj[k] = fxj;
+    c.fyj[k] = fyj;
+    // Added to both disks in row (key) order: each disk's sum runs over its partners in
+    // increasing global id, as its adjacency lists them (docs/determinism.md, point 3).
+    pfx[i] -= fxj;
+    pfy[i] -= fyj;
+    ptq[i] += f.fs * p.r[i];
+    pfx[j] += fxj;
+    pfy[j] += fyj;
+    ptq[j] += f.fs * p.r[j];
   }
 }
 
-void Engine::gather_and_walls() {
+void Engine::start_forces() {
   auto& p = particles;
-  const auto& c = contacts;
-  const std::size_t n = p.n_owned();
+  const std::size_t n = p.size();
   const double gx = model.gx, gy = model.gy;
   for (std::size_t k = 0; k < n; ++k) {
-    double fx = p.m[k] * gx, fy = p.m[k] * gy, tq = 0.0;
-    const double r = p.r[k];
-    for (std::uint32_t e = c.adj_start[k]; e < c.adj_start[k + 1]; ++e) {
-      const std::uint32_t row = c.adj[e] >> 1;
-      if (c.adj[e] & 1u) {
-        fx += c.fxj[row];
-        fy += c.fyj[row];
-      } else {
-        fx -= c.fxj[row];
-        fy -= c.fyj[row];
-      }
-      tq += c.fs[row] * r;
-    }
-    p.fx[k] = fx;
-    p.fy[k] = fy;
-    p.tq[k] = tq;
+    p.fx[k] = p.m[k] * gx;
+    p.fy[k] = p.m[k] * gy;
+    p.tq[k] = 0.0;
   }
+}
+
+void Engine::wall_forces() {
+  auto& p = particles;
   const double beta2 = 2.0 * model.damping.normal_ratio;
   const bool clip = model.damping.clip_normal;
   for (auto& w : walls) {
@@ -262,6 +262,7 @@ void Engine::compute_forces(double dt_shear, std::int64_t step) {
   broken_here_.clear();
   const bool has_bonds = bonds.size() > 0;
   const bool viscous = model.damping.viscous();
+  start_forces();
 #ifdef BDEM_NO_BOND_KERNEL
   // Benchmark build only (benchmarks/RESULTS.md, "A scene pays only for what it uses"): the
   // bonded kernels are not compiled at all, to measure what their presence costs a scene
@@ -273,7 +274,7 @@ void Engine::compute_forces(double dt_shear, std::int64_t step) {
   if (bonded) viscous ? pair_forces<true, true>(dt_shear, step) : pair_forces<true, false>(dt_shear, step);
 #endif
   if (!bonded) viscous ? pair_forces<false, true>(dt_shear, step) : pair_forces<false, false>(dt_shear, step);
-  gather_and_walls();
+  wall_forces();
   for (const auto& [key, mode] : broken_here_) bonds.mark_broken(key, mode);
   for (const auto& ev : events) ++counts.broken[static_cast<int>(ev.mode)];
 }

@@ -155,7 +155,11 @@ class Engine {
  private:
   template <bool kBonds, bool kViscous>
   void pair_forces(double dt_shear, std::int64_t step);
-  void gather_and_walls();
+  /// Sets every disk's force to its weight and its torque to 0 (ghosts too: the pair loop adds
+  /// to both disks of a row; a ghost's sums are partial and never read).
+  void start_forces();
+  /// Adds the walls' forces to the owned disks and sums each wall's reaction.
+  void wall_forces();
 
   FrictionalLaw friction_{};
   BondLaw bond_law_{};
