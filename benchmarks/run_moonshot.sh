@@ -11,6 +11,11 @@
 #   --inertial I       inertial number of the biaxial stage (default 1e-3, the study's)
 #   --unbalanced-tol U equilibrium tolerance of the consolidation and isotropic stages (default
 #                      0.005, the study's; large specimens relax slowly, see RESULTS.md)
+#   --prep-damping A   local damping of the consolidation and isotropic stages (default 0.7, the
+#                      stages' default); 0.05-0.1 equilibrates large specimens several times faster
+#                      (RESULTS.md, "Equilibrium of large specimens")
+#   --balance-tol B    balance_tol of the consolidation and isotropic stages (default 0.2, the
+#                      stages' default): the contacts' stress within B of the walls'
 #   --axial-strain S   end of the biaxial stage (default 0.16)
 #   --ramp-strain R    the biaxial walls reach their speed over this axial strain (default 0, the
 #                      study's; the speed at I = 1e-3 grows with the specimen's height)
@@ -38,6 +43,8 @@ np=2
 dtf=0.25
 inertial=1e-3
 tol=0.005
+prep_damping=0.7
+balance=0.2
 strain=0.16
 ramp=0
 resume=0
@@ -50,10 +57,12 @@ while [[ $# -gt 0 ]]; do
     --dt-factor) dtf="$2"; shift 2 ;;
     --inertial) inertial="$2"; shift 2 ;;
     --unbalanced-tol) tol="$2"; shift 2 ;;
+    --prep-damping) prep_damping="$2"; shift 2 ;;
+    --balance-tol) balance="$2"; shift 2 ;;
     --axial-strain) strain="$2"; shift 2 ;;
     --ramp-strain) ramp="$2"; shift 2 ;;
     --resume) resume=1; shift ;;
-    -h|--help) sed -n '2,30p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,35p' "$0"; exit 0 ;;
     *) echo "run_moonshot.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -91,6 +100,8 @@ max_wall_speed = 0.5
 friction = 0.35
 rotation = false
 unbalanced_tol = $tol
+balance_tol = $balance
+local_damping = $prep_damping
 
 [[stages]]
 kind = "bond"
@@ -101,6 +112,8 @@ kind = "isotropic"
 pressures = [100000]
 max_wall_speed = 0.5
 unbalanced_tol = $tol
+balance_tol = $balance
+local_damping = $prep_damping
 
 [[stages]]
 kind = "biaxial"

@@ -5,9 +5,12 @@
 /// Rows are sorted by PairKey. History that must survive from step to step (shear
 /// displacement, bond flag) is keyed by the global-id pair and carried across rebuilds by a
 /// merge of the old history and the new pairs, both in key order; local indices are valid only
-/// until the next rebuild. Per-particle gathering follows a CSR adjacency in partner-global-id
-/// order, so the force on a disk is summed in the same order however the pairs were found
-/// (docs/determinism.md, point 3).
+/// until the next rebuild. Because the rows are in key order, the rows of one disk come in
+/// increasing partner global id (partners of smaller id first, as the row's hi, then those of
+/// larger id, as its lo): the pair loop adds each row's force to its two disks in row order, and
+/// so sums the force on a disk in the same order however the pairs were found
+/// (docs/determinism.md, point 3). A CSR adjacency lists each owned disk's rows in that order,
+/// for the passes that go disk by disk.
 ///
 /// The table stores no keys: a row's key is the global ids of its two particles, read through
 /// the local indices while they are valid. At a rebuild the table turns into its history (key,

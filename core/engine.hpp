@@ -125,7 +125,8 @@ class Engine {
   /// would be lost (a bond longer than the skin).
   void rebuild();
 
-  /// Evaluates all pair and wall forces and gathers them onto the owned disks.
+  /// Evaluates all pair and wall forces and sums them onto the owned disks: weight, then the
+  /// pairs in increasing partner global id, then the walls in wall order.
   /// \param dt_shear time over which this evaluation's shear increment accrues (dt in a step, 0
   ///        for the first evaluation of a run)
   /// \param step step number stamped on break events
