@@ -26,34 +26,65 @@ void Engine::configure(const ModelParams& m) {
   bond_law_ = BondLaw{m.bond, friction_};
 }
 
-double Engine::kick_drift() {
+namespace {
+/// The arrays of the owned disks that the kicks and the drift touch.
+struct KickArrays {
+  double* __restrict x, * __restrict y, * __restrict vx, * __restrict vy, * __restrict w, * __restrict theta;
+  const double* __restrict fx, * __restrict fy, * __restrict tq, * __restrict inv_m, * __restrict inv_I;
+  const Motion* __restrict motion;
+  explicit KickArrays(ParticleStore& p)
+      : x(p.x.data()),
+        y(p.y.data()),
+        vx(p.vx.data()),
+        vy(p.vy.data()),
+        w(p.w.data()),
+        theta(p.theta.data()),
+        fx(p.fx.data()),
+        fy(p.fy.data()),
+        tq(p.tq.data()),
+        inv_m(p.inv_m.data()),
+        inv_I(p.inv_I.data()),
+        motion(p.motion.data()) {}
+};
+
+/// Half kick of disk k: v += h F / m with F locally damped against the velocity (relative to the
+/// damping frame if kFrame); prescribed disks keep their velocity.
+template <bool kDamp, bool kFrame>
+inline void half_kick(const KickArrays& q, std::size_t k, double h, double spin, double a, const DampingFrame& fr) {
+  if (q.motion[k] != Motion::Free) return;
+  double fx = q.fx[k], fy = q.fy[k], tq = q.tq[k];
+  if constexpr (kDamp) {
+    const double vx = kFrame ? q.vx[k] - (fr.vx0 + fr.exx * (q.x[k] - fr.x0)) : q.vx[k];
+    const double vy = kFrame ? q.vy[k] - (fr.vy0 + fr.eyy * (q.y[k] - fr.y0)) : q.vy[k];
+    fx = damped(fx, vx, a);
+    fy = damped(fy, vy, a);
+    tq = damped(tq, q.w[k], a);
+  }
+  q.vx[k] += h * fx * q.inv_m[k];
+  q.vy[k] += h * fy * q.inv_m[k];
+  q.w[k] += spin * tq * q.inv_I[k];
+}
+}  // namespace
+
+template <bool kDamp, bool kFrame>
+double Engine::kick_drift_loop() {
   const double dt = model.dt, h = 0.5 * dt;
   const double spin = model.rotation ? h : 0.0;
   const double a = model.damping.local_alpha;
   auto& p = particles;
+  const KickArrays q(p);
+  const double* __restrict x_ref = p.x_ref.data(), * __restrict y_ref = p.y_ref.data();
   const std::size_t n = p.n_owned();
   double max_d2 = 0.0, sum_d2 = 0.0;  // the sum turns NaN or infinite if any position does
   double max_v2 = 0.0;
   const DampingFrame fr = frame;
   for (std::size_t k = 0; k < n; ++k) {
-    if (p.motion[k] == Motion::Free) {
-      double fx = p.fx[k], fy = p.fy[k], tq = p.tq[k];
-      if (a > 0.0) {
-        const double vx = fr.on ? p.vx[k] - (fr.vx0 + fr.exx * (p.x[k] - fr.x0)) : p.vx[k];
-        const double vy = fr.on ? p.vy[k] - (fr.vy0 + fr.eyy * (p.y[k] - fr.y0)) : p.vy[k];
-        fx = damped(fx, vx, a);
-        fy = damped(fy, vy, a);
-        tq = damped(tq, p.w[k], a);
-      }
-      p.vx[k] += h * fx * p.inv_m[k];
-      p.vy[k] += h * fy * p.inv_m[k];
-      p.w[k] += spin * tq * p.inv_I[k];
-    }
-    p.x[k] += dt * p.vx[k];
-    p.y[k] += dt * p.vy[k];
-    p.theta[k] += dt * p.w[k];
-    max_v2 = std::max(max_v2, p.vx[k] * p.vx[k] + p.vy[k] * p.vy[k]);
-    const double dx = p.x[k] - p.x_ref[k], dy = p.y[k] - p.y_ref[k];
+    half_kick<kDamp, kFrame>(q, k, h, spin, a, fr);
+    q.x[k] += dt * q.vx[k];
+    q.y[k] += dt * q.vy[k];
+    q.theta[k] += dt * q.w[k];
+    max_v2 = std::max(max_v2, q.vx[k] * q.vx[k] + q.vy[k] * q.vy[k]);
+    const double dx = q.x[k] - x_ref[k], dy = q.y[k] - y_ref[k];
     const double d2 = dx * dx + dy * dy;
     max_d2 = std::max(max_d2, d2);
     sum_d2 += d2;
@@ -65,6 +96,11 @@ double Engine::kick_drift() {
   }
   max_step_ = dt * std::sqrt(max_v2);
   return std::isfinite(sum_d2) ? max_d2 : std::numeric_limits<double>::quiet_NaN();
+}
+
+double Engine::kick_drift() {
+  if (!(model.damping.local_alpha > 0.0)) return kick_drift_loop<false, false>();
+  return frame.on ? kick_drift_loop<true, true>() : kick_drift_loop<true, false>();
 }
 
 std::vector<Gid> Engine::runaway(double max_step) const {
@@ -80,27 +116,20 @@ std::vector<Gid> Engine::runaway(double max_step) const {
   return bad;
 }
 
-void Engine::kick() {
+template <bool kDamp, bool kFrame>
+void Engine::kick_loop() {
   const double h = 0.5 * model.dt;
   const double spin = model.rotation ? h : 0.0;
   const double a = model.damping.local_alpha;
-  auto& p = particles;
-  const std::size_t n = p.n_owned();
+  const KickArrays q(particles);
+  const std::size_t n = particles.n_owned();
   const DampingFrame fr = frame;
-  for (std::size_t k = 0; k < n; ++k) {
-    if (p.motion[k] != Motion::Free) continue;
-    double fx = p.fx[k], fy = p.fy[k], tq = p.tq[k];
-    if (a > 0.0) {
-      const double vx = fr.on ? p.vx[k] - (fr.vx0 + fr.exx * (p.x[k] - fr.x0)) : p.vx[k];
-      const double vy = fr.on ? p.vy[k] - (fr.vy0 + fr.eyy * (p.y[k] - fr.y0)) : p.vy[k];
-      fx = damped(fx, vx, a);
-      fy = damped(fy, vy, a);
-      tq = damped(tq, p.w[k], a);
-    }
-    p.vx[k] += h * fx * p.inv_m[k];
-    p.vy[k] += h * fy * p.inv_m[k];
-    p.w[k] += spin * tq * p.inv_I[k];
-  }
+  for (std::size_t k = 0; k < n; ++k) half_kick<kDamp, kFrame>(q, k, h, spin, a, fr);
+}
+
+void Engine::kick() {
+  if (!(model.damping.local_alpha > 0.0)) return kick_loop<false, false>();
+  frame.on ? kick_loop<true, true>() : kick_loop<true, false>();
 }
 
 bool Engine::needs_rebuild(double max_disp2) const {
