@@ -1150,6 +1150,13 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
         for (const char* key :
              {"stress_tol", "unbalanced_tol", "balance_tol", "servo_gain", "max_wall_speed", "check_every"})
           if (t.has(key)) t.fail(*t.get(key), key, fmt::format("not a key of a stage of kind {}", show_str(kind)));
+      // A biaxial stage ends at its strain, not at an equilibrium: the equilibrium keys would do nothing.
+      if (g.kind == K::Biaxial)
+        for (const char* key : {"stress_tol", "unbalanced_tol", "balance_tol", "check_every"})
+          if (t.has(key))
+            t.fail(*t.get(key), key,
+                   "not a key of a stage of kind \"biaxial\": it ends at its axial_strain, without an equilibrium "
+                   "check (the equilibrium keys belong to consolidate and isotropic stages)");
       if (servo && box_walls < 4)
         t.fail(e, "kind",
                fmt::format("a {} stage needs a box of four walls with normals +x, -x, +y and -y ([box] or [[walls]])",

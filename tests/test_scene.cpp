@@ -299,6 +299,21 @@ TEST_CASE("scene: a stage's damping frame and rotation", "[scene]") {
   });
 }
 
+TEST_CASE("scene: a biaxial stage refuses the equilibrium keys it would not use", "[scene]") {
+  const std::string staged =
+      edit(kBase, "[run]\nsteps = 10\ndt_factor = 0.2\n", "[run]\ndt_factor = 0.2\n") +
+      "\n[[stages]]\nkind = \"biaxial\"\nconfining = 1e5\nstrain_rate = 1.0\naxial_strain = 0.01\n";
+  std::vector<Case> cases;
+  for (const char* key : {"stress_tol", "unbalanced_tol", "balance_tol", "check_every"}) {
+    const std::string text = staged + key + std::string(" = 1\n");
+    cases.push_back(in_process(
+        {std::string("biaxial_") + key,
+         text,
+         {at(text, std::string(key) + " = 1", std::string("stages[0].") + key), "ends at its axial_strain"}}));
+  }
+  expect_refused(cases);
+}
+
 TEST_CASE("scene: a specimen's method and the keys of each method", "[scene]") {
   const std::string base =
       "[specimen]\ncount = 50\n\n[run]\ndt_factor = 0.2\n\n[[stages]]\nkind = \"run\"\nsteps = 5\n";
