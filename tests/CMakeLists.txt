@@ -95,3 +95,7 @@ endforeach()
 # The Python side of snapshots (tools/check_snapshots.py, tools/figures.py) on synthetic files.
 add_test(NAME snapshots_py COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_snapshots_py.sh ${CMAKE_CURRENT_BINARY_DIR}/tmp/snapshots_py)
 set_tests_properties(snapshots_py PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+
+# tools/bands.py (band void ratios inside and along the walls) on a square lattice.
+add_test(NAME bands_py COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_bands.py)
+set_tests_properties(bands_py PROPERTIES TIMEOUT 60)
