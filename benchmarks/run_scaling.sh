@@ -8,6 +8,15 @@
 # particle_steps_per_second,ghost_exchange_seconds,rebuild_seconds (rank 0's timers).
 # Each point is the best of --repeat runs (default 3): the machine is shared, best-of is the
 # least disturbed measurement.
+#
+# --capacity: also measure what the cores give at that moment. Before each run on N > 1 ranks
+# (ranks bound to cores 0..N-1), N independent 1-rank runs of the same scene run at once, each
+# pinned to one of those cores (taskset). A decomposed run goes at the pace of its slowest rank,
+# so its efficiency is read against N x the slowest core's rate, and against the sum of the
+# cores' rates (what the machine could do with N independent runs). On a virtual machine whose
+# cores differ in speed, or whose speed wanders, this separates the code from the machine.
+# Writes WORK/capacity.csv: size,mode,ranks,rep,core rates (p-steps/s, ";"-separated),
+# rate_ranks,efficiency_vs_slowest,efficiency_vs_sum,ghost_exchange_seconds.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="$root/build/release"
@@ -16,6 +25,7 @@ ranks="1 2"
 sizes="50000 500000"
 declare -A steps=([5000]=4000 [50000]=1000 [500000]=200)
 repeat=3
+capacity=0
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --build) build="$2"; shift 2 ;;
@@ -24,7 +34,8 @@ while [[ $# -gt 0 ]]; do
     --sizes) sizes="$2"; shift 2 ;;
     --steps-*) steps[${1#--steps-}]="$2"; shift 2 ;;
     --repeat) repeat="$2"; shift 2 ;;
-    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
+    --capacity) capacity=1; shift ;;
+    -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
     *) echo "run_scaling.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -34,6 +45,18 @@ mkdir -p "$work/scenes" "$work/runs"
 echo "size,mode,ranks,rep,steps,loop_seconds,particle_steps_per_second,ghost_exchange_seconds,rebuild_seconds" \
   > "$work/scaling.csv"
 field() { /usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])" "$1" "$2"; }
+[ "$capacity" = 1 ] && echo "size,mode,ranks,rep,core_rates,rate_ranks,efficiency_vs_slowest,efficiency_vs_sum,ghost_exchange_seconds" \
+  > "$work/capacity.csv"
+# The cores' rates at this moment: NP pinned 1-rank runs of SCENE at once (--capacity).
+core_rates() {
+  local scene="$1" np="$2" tag="$3" c pids=()
+  for c in $(seq 0 $((np - 1))); do
+    rm -rf "$work/runs/${tag}_core$c"
+    taskset -c "$c" "$build/drivers/bdem" run "$scene" --out "$work/runs/${tag}_core$c" -q & pids+=($!)
+  done
+  wait "${pids[@]}"
+  for c in $(seq 0 $((np - 1))); do field "$work/runs/${tag}_core$c/summary.json" particle_steps_per_second; done
+}
 for n in $sizes; do
   # The box of the packing: its extent rounded out by the largest radius.
   read -r xmax ymax < <(/usr/bin/python3 - "$work/packings/packing_$n.csv" <<'PY'
@@ -64,10 +87,26 @@ PY
       for rep in $(seq 1 "$repeat"); do
         out="$work/runs/${n}_${mode}_np${np}_r$rep"
         rm -rf "$out"
-        mpirun -n "$np" "$build/drivers/bdem" run "$scene" --out "$out" -q
+        if [ "$capacity" = 1 ] && [ "$np" -gt 1 ]; then
+          mapfile -t rates < <(core_rates "$scene" "$np" "${n}_${mode}_np${np}_r$rep")
+          mpirun -n "$np" --bind-to core "$build/drivers/bdem" run "$scene" --out "$out" -q
+        else
+          mpirun -n "$np" "$build/drivers/bdem" run "$scene" --out "$out" -q
+        fi
         s="$out/summary.json"
         line="$n,$mode,$np,$rep,${steps[$n]},$(field "$s" step_loop_seconds),$(field "$s" particle_steps_per_second),$(field "$s" ghost_exchange_seconds),$(field "$s" rebuild_seconds)"
         echo "$line" | tee -a "$work/scaling.csv"
+        if [ "$capacity" = 1 ] && [ "$np" -gt 1 ]; then
+          /usr/bin/python3 - "$n" "$mode" "$np" "$rep" "$(field "$s" particle_steps_per_second)" \
+            "$(field "$s" ghost_exchange_seconds)" "${rates[@]}" <<'PY' | tee -a "$work/capacity.csv"
+import sys
+n, mode, np, rep, rate, ghost = sys.argv[1:7]
+cores = [float(c) for c in sys.argv[7:]]
+r = float(rate)
+print(f"{n},{mode},{np},{rep},{';'.join('%.4g' % c for c in cores)},{r:.4g},"
+      f"{r / (int(np) * min(cores)):.3f},{r / sum(cores):.3f},{ghost}")
+PY
+        fi
       done
     done
   done
