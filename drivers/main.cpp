@@ -107,7 +107,7 @@ int main(int argc, char** argv) {
 
   std::string scene_path, out_dir = "out";
   std::vector<std::string> sets;
-  bool overwrite = false, quiet = false, unstable_dt = false, force = false, resume = false;
+  bool overwrite = false, quiet = false, unstable_dt = false, force = false, resume = false, progress = false;
   std::string restart, info_path;
 
   auto* run = app.add_subcommand("run", "run a scene");
@@ -115,7 +115,11 @@ int main(int argc, char** argv) {
   run->add_option("--out,-o", out_dir, "output folder (created if needed)")->capture_default_str();
   run->add_option("--set", sets, "override a scene key, e.g. --set run.steps=1000 (repeatable)");
   run->add_flag("--overwrite", overwrite, "replace the outputs of an earlier run in the output folder");
-  run->add_flag("--quiet,-q", quiet, "no summary line");
+  run->add_flag("--quiet,-q", quiet, "no summary line and no progress line");
+  run->add_flag("--progress", progress,
+                "show the progress line on rank 0 although stdout is not a terminal of known width (under "
+                "mpirun, whose ranks always see one of width 0); without it the line shows only on a terminal")
+      ->excludes("--quiet");
   run->add_flag("--allow-unstable-dt", unstable_dt,
                 "accept a run.dt above the critical time step (for stability studies; the run may diverge)");
   auto* restart_opt = run->add_option(
@@ -171,7 +175,7 @@ int main(int argc, char** argv) {
       }
     }
     bdem::Simulation sim(std::move(scene), comm);
-    sim.run({out_dir, overwrite, quiet, from, force});
+    sim.run({out_dir, overwrite, quiet, progress ? bdem::Progress::On : bdem::Progress::Auto, from, force});
   } catch (const bdem::SceneError& e) {
     return fail(comm, 2, e.what());
   } catch (const bdem::OutputError& e) {

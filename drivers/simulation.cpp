@@ -1,6 +1,7 @@
 #include "drivers/simulation.hpp"
 
 #include <fmt/format.h>
+#include <sys/ioctl.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -803,12 +804,19 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
   }
 }
 
+bool on_terminal() {
+  // A terminal has a width. Open MPI gives every rank a pseudo-terminal of width 0 for its
+  // output, whether mpirun's own output is a terminal or a file (open-mpi/ompi#7868), so under
+  // mpirun this is false and the progress line needs --progress.
+  winsize w{};
+  return isatty(fileno(stdout)) != 0 && ioctl(fileno(stdout), TIOCGWINSZ, &w) == 0 && w.ws_col > 0;
+}
+
 void Simulation::run(const RunOptions& opt) {
   namespace fs = std::filesystem;
   out_dir_ = opt.out_dir;
   quiet_ = opt.quiet;
-  // A progress line on rank 0, only when its output is a terminal.
-  progress_ = comm_.root() && !opt.quiet && isatty(fileno(stdout));
+  progress_ = comm_.root() && !opt.quiet && (opt.progress == Progress::On || on_terminal());
   progress_last_ = std::chrono::steady_clock::now();
   last_checkpoint_time_ = progress_last_;
   const bool resume = !opt.restart.empty();

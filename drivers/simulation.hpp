@@ -25,10 +25,21 @@
 
 namespace bdem {
 
+/// When rank 0 writes its progress line (stage, where it is, steps/s, time left; rewritten in place).
+enum class Progress {
+  Auto,  ///< when stdout is a terminal with a width (on_terminal())
+  On     ///< always (under mpirun, whose ranks cannot tell a terminal from a file)
+};
+
+/// True if stdout is a terminal of non-zero width: a user's terminal, not a file, a pipe, or the
+/// zero-width pseudo-terminal Open MPI gives its ranks.
+bool on_terminal();
+
 struct RunOptions {
   std::string out_dir = "out";
   bool overwrite = false;
-  bool quiet = false;
+  bool quiet = false;  ///< no summary line and no progress line
+  Progress progress = Progress::Auto;
   std::string restart;  ///< checkpoint file to continue from ("" for a new run)
   bool force = false;   ///< continue although the scene changed in [output], [checkpoint] or [parallel]
 };
@@ -207,7 +218,7 @@ class Simulation {
   bool quiet_ = false;
   double comm_seconds_ = 0;     ///< rank 0: ghost refresh and the rebuild decision, s
   double rebuild_seconds_ = 0;  ///< rank 0: rebuilds (migration, ghosts, pair table), s
-  bool progress_ = false;       ///< rank 0 writes a progress line (output is a terminal)
+  bool progress_ = false;       ///< rank 0 writes a progress line (RunOptions::progress)
   std::chrono::steady_clock::time_point progress_last_;
   std::int64_t progress_step_ = 0;
   std::string progress_stage_ = "run";

@@ -99,3 +99,8 @@ set_tests_properties(snapshots_py PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 # tools/bands.py (band void ratios inside and along the walls) on a square lattice.
 add_test(NAME bands_py COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_bands.py)
 set_tests_properties(bands_py PROPERTIES TIMEOUT 60)
+
+# The progress line: on a terminal, not in files, not under mpirun unless --progress.
+add_test(NAME progress_line COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_progress.sh $<TARGET_FILE:bdem>
+  ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_BINARY_DIR}/tmp/progress)
+set_tests_properties(progress_line PROPERTIES ENVIRONMENT "${BDEM_MPI_ENV}" TIMEOUT 300)
