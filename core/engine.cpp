@@ -47,30 +47,42 @@ struct KickArrays {
         motion(p.motion.data()) {}
 };
 
-/// Half kick of disk k: v += h F / m with F locally damped against the velocity (relative to the
-/// damping frame if kFrame); prescribed disks keep their velocity.
-template <bool kDamp, bool kFrame>
-inline void half_kick(const KickArrays& q, std::size_t k, double h, double spin, double a, const DampingFrame& fr) {
+/// Half kick of disk k: v += h F / m with F locally damped against the velocity (kDamp), and the
+/// global damping's -h c v (kGlobal), velocities relative to the damping frame if kFrame;
+/// prescribed disks keep their velocity.
+template <bool kDamp, bool kFrame, bool kGlobal>
+inline void half_kick(const KickArrays& q, std::size_t k, double h, double spin, double a, double c,
+                      const DampingFrame& fr) {
   if (q.motion[k] != Motion::Free) return;
   double fx = q.fx[k], fy = q.fy[k], tq = q.tq[k];
+  double vx = 0.0, vy = 0.0;
+  if constexpr (kDamp || kGlobal) {
+    vx = kFrame ? q.vx[k] - (fr.vx0 + fr.exx * (q.x[k] - fr.x0)) : q.vx[k];
+    vy = kFrame ? q.vy[k] - (fr.vy0 + fr.eyy * (q.y[k] - fr.y0)) : q.vy[k];
+  }
   if constexpr (kDamp) {
-    const double vx = kFrame ? q.vx[k] - (fr.vx0 + fr.exx * (q.x[k] - fr.x0)) : q.vx[k];
-    const double vy = kFrame ? q.vy[k] - (fr.vy0 + fr.eyy * (q.y[k] - fr.y0)) : q.vy[k];
     fx = damped(fx, vx, a);
     fy = damped(fy, vy, a);
     tq = damped(tq, q.w[k], a);
   }
-  q.vx[k] += h * fx * q.inv_m[k];
-  q.vy[k] += h * fy * q.inv_m[k];
-  q.w[k] += spin * tq * q.inv_I[k];
+  if constexpr (kGlobal) {
+    const double hc = h * c;
+    q.vx[k] += h * fx * q.inv_m[k] - hc * vx;
+    q.vy[k] += h * fy * q.inv_m[k] - hc * vy;
+    q.w[k] += spin * tq * q.inv_I[k] - (spin > 0.0 ? hc * q.w[k] : 0.0);
+  } else {
+    q.vx[k] += h * fx * q.inv_m[k];
+    q.vy[k] += h * fy * q.inv_m[k];
+    q.w[k] += spin * tq * q.inv_I[k];
+  }
 }
 }  // namespace
 
-template <bool kDamp, bool kFrame>
+template <bool kDamp, bool kFrame, bool kGlobal>
 double Engine::kick_drift_loop() {
   const double dt = model.dt, h = 0.5 * dt;
   const double spin = model.rotation ? h : 0.0;
-  const double a = model.damping.local_alpha;
+  const double a = model.damping.local_alpha, c = model.damping.global_rate;
   auto& p = particles;
   const KickArrays q(p);
   const double* __restrict x_ref = p.x_ref.data(), * __restrict y_ref = p.y_ref.data();
@@ -79,7 +91,7 @@ double Engine::kick_drift_loop() {
   double max_v2 = 0.0;
   const DampingFrame fr = frame;
   for (std::size_t k = 0; k < n; ++k) {
-    half_kick<kDamp, kFrame>(q, k, h, spin, a, fr);
+    half_kick<kDamp, kFrame, kGlobal>(q, k, h, spin, a, c, fr);
     q.x[k] += dt * q.vx[k];
     q.y[k] += dt * q.vy[k];
     q.theta[k] += dt * q.w[k];
@@ -99,8 +111,13 @@ double Engine::kick_drift_loop() {
 }
 
 double Engine::kick_drift() {
-  if (!(model.damping.local_alpha > 0.0)) return kick_drift_loop<false, false>();
-  return frame.on ? kick_drift_loop<true, true>() : kick_drift_loop<true, false>();
+  const bool local = model.damping.local(), global = model.damping.global();
+  if (!global) {
+    if (!local) return kick_drift_loop<false, false, false>();
+    return frame.on ? kick_drift_loop<true, true, false>() : kick_drift_loop<true, false, false>();
+  }
+  if (!local) return frame.on ? kick_drift_loop<false, true, true>() : kick_drift_loop<false, false, true>();
+  return frame.on ? kick_drift_loop<true, true, true>() : kick_drift_loop<true, false, true>();
 }
 
 std::vector<Gid> Engine::runaway(double max_step) const {
@@ -116,20 +133,25 @@ std::vector<Gid> Engine::runaway(double max_step) const {
   return bad;
 }
 
-template <bool kDamp, bool kFrame>
+template <bool kDamp, bool kFrame, bool kGlobal>
 void Engine::kick_loop() {
   const double h = 0.5 * model.dt;
   const double spin = model.rotation ? h : 0.0;
-  const double a = model.damping.local_alpha;
+  const double a = model.damping.local_alpha, c = model.damping.global_rate;
   const KickArrays q(particles);
   const std::size_t n = particles.n_owned();
   const DampingFrame fr = frame;
-  for (std::size_t k = 0; k < n; ++k) half_kick<kDamp, kFrame>(q, k, h, spin, a, fr);
+  for (std::size_t k = 0; k < n; ++k) half_kick<kDamp, kFrame, kGlobal>(q, k, h, spin, a, c, fr);
 }
 
 void Engine::kick() {
-  if (!(model.damping.local_alpha > 0.0)) return kick_loop<false, false>();
-  frame.on ? kick_loop<true, true>() : kick_loop<true, false>();
+  const bool local = model.damping.local(), global = model.damping.global();
+  if (!global) {
+    if (!local) return kick_loop<false, false, false>();
+    return frame.on ? kick_loop<true, true, false>() : kick_loop<true, false, false>();
+  }
+  if (!local) return frame.on ? kick_loop<false, true, true>() : kick_loop<false, false, true>();
+  frame.on ? kick_loop<true, true, true>() : kick_loop<true, false, true>();
 }
 
 bool Engine::needs_rebuild(double max_disp2) const {

@@ -156,9 +156,9 @@ class Engine {
  private:
   template <bool kBonds, bool kViscous>
   void pair_forces(double dt_shear, std::int64_t step);
-  template <bool kDamp, bool kFrame>
+  template <bool kDamp, bool kFrame, bool kGlobal>
   double kick_drift_loop();
-  template <bool kDamp, bool kFrame>
+  template <bool kDamp, bool kFrame, bool kGlobal>
   void kick_loop();
   /// Sets every disk's force to its weight and its torque to 0 (ghosts too: the pair loop adds
   /// to both disks of a row; a ghost's sums are partial and never read).

@@ -35,8 +35,17 @@ struct DampingParams {
   double normal_ratio = 0.0;  ///< critical-damping ratio of the normal dashpot, 0 <= beta < 1
   double shear_ratio = 0.0;   ///< critical-damping ratio of the shear dashpot, 0 <= beta < 1
   bool clip_normal = true;    ///< an unbonded contact never pulls: F_n = max(F_n, 0)
+  /// Global (mass-proportional viscous) damping c, 1/s: every free disk has the acceleration
+  /// -c v and the angular acceleration -c omega added, v measured in the damping frame like local
+  /// damping, so that a disk on its own slows by (1 - c dt/2)^2 a step, about exp(-c t). It damps
+  /// every mode of the packing at the same rate c/2, the slowest included, where Cundall's local
+  /// damping takes the same fraction of each mode's energy a cycle, so slow modes take long
+  /// (Cundall & Strack 1979 name both; dynamic relaxation tunes c to the slowest mode: Underwood
+  /// 1983, in Belytschko & Hughes, Computational Methods for Transient Analysis). 0 <= c dt < 1.
+  double global_rate = 0.0;
   [[nodiscard]] bool viscous() const { return normal_ratio > 0.0 || shear_ratio > 0.0; }
   [[nodiscard]] bool local() const { return local_alpha > 0.0; }
+  [[nodiscard]] bool global() const { return global_rate > 0.0; }
 };
 
 }  // namespace bdem

@@ -658,9 +658,10 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
   using K = StageSpec::Kind;
   progress_stage_ = fmt::format("stage {}/{} {}", index + 1, scene_.stages.size(), g.name);
   progress_target_strain_ = g.kind == K::Biaxial ? g.axial_strain : 0.0;
-  if (engine_.model.damping.local_alpha != g.local_damping || engine_.model.material.mu != g.friction ||
-      engine_.model.rotation != g.rotation) {
+  if (engine_.model.damping.local_alpha != g.local_damping || engine_.model.damping.global_rate != g.global_damping ||
+      engine_.model.material.mu != g.friction || engine_.model.rotation != g.rotation) {
     engine_.model.damping.local_alpha = g.local_damping;
+    engine_.model.damping.global_rate = g.global_damping;
     engine_.model.material.mu = g.friction;
     engine_.model.rotation = g.rotation;
     engine_.configure(engine_.model);

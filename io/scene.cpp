@@ -63,7 +63,7 @@ const std::vector<TableKeys>& schema() {
         "parallel", "stages", "specimen"}},
       {"material", {"stiffness_set", "density", "thickness", "kn", "ks", "mu"}},
       {"bond", {"knc", "knt", "ks", "Rt", "Rs", "n", "all_contacts", "pairs"}},
-      {"damping", {"local", "normal", "shear", "clip_normal"}},
+      {"damping", {"local", "global", "normal", "shear", "clip_normal"}},
       {"particles[]", {"id", "x", "y", "r", "vx", "vy", "omega", "motion"}},
       {"packing", {"file"}},
       {"box", {"xmin", "xmax", "ymin", "ymax", "kn"}},
@@ -77,11 +77,11 @@ const std::vector<TableKeys>& schema() {
       {"specimen",
        {"count", "method", "start_fraction", "d_min", "d_max", "seed", "width", "void_ratio", "layers",
         "undercompaction", "compaction_speed", "friction", "rotation", "kn"}},
-      {"stages[]",
-       {"kind",           "name",       "stress",         "stress_x",    "stress_y",   "pressures",   "confining",
-        "strain_rate",    "inertial",   "axial_strain",   "steps",       "Rt",         "Rs",          "stress_tol",
-        "unbalanced_tol", "servo_gain", "max_wall_speed", "check_every", "max_steps",  "zero_strain", "local_damping",
-        "friction",       "rotation",   "damping_frame",  "ramp_strain", "balance_tol"}},
+      {"stages[]", {"kind",        "name",        "stress",         "stress_x",     "stress_y",       "pressures",
+                    "confining",   "strain_rate", "inertial",       "axial_strain", "steps",          "Rt",
+                    "Rs",          "stress_tol",  "unbalanced_tol", "servo_gain",   "max_wall_speed", "check_every",
+                    "max_steps",   "zero_strain", "local_damping",  "friction",     "rotation",       "damping_frame",
+                    "ramp_strain", "balance_tol", "global_damping"}},
   };
   return s;
 }
@@ -778,6 +778,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
   auto& damp = s.model.damping;
   if (auto t = top.table("damping")) {
     damp.local_alpha = t->in_range("local", 0.0, 0.0, 1.0, false, true);
+    damp.global_rate = t->non_negative("global", 0.0);
     damp.normal_ratio = t->in_range("normal", 0.0, 0.0, 1.0, false, true);
     damp.shear_ratio = t->in_range("shear", 0.0, 0.0, 1.0, false, true);
     damp.clip_normal = t->boolean("clip_normal", true);
@@ -1105,6 +1106,13 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
                          s.model.skin, gap_max));
   }
 
+  // Global damping removes c dt of a disk's velocity a step: at c dt >= 1 it would reverse it.
+  if (const auto d = top.table("damping"); d && s.model.damping.global_rate * s.model.dt >= 1.0)
+    d->fail(*d->get("global"), "global",
+            fmt::format("c dt = {:.3g} with dt = {:.6g} s: global damping needs c dt < 1 (c < {:.6g} 1/s), or it "
+                        "would reverse velocities instead of damping them",
+                        s.model.damping.global_rate * s.model.dt, s.model.dt, 1.0 / s.model.dt));
+
   // [[stages]]
   const bool has_damping_local = top.has("damping") && top.table("damping")->has("local");
   if (const auto* arr = top.array("stages")) {
@@ -1174,6 +1182,12 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
       const double scene_alpha = s.model.damping.local_alpha;
       const double def_alpha = servo ? (has_damping_local ? scene_alpha : 0.7) : scene_alpha;
       g.local_damping = t.in_range("local_damping", def_alpha, 0.0, 1.0, false, true);
+      g.global_damping = t.non_negative("global_damping", s.model.damping.global_rate);
+      if (t.has("global_damping") && g.global_damping * s.model.dt >= 1.0)
+        t.fail(*t.get("global_damping"), "global_damping",
+               fmt::format("c dt = {:.3g} with dt = {:.6g} s: global damping needs c dt < 1 (c < {:.6g} 1/s), or "
+                           "it would reverse velocities instead of damping them",
+                           g.global_damping * s.model.dt, s.model.dt, 1.0 / s.model.dt));
       g.friction = t.non_negative("friction", s.model.material.mu);
       g.rotation = t.boolean("rotation", true);
       {
@@ -1391,8 +1405,9 @@ std::string describe(const Scene& s) {
   if (s.bonds_possible)
     line(fmt::format("bonds to form    {} listed{}", s.bond_pairs.size(),
                      s.bond_all_contacts ? ", plus every initial contact" : ""));
-  line(fmt::format("damping          local {}, normal {}, shear {}, clip_normal {}", m.damping.local_alpha,
-                   m.damping.normal_ratio, m.damping.shear_ratio, m.damping.clip_normal));
+  line(fmt::format("damping          local {}, global {} 1/s, normal {}, shear {}, clip_normal {}",
+                   m.damping.local_alpha, m.damping.global_rate, m.damping.normal_ratio, m.damping.shear_ratio,
+                   m.damping.clip_normal));
   line(fmt::format("gravity          [{}, {}] m/s^2", m.gx, m.gy));
   line(fmt::format("critical dt      {:.6g} s ({})", s.critical.dt, s.critical.mode));
   line(fmt::format("dt               {:.6g} s ({})", m.dt,

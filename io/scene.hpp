@@ -76,6 +76,7 @@ struct StageSpec {
   std::int64_t max_steps = 5000000;  ///< a stage that has not converged by then stops the run
   bool zero_strain = false;          ///< strains are measured from the start of this stage
   double local_damping = 0.7;        ///< Cundall alpha during the stage (quasi-static stages)
+  double global_damping = 0.0;       ///< global damping c during the stage, 1/s ([damping] global unless set)
   double friction = 0.2;             ///< mu of unbonded contacts during the stage (material.mu unless set)
   bool rotation = true;              ///< false: disks do not turn during the stage (spins held at 0)
   /// Local damping measures velocities from the box's homogeneous deformation (true; default for

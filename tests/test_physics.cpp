@@ -408,3 +408,56 @@ TEST_CASE("local damping measured from the affine field opposes motion relative 
   CHECK(abs[0] == Approx(dt * (1.0 + alpha) * g).epsilon(1e-6));
   CHECK(abs[1] == Approx(dt * (1.0 - alpha) * g).epsilon(1e-6));
 }
+
+TEST_CASE("global damping slows a free disk by (1 - c dt/2)^2 a step, about exp(-c t), and spares the affine field",
+          "[physics][damping]") {
+  // A free disk, no force: each half kick multiplies v and omega by (1 - x), x = c dt / 2, so after
+  // n steps v = v0 (1 - x)^(2n); the drift after the first half kick of step k moves it by
+  // dt v0 (1 - x)^(2k - 1), which sums to dt v0 (1 - x) (1 - (1 - x)^(2n)) / (1 - (1 - x)^2).
+  const double c = 200.0, dt = 1e-5, r = 0.004, x = 0.5 * c * dt;
+  const double m = 2650.0 * kPi * r * r;
+  const int n = 1000;
+  bdem::Engine e;
+  bdem::ModelParams mp;
+  mp.dt = dt;
+  mp.skin = 1e-3;
+  mp.damping.global_rate = c;
+  e.configure(mp);
+  e.particles.add_owned(1, 0.0, 0.0, r, m, bdem::Motion::Free, 0.5, -0.2, 3.0);
+  e.rebuild();
+  e.compute_forces(0.0, 0);
+  for (int k = 1; k <= n; ++k) {
+    const double d2 = e.kick_drift();
+    if (e.needs_rebuild(d2)) e.rebuild();
+    e.compute_forces(dt, k);
+    e.kick();
+  }
+  const double decay = std::pow(1.0 - x, 2 * n);
+  const auto& p = e.particles;
+  CHECK(p.vx[0] == Approx(0.5 * decay).epsilon(1e-12));
+  CHECK(p.vy[0] == Approx(-0.2 * decay).epsilon(1e-12));
+  CHECK(p.w[0] == Approx(3.0 * decay).epsilon(1e-12));
+  const double path = dt * (1.0 - x) * (1.0 - decay) / (1.0 - (1.0 - x) * (1.0 - x));
+  CHECK(p.x[0] == Approx(0.5 * path).epsilon(1e-10));
+  CHECK(p.y[0] == Approx(-0.2 * path).epsilon(1e-10));
+  // The continuous limit: exp(-c t) and the distance v0 (1 - exp(-c t)) / c, to O(c dt) (here 1e-3).
+  const double t = n * dt;
+  CHECK(p.vx[0] == Approx(0.5 * std::exp(-c * t)).epsilon(2e-3));
+  CHECK(p.x[0] == Approx(0.5 * (1.0 - std::exp(-c * t)) / c).epsilon(2e-3));
+
+  // Measured from the affine field v_a = exx x, a disk moving with the field keeps its velocity
+  // through a half kick, one moving against it loses (1 - x) of its velocity relative to it.
+  auto half = [&](double vx0) {
+    bdem::Engine f;
+    f.configure(mp);
+    f.particles.add_owned(1, 0.2, 0.0, r, m, bdem::Motion::Free, vx0, 0.0);
+    f.frame.on = true;
+    f.frame.exx = 2.0;
+    f.rebuild();
+    f.compute_forces(0.0, 0);
+    f.kick_drift();
+    return f.particles.vx[0];
+  };
+  CHECK(half(0.4) == 0.4);
+  CHECK(half(-0.4) == Approx(0.4 + (1.0 - x) * (-0.8)).epsilon(1e-14));
+}

@@ -314,6 +314,18 @@ TEST_CASE("scene: a biaxial stage refuses the equilibrium keys it would not use"
   expect_refused(cases);
 }
 
+TEST_CASE("scene: global damping needs c dt < 1, in [damping] and in a stage", "[scene]") {
+  const std::string top = kBase + "\n[damping]\nglobal = 1e9\n";
+  const std::string staged = edit(kBase, "[run]\nsteps = 10\ndt_factor = 0.2\n", "[run]\ndt_factor = 0.2\n") +
+                             "\n[[stages]]\nkind = \"run\"\nsteps = 5\nglobal_damping = 1e9\n";
+  const std::string negative = kBase + "\n[damping]\nglobal = -1\n";
+  expect_refused(
+      {in_process({"global_damping_top", top, {at(top, "global = 1e9", "damping.global"), "c dt < 1"}}),
+       in_process(
+           {"global_damping_stage", staged, {at(staged, "global_damping", "stages[0].global_damping"), "c dt < 1"}}),
+       in_process({"global_damping_negative", negative, {at(negative, "global = -1", "damping.global")}})});
+}
+
 TEST_CASE("scene: a specimen's method and the keys of each method", "[scene]") {
   const std::string base =
       "[specimen]\ncount = 50\n\n[run]\ndt_factor = 0.2\n\n[[stages]]\nkind = \"run\"\nsteps = 5\n";

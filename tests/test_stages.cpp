@@ -538,3 +538,19 @@ TEST_CASE("radius expansion refuses a start fraction random addition cannot plac
   CHECK(r.err.find("cannot be placed without overlap at an area fraction of 0.59") != std::string::npos);
   CHECK(r.err.find("lower start_fraction") != std::string::npos);
 }
+
+TEST_CASE("a stage's global_damping reaches the disks, and the next stage goes back to [damping]'s", "[stages]") {
+  // A lone disk: 400 steps under global damping c slow it by (1 - c dt / 2)^(2 x 400), then 300
+  // steps of a stage without the key (the scene's global = 0) leave its velocity alone.
+  const double c = 300.0, dt = 1e-5, v0 = 0.5;
+  const std::string scene = fmt::format(
+      "particles = [{{id = 1, x = 0.0, y = 0.0, r = 0.004, vx = {}}}]\n[run]\ndt = {}\n"
+      "[[stages]]\nkind = \"run\"\nsteps = 400\nglobal_damping = {}\n[[stages]]\nkind = \"run\"\nsteps = 300\n",
+      v0, dt, c);
+  const auto r = run_scene("stages/global_damping", scene);
+  REQUIRE(r.exit_code == 0);
+  const auto fin = Csv::read(r.out_dir / "final.csv");
+  REQUIRE(fin.rows() == 1);
+  CHECK(fin["vx"][0] == Approx(v0 * std::pow(1.0 - 0.5 * c * dt, 800)).epsilon(1e-12));
+  CHECK(fin["vy"][0] == 0.0);
+}
