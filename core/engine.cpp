@@ -5,6 +5,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <unordered_set>
 
 namespace bdem {
@@ -110,14 +111,26 @@ double Engine::kick_drift_loop() {
   return std::isfinite(sum_d2) ? max_d2 : std::numeric_limits<double>::quiet_NaN();
 }
 
-double Engine::kick_drift() {
-  const bool local = model.damping.local(), global = model.damping.global();
-  if (!global) {
-    if (!local) return kick_drift_loop<false, false, false>();
-    return frame.on ? kick_drift_loop<true, true, false>() : kick_drift_loop<true, false, false>();
+namespace {
+/// Calls f(kDamp, kFrame, kGlobal), each a std::bool_constant, for the damping case of `d`, so
+/// that the kick loops are compiled once per case; the frame counts only where something damps.
+template <class F>
+decltype(auto) with_damping_case(const DampingParams& d, bool frame_on, F&& f) {
+  using Y = std::true_type;
+  using N = std::false_type;
+  if (!d.global()) {
+    if (!d.local()) return f(N{}, N{}, N{});
+    return frame_on ? f(Y{}, Y{}, N{}) : f(Y{}, N{}, N{});
   }
-  if (!local) return frame.on ? kick_drift_loop<false, true, true>() : kick_drift_loop<false, false, true>();
-  return frame.on ? kick_drift_loop<true, true, true>() : kick_drift_loop<true, false, true>();
+  if (!d.local()) return frame_on ? f(N{}, Y{}, Y{}) : f(N{}, N{}, Y{});
+  return frame_on ? f(Y{}, Y{}, Y{}) : f(Y{}, N{}, Y{});
+}
+}  // namespace
+
+double Engine::kick_drift() {
+  return with_damping_case(model.damping, frame.on, [this](auto d, auto f, auto g) {
+    return this->template kick_drift_loop<decltype(d)::value, decltype(f)::value, decltype(g)::value>();
+  });
 }
 
 std::vector<Gid> Engine::runaway(double max_step) const {
@@ -145,13 +158,9 @@ void Engine::kick_loop() {
 }
 
 void Engine::kick() {
-  const bool local = model.damping.local(), global = model.damping.global();
-  if (!global) {
-    if (!local) return kick_loop<false, false, false>();
-    return frame.on ? kick_loop<true, true, false>() : kick_loop<true, false, false>();
-  }
-  if (!local) return frame.on ? kick_loop<false, true, true>() : kick_loop<false, false, true>();
-  frame.on ? kick_loop<true, true, true>() : kick_loop<true, false, true>();
+  with_damping_case(model.damping, frame.on, [this](auto d, auto f, auto g) {
+    this->template kick_loop<decltype(d)::value, decltype(f)::value, decltype(g)::value>();
+  });
 }
 
 bool Engine::needs_rebuild(double max_disp2) const {
