@@ -1107,11 +1107,14 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
   }
 
   // Global damping removes c dt of a disk's velocity a step: at c dt >= 1 it would reverse it.
+  const auto too_much_global = [&](double c) {
+    return fmt::format(
+        "c dt = {:.3g} with dt = {:.6g} s: global damping needs c dt < 1 (c < {:.6g} 1/s), or it "
+        "would reverse velocities instead of damping them",
+        c * s.model.dt, s.model.dt, 1.0 / s.model.dt);
+  };
   if (const auto d = top.table("damping"); d && s.model.damping.global_rate * s.model.dt >= 1.0)
-    d->fail(*d->get("global"), "global",
-            fmt::format("c dt = {:.3g} with dt = {:.6g} s: global damping needs c dt < 1 (c < {:.6g} 1/s), or it "
-                        "would reverse velocities instead of damping them",
-                        s.model.damping.global_rate * s.model.dt, s.model.dt, 1.0 / s.model.dt));
+    d->fail(*d->get("global"), "global", too_much_global(s.model.damping.global_rate));
 
   // [[stages]]
   const bool has_damping_local = top.has("damping") && top.table("damping")->has("local");
@@ -1184,10 +1187,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
       g.local_damping = t.in_range("local_damping", def_alpha, 0.0, 1.0, false, true);
       g.global_damping = t.non_negative("global_damping", s.model.damping.global_rate);
       if (t.has("global_damping") && g.global_damping * s.model.dt >= 1.0)
-        t.fail(*t.get("global_damping"), "global_damping",
-               fmt::format("c dt = {:.3g} with dt = {:.6g} s: global damping needs c dt < 1 (c < {:.6g} 1/s), or "
-                           "it would reverse velocities instead of damping them",
-                           g.global_damping * s.model.dt, s.model.dt, 1.0 / s.model.dt));
+        t.fail(*t.get("global_damping"), "global_damping", too_much_global(g.global_damping));
       g.friction = t.non_negative("friction", s.model.material.mu);
       g.rotation = t.boolean("rotation", true);
       {
