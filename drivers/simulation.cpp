@@ -754,6 +754,22 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
         // lateral speed of an isochoric deformation unless the stage sets its own cap.
         cursor_.vside = g.max_wall_speed > 0 ? g.max_wall_speed : std::max(vmax, 4.0 * strain_rate_ * box_state_.lx);
       }
+      // The inertial number I is the grains' measure of a quasi-static shear; at the specimen's
+      // scale the same rate gives I L / d_mean. Beyond about 0.2 the specimen's own inertia
+      // shows: the side walls' stress overshoots the confining while the walls speed up, and the
+      // peak rises with the size (benchmarks/RESULTS.md, "The 1,000,000-disk bonded biaxial test").
+      const double box_side = std::max(box_state_.lx, box_state_.ly);
+      const double box_inertial = strain_rate_ * box_side * std::sqrt(scene_.model.material.density / g.confining);
+      if (comm_.root() && box_inertial > kBoxInertialWarn)
+        std::fprintf(stderr,
+                     "bdem: warning: %s: stage '%s': the shear is not quasi-static at the specimen's scale: "
+                     "strain_rate L sqrt(rho / confining) = %.3g with L = %.4g m, the larger side, beyond %.2g; the "
+                     "side walls' stress can overshoot the confining by about that fraction while the walls speed up, "
+                     "and the peak is then the specimen's inertia as much as its strength (inertial below %.2g, "
+                     "i.e. strain_rate below %.3g 1/s, keeps it under %.2g)\n",
+                     g.where.c_str(), g.name.c_str(), box_inertial, box_side, kBoxInertialWarn,
+                     kBoxInertialWarn * d_mean_ / box_side, strain_rate_ * kBoxInertialWarn / box_inertial,
+                     kBoxInertialWarn);
       const double v = 0.5 * strain_rate_ * cursor_.h0;
       // Ramp: the speed grows linearly over ramp_steps steps, in which the walls cover ramp_strain
       // (half of what they would at full speed), so that the stage does not start with a jolt.

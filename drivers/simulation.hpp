@@ -240,6 +240,9 @@ class Simulation {
   double lx0_ = 0, ly0_ = 0;       ///< box size at the strain reference, m
   double strain_rate_ = 0;         ///< current axial strain rate (biaxial), 1/s
   static constexpr double kServoIntegralSteps = 500.0;
+  /// Specimen-scale inertial number (strain rate x larger side x sqrt(rho / confining)) above
+  /// which a biaxial stage warns that it is not quasi-static at the specimen's scale.
+  static constexpr double kBoxInertialWarn = 0.2;
   double servo_integral_[4] = {0, 0, 0, 0};  ///< integral term of each servo wall, m/s
   std::int64_t bonds_formed_ = 0;            ///< N_0 over all ranks
 

@@ -390,7 +390,42 @@ zero_strain = true
     }
     CHECK(checked >= 5);
     if (k == 1) CHECK(on_ramp >= 3);
+    // At 1/s the box of 16 x 16 disks (sides under 0.15 m) is far from the specimen-scale
+    // inertial number that warns (1 x 0.15 x sqrt(2650 / 5e4) = 0.035 < 0.2).
+    CHECK(r.err.find("not quasi-static at the specimen's scale") == std::string::npos);
   }
+}
+
+TEST_CASE("a biaxial stage warns when its rate is not quasi-static at the specimen's scale", "[stages]") {
+  // strain_rate L sqrt(rho / confining) with L the larger side: at 40/1 and a side of 0.12-0.15
+  // m (the 16 x 16 packing of box_scene, consolidated) that is 1.1-1.4, beyond the 0.2 that warns.
+  const auto r = run_box("stages/box_inertial", box_scene(16, 16, R"(
+[[stages]]
+kind = "consolidate"
+stress = 50e3
+
+[[stages]]
+kind = "biaxial"
+name = "fast"
+confining = 50e3
+strain_rate = 40.0
+axial_strain = 0.002
+)"));
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const std::string phrase = "stage 'fast': the shear is not quasi-static at the specimen's scale";
+  const auto at = r.err.find(phrase);
+  REQUIRE(at != std::string::npos);
+  CHECK(r.err.find(phrase, at + 1) == std::string::npos);  // once
+  // The number it prints is the definition's, for the side it prints.
+  const auto eq = r.err.find("confining) = ", at), with = r.err.find("with L = ", at);
+  REQUIRE(eq != std::string::npos);
+  REQUIRE(with != std::string::npos);
+  const double box_inertial = std::stod(r.err.substr(eq + 13)), side = std::stod(r.err.substr(with + 9));
+  CAPTURE(box_inertial, side);
+  CHECK(side > 0.10);
+  CHECK(side < 0.15);
+  CHECK(box_inertial == Approx(40.0 * side * std::sqrt(2650.0 / 50e3)).epsilon(6e-3));  // printed to 3 digits
 }
 
 TEST_CASE("undercompaction reaches its target void ratio, by the walls and by the disks' areas", "[stages]") {
