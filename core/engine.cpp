@@ -91,21 +91,25 @@ double Engine::kick_drift_loop() {
   double max_d2 = 0.0, sum_d2 = 0.0;  // the sum turns NaN or infinite if any position does
   double max_v2 = 0.0;
   const DampingFrame fr = frame;
+  for (auto& w : walls) {
+    w.px += dt * w.vx;
+    w.py += dt * w.vy;
+    w.moved += dt * std::hypot(w.vx, w.vy);
+  }
+  // Drift from the box's map (the identity without a rebuild box: s = 1 and b = 0 give
+  // x - x_ref exactly).
+  map_ = box_map();
+  const BoxMap mp = map_;
   for (std::size_t k = 0; k < n; ++k) {
     half_kick<kDamp, kFrame, kGlobal>(q, k, h, spin, a, c, fr);
     q.x[k] += dt * q.vx[k];
     q.y[k] += dt * q.vy[k];
     q.theta[k] += dt * q.w[k];
     max_v2 = std::max(max_v2, q.vx[k] * q.vx[k] + q.vy[k] * q.vy[k]);
-    const double dx = q.x[k] - x_ref[k], dy = q.y[k] - y_ref[k];
+    const double dx = q.x[k] - (mp.sx * x_ref[k] + mp.bx), dy = q.y[k] - (mp.sy * y_ref[k] + mp.by);
     const double d2 = dx * dx + dy * dy;
     max_d2 = std::max(max_d2, d2);
     sum_d2 += d2;
-  }
-  for (auto& w : walls) {
-    w.px += dt * w.vx;
-    w.py += dt * w.vy;
-    w.moved += dt * std::hypot(w.vx, w.vy);
   }
   max_step_ = dt * std::sqrt(max_v2);
   return std::isfinite(sum_d2) ? max_d2 : std::numeric_limits<double>::quiet_NaN();
@@ -163,11 +167,44 @@ void Engine::kick() {
   });
 }
 
+Engine::BoxMap Engine::box_map() const {
+  if (!box_ref_set_) return {};
+  const auto& W = walls;
+  const double xl = W[static_cast<std::size_t>(rebuild_box_.left)].px;
+  const double xr = W[static_cast<std::size_t>(rebuild_box_.right)].px;
+  const double yb = W[static_cast<std::size_t>(rebuild_box_.bottom)].py;
+  const double yt = W[static_cast<std::size_t>(rebuild_box_.top)].py;
+  BoxMap m;
+  m.sx = (xr - xl) / (box_ref_[1] - box_ref_[0]);
+  m.sy = (yt - yb) / (box_ref_[3] - box_ref_[2]);
+  // The centre goes to the centre: b = c - s c_ref.
+  m.bx = 0.5 * (xl + xr) - m.sx * (0.5 * (box_ref_[0] + box_ref_[1]));
+  m.by = 0.5 * (yb + yt) - m.sy * (0.5 * (box_ref_[2] + box_ref_[3]));
+  return m;
+}
+
+void Engine::set_rebuild_box(const WallBox& box, double r_max) {
+  rebuild_box_ = box.complete() ? box : WallBox{};
+  rebuild_rmax_ = r_max;
+  box_ref_set_ = false;  // from the next rebuild on
+}
+
 bool Engine::needs_rebuild(double max_disp2) const {
   const double half = 0.5 * model.skin;
-  if (max_disp2 > half * half) return true;
-  for (const auto& w : walls)
-    if (w.moved > half) return true;
+  double room = half;  // the largest drift the list allows
+  if (box_ref_set_) {
+    // What the box's shortening takes of the skin (its lengthening only separates disks).
+    const double shrink = std::max(0.0, 1.0 - std::min(map_.sx, map_.sy));
+    room = 0.5 * (model.skin - shrink * (2.0 * rebuild_rmax_ + model.skin));
+    if (!(room > 0.0)) return true;
+  }
+  if (max_disp2 > room * room) return true;
+  for (std::size_t k = 0; k < walls.size(); ++k) {
+    const int w = static_cast<int>(k);
+    const bool in_box = box_ref_set_ && (w == rebuild_box_.left || w == rebuild_box_.right ||
+                                         w == rebuild_box_.bottom || w == rebuild_box_.top);
+    if (!in_box && walls[k].moved > half) return true;
+  }
   return false;
 }
 
@@ -195,6 +232,14 @@ void Engine::rebuild() {
     p.x_ref[k] = p.x[k];
     p.y_ref[k] = p.y[k];
   }
+  box_ref_set_ = rebuild_box_.complete();
+  if (box_ref_set_) {
+    box_ref_[0] = walls[static_cast<std::size_t>(rebuild_box_.left)].px;
+    box_ref_[1] = walls[static_cast<std::size_t>(rebuild_box_.right)].px;
+    box_ref_[2] = walls[static_cast<std::size_t>(rebuild_box_.bottom)].py;
+    box_ref_[3] = walls[static_cast<std::size_t>(rebuild_box_.top)].py;
+  }
+  map_ = BoxMap{};
   for (auto& w : walls) {
     w.candidates.clear();
     for (std::size_t k = 0; k < n; ++k) {

@@ -102,7 +102,8 @@ class Engine {
   void configure(const ModelParams& m);
 
   /// First half kick and drift: v(t) -> v(t+dt/2), x(t) -> x(t+dt), walls moved.
-  /// \return the largest squared displacement of an owned disk since the last rebuild, m^2, or
+  /// \return the largest squared drift of an owned disk since the last rebuild (its displacement,
+  ///         or with a rebuild box its displacement less the box's deformation), m^2, or
   ///         NaN if a disk has run away: its position is not finite, or so far away that the
   ///         squared displacement overflows (checked every step, at the cost of one addition
   ///         per disk).
@@ -117,8 +118,24 @@ class Engine {
   /// Second half kick: v(t+dt/2) -> v(t+dt) with F(t+dt).
   void kick();
 
-  /// True if a disk or a wall has moved more than half the skin since the last rebuild.
+  /// True if a pair or a disk and a wall not in the neighbour list may have come into contact
+  /// since the last rebuild. Without a rebuild box: a disk or a wall has moved more than half
+  /// the skin. With one (set_rebuild_box), each disk's drift is measured from where the box's
+  /// homogeneous deformation since the last rebuild carries it, A(x_ref) = c + S (x_ref - c_ref),
+  /// S = diag(s_x, s_y) the ratios of the box's current sides to its sides at the rebuild and c,
+  /// c_ref its centres: two disks whose gap was at least the skin are then at least
+  /// skin - 2 max|drift| - max(0, 1 - min(s_x, s_y)) (2 r_max + skin) apart (the box walls
+  /// follow A exactly, with r_max for 2 r_max), so the list holds while that is positive. The
+  /// box walls' own travel then no longer counts; other walls keep the test of their travel.
+  /// \param max_disp2 the square of the largest drift of an owned disk, as kick_drift returns it
   [[nodiscard]] bool needs_rebuild(double max_disp2) const;
+
+  /// Measures the disks' drift from the homogeneous deformation of `box` (four walls of `walls`)
+  /// from now on, for needs_rebuild: a specimen sheared between moving walls then rebuilds for
+  /// its grains' relative motion only, not for the walls' travel. An incomplete box turns it
+  /// off (drift from rest). Takes effect at the next rebuild.
+  /// \param r_max largest disk radius, m (the same on every rank, so that every rank decides alike)
+  void set_rebuild_box(const WallBox& box, double r_max);
 
   /// Rebuilds the pair table and wall candidate lists from the current particles (owned and
   /// ghosts), carrying the pair history over (ContactStore::rebuild). Throws if an intact bond
@@ -166,6 +183,18 @@ class Engine {
   /// Adds the walls' forces to the owned disks and sums each wall's reaction.
   void wall_forces();
 
+  /// The box's map since the last rebuild, x -> s x + b per axis (identity without a box).
+  struct BoxMap {
+    double sx = 1.0, sy = 1.0, bx = 0.0, by = 0.0;
+  };
+  /// The rebuild box's map for the walls as they stand.
+  [[nodiscard]] BoxMap box_map() const;
+
+  WallBox rebuild_box_{};             ///< complete: drift measured against its deformation
+  double rebuild_rmax_ = 0.0;         ///< largest radius, m
+  double box_ref_[4] = {0, 0, 0, 0};  ///< left, right, bottom, top walls' positions at the last rebuild, m
+  bool box_ref_set_ = false;          ///< box_ref_ holds the walls at the last rebuild
+  BoxMap map_{};                      ///< the map of the last kick_drift
   FrictionalLaw friction_{};
   BondLaw bond_law_{};
   std::int64_t rebuilds_ = 0;

@@ -32,4 +32,22 @@ struct Wall {
   std::vector<Index> candidates;
 };
 
+/// Axis-aligned box of four walls (normals +x, -x, +y, -y), the usual specimen boundary.
+struct WallBox {
+  int left = -1, right = -1, bottom = -1, top = -1;  ///< wall indices, -1 if absent
+  [[nodiscard]] bool complete() const { return left >= 0 && right >= 0 && bottom >= 0 && top >= 0; }
+};
+
+inline WallBox find_wall_box(const std::vector<Wall>& walls) {
+  WallBox b;
+  for (int k = 0; k < static_cast<int>(walls.size()); ++k) {
+    const auto& w = walls[static_cast<std::size_t>(k)];
+    if (w.nx == 1.0 && w.ny == 0.0) b.left = k;
+    if (w.nx == -1.0 && w.ny == 0.0) b.right = k;
+    if (w.nx == 0.0 && w.ny == 1.0) b.bottom = k;
+    if (w.nx == 0.0 && w.ny == -1.0) b.top = k;
+  }
+  return b;
+}
+
 }  // namespace bdem

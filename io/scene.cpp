@@ -68,7 +68,7 @@ const std::vector<TableKeys>& schema() {
       {"packing", {"file"}},
       {"box", {"xmin", "xmax", "ymin", "ymax", "kn"}},
       {"walls[]", {"name", "point", "normal", "velocity", "kn", "encloses"}},
-      {"run", {"gravity", "dt", "dt_factor", "steps", "duration", "skin"}},
+      {"run", {"gravity", "dt", "dt_factor", "steps", "duration", "skin", "rebuild_frame"}},
       {"output",
        {"every", "trace_every", "trace_particles", "trace_pairs", "final_state", "snapshot_every", "snapshot_stage_end",
         "snapshot_strains"}},
@@ -1104,6 +1104,11 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
       t.fail(*t.get("skin"), "skin",
              fmt::format("the skin {:.6g} m is shorter than the longest a bond can stretch, Rt/knt = {:.6g} m",
                          s.model.skin, gap_max));
+    const std::string frame = t.string("rebuild_frame", "box");
+    if (frame != "box" && frame != "absolute")
+      t.fail(*t.get("rebuild_frame"), "rebuild_frame",
+             fmt::format("expected \"box\" or \"absolute\", got {}", show_str(frame)));
+    s.rebuild_box = frame == "box";
   }
 
   // Global damping removes c dt of a disk's velocity a step: at c dt >= 1 it would reverse it.
@@ -1445,6 +1450,7 @@ std::string describe(const Scene& s) {
     }
   }
   line(fmt::format("skin             {:.6g} m", m.skin));
+  line(fmt::format("rebuild frame    {}", s.rebuild_box ? "box" : "absolute"));
   line(fmt::format("output           every {} steps; traces of {} particles, {} pairs every {} steps{}", s.output_every,
                    s.trace_particles.size(), s.trace_pairs.size(), s.trace_every,
                    s.final_state ? "; final state" : ""));

@@ -94,6 +94,10 @@ struct Scene {
   CriticalStep critical;        ///< estimate of the critical step
   bool bonds_possible = false;  ///< the scene forms bonds (listed or from contacts)
   std::int64_t steps = 0;       ///< steps to run
+  /// [run] rebuild_frame: "box" (true) measures the disks' drift for the neighbour-list rebuild
+  /// from the deformation of the scene's box of four walls, if it has one (Engine::set_rebuild_box);
+  /// "absolute" from rest.
+  bool rebuild_box = true;
 
   std::vector<ParticleSpec> particles;
   std::vector<WallSpec> walls;

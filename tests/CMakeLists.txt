@@ -8,6 +8,7 @@ add_executable(bdem_tests
   test_contact_law.cpp
   test_exact_sum.cpp
   test_cell_list.cpp
+  test_rebuild.cpp
   support.cpp
   test_physics.cpp
   test_physics_energy.cpp
