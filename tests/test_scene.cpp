@@ -283,13 +283,17 @@ TEST_CASE("scene: values of the wrong type are refused", "[scene]") {
   });
 }
 
-TEST_CASE("scene: a stage's damping frame and rotation", "[scene]") {
+TEST_CASE("scene: a stage's damping frame and rotation, and the rebuild frame", "[scene]") {
   const std::string staged = edit(kBase, "[run]\nsteps = 10\ndt_factor = 0.2\n", "[run]\ndt_factor = 0.2\n") +
                              "\n[[stages]]\nkind = \"run\"\nsteps = 5\n";
   const std::string bad = staged + "damping_frame = \"affin\"\n";
   const std::string nobox = staged + "damping_frame = \"affine\"\n";
   const std::string rot = staged + "rotation = 0\n";
+  const std::string rebuild = edit(kBase, "steps = 10", "steps = 10\nrebuild_frame = \"rest\"");
   expect_refused({
+      in_process({"rebuild_frame_unknown",
+                  rebuild,
+                  {at(rebuild, "rebuild_frame", "run.rebuild_frame"), "\"box\" or \"absolute\""}}),
       in_process(
           {"frame_unknown", bad, {at(bad, "damping_frame", "stages[0].damping_frame"), "\"affine\" or \"absolute\""}}),
       in_process({"frame_affine_without_box",
