@@ -8,6 +8,10 @@
 #include <type_traits>
 #include <unordered_set>
 
+#if BDEM_PAIR_SIMD
+#include <immintrin.h>
+#endif
+
 namespace bdem {
 
 namespace {
@@ -251,74 +255,287 @@ void Engine::rebuild() {
   ++rebuilds_;
 }
 
+/// Constants of one force evaluation, the same for every row.
+struct Engine::PairConsts {
+  double dt_shear;
+  std::int64_t step;
+  std::size_t n_owned;
+  bool clip;
+  double bn, bs;      ///< twice the dashpot ratios
+  double sqkn, sqks;  ///< sqrt of the material's kn and ks
+};
+
+// Inlined into the one-row loop: no call per row.
+template <bool kBonds, bool kViscous>
+[[gnu::always_inline]] inline bool Engine::pair_row(std::size_t k, const PairConsts& pc) {
+  auto& p = particles;
+  auto& c = contacts;
+  const Index i = c.i[k], j = c.j[k];
+  const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i];
+  const double d2 = dx * dx + dy * dy;
+  const double rsum = p.r[i] + p.r[j];
+  const bool bonded = kBonds && (c.flags[k] & ContactStore::kBonded);
+  if (!bonded && d2 >= rsum * rsum) {
+    c.us[k] = 0.0;
+    c.fn[k] = c.fs[k] = c.fxj[k] = c.fyj[k] = 0.0;
+    return false;
+  }
+  const double d = std::sqrt(d2);
+  const double nx = dx / d, ny = dy / d;
+  const double un = rsum - d;
+  const double dvx = p.vx[j] - p.vx[i], dvy = p.vy[j] - p.vy[i];
+  const double vs = -dvx * ny + dvy * nx - (p.w[i] * p.r[i] + p.w[j] * p.r[j]);
+  c.us[k] += vs * pc.dt_shear;
+  double cn = 0.0, cs = 0.0, un_rate = 0.0;
+  if constexpr (kViscous) {
+    const double im = p.inv_m[i] + p.inv_m[j];
+    const double sq_meff = im > 0.0 ? std::sqrt(1.0 / im) : 0.0;
+    cn = pc.bn * sq_meff;
+    cs = pc.bs * sq_meff;
+    un_rate = -(dvx * nx + dvy * ny);
+  }
+  PairForce f;
+  if (bonded) {
+    const auto res = bond_law_(un, c.us[k], un_rate, vs, cn, cs, pc.clip);
+    f = res.force;
+    if (res.broke != BreakMode::None) {
+      c.flags[k] = static_cast<std::uint8_t>(c.flags[k] & ~ContactStore::kBonded);
+      // Every rank that evaluates the pair records the failure in its registry; only the
+      // owner of the lower id reports it, so that it is counted once.
+      const PairKey key = ContactStore::key(p, i, j);
+      broken_here_.push_back({key, res.broke});
+      if (i < pc.n_owned) {
+        const double cx = p.x[i] + nx * (p.r[i] - 0.5 * un), cy = p.y[i] + ny * (p.r[i] - 0.5 * un);
+        events.push_back({pc.step, key, res.broke, res.at_failure.fn, res.at_failure.fs, cx, cy});
+      }
+    }
+  } else {
+    f = friction_(un, c.us[k], cn * pc.sqkn * un_rate, cs * pc.sqks * vs, pc.clip);
+  }
+  c.fn[k] = f.fn;
+  c.fs[k] = f.fs;
+  c.fxj[k] = f.fn * nx + f.fs * ny;
+  c.fyj[k] = f.fn * ny - f.fs * nx;
+  return true;
+}
+
+namespace {
+/// Adds row k's force to its two disks (the force on j, its opposite on i, and each disk's
+/// torque F_s r about its centre).
+inline void add_row_force(const ContactStore& c, const double* __restrict r, double* __restrict fx,
+                          double* __restrict fy, double* __restrict tq, std::size_t k) {
+  const Index i = c.i[k], j = c.j[k];
+  const double fxj = c.fxj[k], fyj = c.fyj[k], fs = c.fs[k];
+  fx[i] -= fxj;
+  fy[i] -= fyj;
+  tq[i] += fs * r[i];
+  fx[j] += fxj;
+  fy[j] += fyj;
+  tq[j] += fs * r[j];
+}
+}  // namespace
+
 template <bool kBonds, bool kViscous>
 void Engine::pair_forces(double dt_shear, std::int64_t step) {
   auto& p = particles;
+  const PairConsts pc{dt_shear,
+                      step,
+                      p.n_owned(),
+                      model.damping.clip_normal,
+                      2.0 * model.damping.normal_ratio,
+                      2.0 * model.damping.shear_ratio,
+                      std::sqrt(model.material.kn),
+                      std::sqrt(model.material.ks)};
+#if BDEM_PAIR_SIMD
+  if (simd_pairs) {
+    pair_forces_simd<kBonds, kViscous>(pc);
+    return;
+  }
+#endif
+  const std::size_t rows = contacts.size();
+  const double* r = p.r.data();
+  double *fx = p.fx.data(), *fy = p.fy.data(), *tq = p.tq.data();
+  // Added to both disks in row (key) order: each disk's sum runs over its partners in
+  // increasing global id, as its adjacency lists them (docs/determinism.md, point 3).
+  for (std::size_t k = 0; k < rows; ++k)
+    if (pair_row<kBonds, kViscous>(k, pc)) add_row_force(contacts, r, fx, fy, tq, k);
+}
+
+#if BDEM_PAIR_SIMD
+template <bool kBonds, bool kViscous>
+[[gnu::noinline]] void Engine::pair_row_outline(std::size_t k, const PairConsts& pc) {
+  pair_row<kBonds, kViscous>(k, pc);
+}
+
+namespace {
+inline __m512d v_abs(__m512d a, __m512d sign) { return _mm512_andnot_pd(sign, a); }
+/// copysign(mag, s) for mag >= 0 (the sign bit of s on |mag|).
+inline __m512d v_copysign(__m512d mag, __m512d s, __m512d sign) {
+  return _mm512_or_pd(_mm512_andnot_pd(sign, mag), _mm512_and_pd(sign, s));
+}
+}  // namespace
+
+// Eight rows at a time, each lane the same IEEE operations in the same order as pair_row (no
+// fused multiply-adds: the build has -ffp-contract=off), so every lane gives pair_row's bits.
+// Bonded rows that may fail this step (|F_s| not certainly under the envelope, or tension at
+// R_t) are left to pair_row, which handles the failure and its event. The forces are added to
+// the disks afterwards, block by block, in row order as the scalar loop adds them.
+template <bool kBonds, bool kViscous>
+void Engine::pair_forces_simd(const PairConsts& pc) {
+  auto& p = particles;
   auto& c = contacts;
   const std::size_t rows = c.size();
-  const std::size_t n_owned = p.n_owned();
-  const bool clip = model.damping.clip_normal;
-  const double bn = 2.0 * model.damping.normal_ratio, bs = 2.0 * model.damping.shear_ratio;
-  const double sqkn = std::sqrt(model.material.kn), sqks = std::sqrt(model.material.ks);
-  double *pfx = p.fx.data(), *pfy = p.fy.data(), *ptq = p.tq.data();
-  for (std::size_t k = 0; k < rows; ++k) {
-    const Index i = c.i[k], j = c.j[k];
-    const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i];
-    const double d2 = dx * dx + dy * dy;
-    const double rsum = p.r[i] + p.r[j];
-    const bool bonded = kBonds && (c.flags[k] & ContactStore::kBonded);
-    if (!bonded && d2 >= rsum * rsum) {
-      c.us[k] = 0.0;
-      c.fn[k] = c.fs[k] = c.fxj[k] = c.fyj[k] = 0.0;
-      continue;
-    }
-    const double d = std::sqrt(d2);
-    const double nx = dx / d, ny = dy / d;
-    const double un = rsum - d;
-    const double dvx = p.vx[j] - p.vx[i], dvy = p.vy[j] - p.vy[i];
-    const double vs = -dvx * ny + dvy * nx - (p.w[i] * p.r[i] + p.w[j] * p.r[j]);
-    c.us[k] += vs * dt_shear;
-    double cn = 0.0, cs = 0.0, un_rate = 0.0;
-    if constexpr (kViscous) {
-      const double im = p.inv_m[i] + p.inv_m[j];
-      const double sq_meff = im > 0.0 ? std::sqrt(1.0 / im) : 0.0;
-      cn = bn * sq_meff;
-      cs = bs * sq_meff;
-      un_rate = -(dvx * nx + dvy * ny);
-    }
-    PairForce f;
-    if (bonded) {
-      const auto res = bond_law_(un, c.us[k], un_rate, vs, cn, cs, clip);
-      f = res.force;
-      if (res.broke != BreakMode::None) {
-        c.flags[k] = static_cast<std::uint8_t>(c.flags[k] & ~ContactStore::kBonded);
-        // Every rank that evaluates the pair records the failure in its registry; only the
-        // owner of the lower id reports it, so that it is counted once.
-        const PairKey key = ContactStore::key(p, i, j);
-        broken_here_.push_back({key, res.broke});
-        if (i < n_owned) {
-          const double cx = p.x[i] + nx * (p.r[i] - 0.5 * un), cy = p.y[i] + ny * (p.r[i] - 0.5 * un);
-          events.push_back({step, key, res.broke, res.at_failure.fn, res.at_failure.fs, cx, cy});
+  if (rows == 0) return;
+  const double *x = p.x.data(), *y = p.y.data(), *r = p.r.data();
+  const double *vx = p.vx.data(), *vy = p.vy.data(), *w = p.w.data(), *inv_m = p.inv_m.data();
+  double *fx = p.fx.data(), *fy = p.fy.data(), *tq = p.tq.data();
+  const Index *ci = c.i.data(), *cj = c.j.data();
+  const std::uint8_t* flags = c.flags.data();
+  double *us = c.us.data(), *fn = c.fn.data(), *fs = c.fs.data(), *fxj = c.fxj.data(), *fyj = c.fyj.data();
+
+  const __m512d zero = _mm512_setzero_pd(), sign = _mm512_set1_pd(-0.0), one = _mm512_set1_pd(1.0);
+  const __m512d dts = _mm512_set1_pd(pc.dt_shear);
+  // Frictional law.
+  const __m512d kn = _mm512_set1_pd(friction_.kn), ks = _mm512_set1_pd(friction_.ks);
+  const __m512d mu = _mm512_set1_pd(friction_.mu);
+  const __m512d sqkn = _mm512_set1_pd(pc.sqkn), sqks = _mm512_set1_pd(pc.sqks);
+  const __m512d bn = _mm512_set1_pd(pc.bn), bs = _mm512_set1_pd(pc.bs);
+  // Bond law and the cheap sufficient test of bond_failure.
+  const BondParams& bp = bond_law_.bond;
+  const __m512d knc = _mm512_set1_pd(bp.knc), knt = _mm512_set1_pd(bp.knt), bks = _mm512_set1_pd(bp.ks);
+  const __m512d sq_knc = _mm512_set1_pd(bond_law_.sq_knc), sq_knt = _mm512_set1_pd(bond_law_.sq_knt);
+  const __m512d sq_bks = _mm512_set1_pd(bond_law_.sq_ks);
+  const __m512d rt = _mm512_set1_pd(bp.Rt), neg_rt = _mm512_set1_pd(-bp.Rt), rs = _mm512_set1_pd(bp.Rs);
+  const __m512d margin = _mm512_set1_pd(1.0 - 1e-12);
+  const __m128i bonded_bit = _mm_set1_epi8(static_cast<char>(ContactStore::kBonded));
+  const __m256i lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  const bool clip = pc.clip;
+
+  constexpr std::size_t kBlock = 512;
+  alignas(64) std::uint32_t active[kBlock];
+  for (std::size_t k0 = 0; k0 < rows; k0 += kBlock) {
+    const std::size_t nb = std::min(kBlock, rows - k0);
+    std::size_t na = 0;
+    for (std::size_t b0 = 0; b0 < nb; b0 += 8) {
+      const std::size_t k = k0 + b0;
+      const std::size_t left = nb - b0;
+      const auto mv = static_cast<__mmask8>(left >= 8 ? 0xFFu : (1u << left) - 1u);
+      const __m256i ii = _mm256_maskz_loadu_epi32(mv, ci + k), jj = _mm256_maskz_loadu_epi32(mv, cj + k);
+      const __m512d xi = _mm512_mask_i32gather_pd(zero, mv, ii, x, 8),
+                    xj = _mm512_mask_i32gather_pd(zero, mv, jj, x, 8);
+      const __m512d yi = _mm512_mask_i32gather_pd(zero, mv, ii, y, 8),
+                    yj = _mm512_mask_i32gather_pd(zero, mv, jj, y, 8);
+      const __m512d ri = _mm512_mask_i32gather_pd(zero, mv, ii, r, 8),
+                    rj = _mm512_mask_i32gather_pd(zero, mv, jj, r, 8);
+      const __m512d dx = _mm512_sub_pd(xj, xi), dy = _mm512_sub_pd(yj, yi);
+      const __m512d d2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
+      const __m512d rsum = _mm512_add_pd(ri, rj);
+      // Apart: not d2 >= rsum^2 (a NaN separation counts as touching, as in pair_row).
+      const __mmask8 touch = _mm512_mask_cmp_pd_mask(mv, d2, _mm512_mul_pd(rsum, rsum), _CMP_NGE_UQ);
+      __mmask8 bonded = 0;
+      if constexpr (kBonds)
+        bonded = static_cast<__mmask8>(_mm_mask_test_epi8_mask(mv, _mm_maskz_loadu_epi8(mv, flags + k), bonded_bit));
+      const auto act = static_cast<__mmask8>(touch | bonded);
+      const auto apart = static_cast<__mmask8>(mv & ~act);
+      if (apart) {
+        _mm512_mask_storeu_pd(us + k, apart, zero);
+        _mm512_mask_storeu_pd(fn + k, apart, zero);
+        _mm512_mask_storeu_pd(fs + k, apart, zero);
+        _mm512_mask_storeu_pd(fxj + k, apart, zero);
+        _mm512_mask_storeu_pd(fyj + k, apart, zero);
+      }
+      if (!act) continue;
+      const __m512d d = _mm512_maskz_sqrt_pd(act, d2);
+      const __m512d nx = _mm512_maskz_div_pd(act, dx, d), ny = _mm512_maskz_div_pd(act, dy, d);
+      const __m512d un = _mm512_sub_pd(rsum, d);
+      const __m512d vxi = _mm512_mask_i32gather_pd(zero, act, ii, vx, 8);
+      const __m512d vxj = _mm512_mask_i32gather_pd(zero, act, jj, vx, 8);
+      const __m512d vyi = _mm512_mask_i32gather_pd(zero, act, ii, vy, 8);
+      const __m512d vyj = _mm512_mask_i32gather_pd(zero, act, jj, vy, 8);
+      const __m512d wi = _mm512_mask_i32gather_pd(zero, act, ii, w, 8);
+      const __m512d wj = _mm512_mask_i32gather_pd(zero, act, jj, w, 8);
+      const __m512d dvx = _mm512_sub_pd(vxj, vxi), dvy = _mm512_sub_pd(vyj, vyi);
+      // -dvx ny + dvy nx - (w_i r_i + w_j r_j)
+      const __m512d vs =
+          _mm512_sub_pd(_mm512_add_pd(_mm512_mul_pd(_mm512_xor_pd(dvx, sign), ny), _mm512_mul_pd(dvy, nx)),
+                        _mm512_add_pd(_mm512_mul_pd(wi, ri), _mm512_mul_pd(wj, rj)));
+      const __m512d us_new = _mm512_add_pd(_mm512_maskz_loadu_pd(act, us + k), _mm512_mul_pd(vs, dts));
+      // Dashpot coefficients over sqrt(k), 2 beta sqrt(m_eff), and the closing rate; without
+      // dashpots pair_row's zeros, so that its sums come out alike (cn sqrt(kn) u_n' is +0).
+      __m512d cn = zero, cs = zero, un_rate = zero;
+      if constexpr (kViscous) {
+        const __m512d im = _mm512_add_pd(_mm512_mask_i32gather_pd(zero, act, ii, inv_m, 8),
+                                         _mm512_mask_i32gather_pd(zero, act, jj, inv_m, 8));
+        const __mmask8 has_mass = _mm512_mask_cmp_pd_mask(act, im, zero, _CMP_GT_OQ);
+        const __m512d sq_meff = _mm512_maskz_sqrt_pd(has_mass, _mm512_maskz_div_pd(has_mass, one, im));
+        cn = _mm512_mul_pd(bn, sq_meff);
+        cs = _mm512_mul_pd(bs, sq_meff);
+        un_rate = _mm512_xor_pd(_mm512_add_pd(_mm512_mul_pd(dvx, nx), _mm512_mul_pd(dvy, ny)), sign);
+      }
+
+      __m512d f_n = zero, f_s = zero, u_s = us_new;
+      const auto fric = static_cast<__mmask8>(act & ~bonded);
+      if (fric) {
+        // FrictionalLaw: no force and u_s = 0 while u_n <= 0.
+        const __mmask8 open = _mm512_mask_cmp_pd_mask(fric, un, zero, _CMP_LE_OQ);
+        const __m512d fn_visc = _mm512_mul_pd(_mm512_mul_pd(cn, sqkn), un_rate);
+        __m512d n_f = _mm512_add_pd(_mm512_mul_pd(kn, un), fn_visc);
+        if (clip) n_f = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(n_f, zero, _CMP_LT_OQ), n_f, zero);
+        const __m512d limit = _mm512_mul_pd(mu, _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(n_f, zero, _CMP_GT_OQ), n_f));
+        const __m512d fs_el = _mm512_mul_pd(ks, us_new);
+        const __mmask8 slide = _mm512_mask_cmp_pd_mask(fric, v_abs(fs_el, sign), limit, _CMP_GT_OQ);
+        const __m512d fs_slide = v_copysign(limit, fs_el, sign);
+        __m512d fs_stick = _mm512_add_pd(fs_el, _mm512_mul_pd(_mm512_mul_pd(cs, sqks), vs));
+        fs_stick = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(v_abs(fs_stick, sign), limit, _CMP_GT_OQ), fs_stick,
+                                        v_copysign(limit, fs_stick, sign));
+        const __m512d s_f = _mm512_mask_blend_pd(slide, fs_stick, fs_slide);
+        const __m512d u_f = _mm512_mask_blend_pd(slide, us_new, _mm512_maskz_div_pd(slide, fs_slide, ks));
+        f_n = _mm512_mask_blend_pd(fric, f_n, _mm512_mask_blend_pd(open, n_f, zero));
+        f_s = _mm512_mask_blend_pd(fric, f_s, _mm512_mask_blend_pd(open, s_f, zero));
+        u_s = _mm512_mask_blend_pd(fric, u_s, _mm512_mask_blend_pd(open, u_f, zero));
+      }
+      __mmask8 hard = 0;
+      if constexpr (kBonds) {
+        const auto bd = static_cast<__mmask8>(act & bonded);
+        if (bd) {
+          // BondLaw while intact: F_n = k_n u_n (knc in compression, knt in tension), F_s = k_s u_s,
+          // each plus a zero dashpot term.
+          const __mmask8 compressed = _mm512_cmp_pd_mask(un, zero, _CMP_GE_OQ);
+          const __m512d kb = _mm512_mask_blend_pd(compressed, knt, knc);
+          const __m512d fn_el = _mm512_mul_pd(kb, un), fs_el = _mm512_mul_pd(bks, us_new);
+          const __mmask8 tension = _mm512_mask_cmp_pd_mask(bd, fn_el, neg_rt, _CMP_LE_OQ);
+          const __m512d xr = _mm512_maskz_div_pd(bd, fn_el, rt);
+          const __m512d t = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(xr, zero, _CMP_LT_OQ), one, _mm512_add_pd(one, xr));
+          const __m512d safe = _mm512_mul_pd(_mm512_mul_pd(rs, t), margin);
+          const __mmask8 sure = _mm512_mask_cmp_pd_mask(bd, v_abs(fs_el, sign), safe, _CMP_LT_OQ);
+          hard = static_cast<__mmask8>(bd & ~(sure & ~tension));
+          // Each dashpot at its branch's stiffness, or + 0.0 where its ratio is zero.
+          const __m512d sq_kb = _mm512_mask_blend_pd(compressed, sq_knt, sq_knc);
+          const __m512d n_visc = _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(cn, zero, _CMP_NEQ_UQ),
+                                                     _mm512_mul_pd(_mm512_mul_pd(cn, sq_kb), un_rate));
+          const __m512d s_visc = _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(cs, zero, _CMP_NEQ_UQ),
+                                                     _mm512_mul_pd(_mm512_mul_pd(cs, sq_bks), vs));
+          f_n = _mm512_mask_blend_pd(bd, f_n, _mm512_add_pd(fn_el, n_visc));
+          f_s = _mm512_mask_blend_pd(bd, f_s, _mm512_add_pd(fs_el, s_visc));
         }
       }
-    } else {
-      f = friction_(un, c.us[k], cn * sqkn * un_rate, cs * sqks * vs, clip);
+      const auto done = static_cast<__mmask8>(act & ~hard);
+      _mm512_mask_storeu_pd(us + k, done, u_s);
+      _mm512_mask_storeu_pd(fn + k, done, f_n);
+      _mm512_mask_storeu_pd(fs + k, done, f_s);
+      _mm512_mask_storeu_pd(fxj + k, done, _mm512_add_pd(_mm512_mul_pd(f_n, nx), _mm512_mul_pd(f_s, ny)));
+      _mm512_mask_storeu_pd(fyj + k, done, _mm512_sub_pd(_mm512_mul_pd(f_n, ny), _mm512_mul_pd(f_s, nx)));
+      for (unsigned h = hard; h != 0; h &= h - 1)
+        pair_row_outline<kBonds, kViscous>(k + static_cast<std::size_t>(__builtin_ctz(h)), pc);
+      _mm256_mask_compressstoreu_epi32(active + na, act,
+                                       _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(k)), lanes));
+      na += static_cast<std::size_t>(__builtin_popcount(act));
     }
-    const double fxj = f.fn * nx + f.fs * ny, fyj = f.fn * ny - f.fs * nx;
-    c.fn[k] = f.fn;
-    c.fs[k] = f.fs;
-    c.fxj[k] = fxj;
-    c.fyj[k] = fyj;
-    // Added to both disks in row (key) order: each disk's sum runs over its partners in
-    // increasing global id, as its adjacency lists them (docs/determinism.md, point 3).
-    pfx[i] -= fxj;
-    pfy[i] -= fyj;
-    ptq[i] += f.fs * p.r[i];
-    pfx[j] += fxj;
-    pfy[j] += fyj;
-    ptq[j] += f.fs * p.r[j];
+    // Added to both disks in row (key) order, as the scalar loop adds them.
+    for (std::size_t a = 0; a < na; ++a) add_row_force(c, r, fx, fy, tq, active[a]);
   }
 }
+#endif
 
 void Engine::start_forces() {
   auto& p = particles;

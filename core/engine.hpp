@@ -22,6 +22,15 @@
 #include "core/particle_store.hpp"
 #include "core/walls.hpp"
 
+/// 1 where the build targets a CPU with AVX-512 (F, BW, DQ, VL; the default build compiles for
+/// the build machine, CMake option BDEM_NATIVE): the pair loop then evaluates eight rows at a time
+/// (Engine::simd_pairs).
+#if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
+#define BDEM_PAIR_SIMD 1
+#else
+#define BDEM_PAIR_SIMD 0
+#endif
+
 namespace bdem {
 
 /// A numerical check failed: the motion is unstable (non-finite values, or a bond stretched far
@@ -98,6 +107,14 @@ class Engine {
   std::vector<BreakEvent> events;
   LocalCounts counts;
 
+  /// Evaluate the contact laws eight rows at a time where the build has AVX-512
+  /// (BDEM_PAIR_SIMD); false: one row at a time. Both give
+  /// the same bits (each lane does the scalar row's IEEE operations in its order, and the forces
+  /// are summed onto the disks in the same row order); tests/test_pair_simd.cpp compares them.
+  bool simd_pairs = true;
+  /// Whether this build has the eight-row pair loop.
+  static constexpr bool simd_available() { return BDEM_PAIR_SIMD != 0; }
+
   /// Sets the parameters; prepares the contact laws.
   void configure(const ModelParams& m);
 
@@ -171,8 +188,20 @@ class Engine {
   [[nodiscard]] NetworkBound network_bound() const;
 
  private:
+  struct PairConsts;
   template <bool kBonds, bool kViscous>
   void pair_forces(double dt_shear, std::int64_t step);
+  /// Evaluates row k's law: stores u_s, F_n, F_s and the force on j, and records a failed bond;
+  /// false for a row that carries no force (apart and unbonded). Sums nothing onto the disks.
+  template <bool kBonds, bool kViscous>
+  bool pair_row(std::size_t k, const PairConsts& pc);
+#if BDEM_PAIR_SIMD
+  template <bool kBonds, bool kViscous>
+  void pair_forces_simd(const PairConsts& pc);
+  /// pair_row out of line, for the eight-row loop's rare rows (a bond that may fail).
+  template <bool kBonds, bool kViscous>
+  void pair_row_outline(std::size_t k, const PairConsts& pc);
+#endif
   template <bool kDamp, bool kFrame, bool kGlobal>
   double kick_drift_loop();
   template <bool kDamp, bool kFrame, bool kGlobal>

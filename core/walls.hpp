@@ -32,6 +32,21 @@ struct Wall {
   std::vector<Index> candidates;
 };
 
+/// A wall named `name` through (px, py) with unit normal (nx, ny) into the particles, moving at
+/// (vx, vy) m/s, of normal stiffness kn N/m.
+inline Wall plane_wall(const char* name, double px, double py, double nx, double ny, double vx, double vy, double kn) {
+  Wall w;
+  w.name = name;
+  w.px = px;
+  w.py = py;
+  w.nx = nx;
+  w.ny = ny;
+  w.vx = vx;
+  w.vy = vy;
+  w.kn = kn;
+  return w;
+}
+
 /// Axis-aligned box of four walls (normals +x, -x, +y, -y), the usual specimen boundary.
 struct WallBox {
   int left = -1, right = -1, bottom = -1, top = -1;  ///< wall indices, -1 if absent

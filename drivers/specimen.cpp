@@ -138,14 +138,7 @@ GeneratedSpecimen generate_ucm(const SpecimenSpec& spec, const ModelParams& mode
   Engine e;
   e.configure(model);
   auto wall = [&](const char* name, double px, double py, double nx, double ny) {
-    Wall w;
-    w.name = name;
-    w.px = px;
-    w.py = py;
-    w.nx = nx;
-    w.ny = ny;
-    w.kn = wall_kn;
-    e.walls.push_back(std::move(w));
+    e.walls.push_back(plane_wall(name, px, py, nx, ny, 0.0, 0.0, wall_kn));
   };
   wall("bottom", 0, 0, 0, 1);
   wall("top", 0, g.height, 0, -1);

@@ -9,6 +9,7 @@ add_executable(bdem_tests
   test_exact_sum.cpp
   test_cell_list.cpp
   test_rebuild.cpp
+  test_pair_simd.cpp
   support.cpp
   test_physics.cpp
   test_physics_energy.cpp
@@ -18,6 +19,9 @@ add_executable(bdem_tests
   test_stability_limits.cpp
   test_network_dt.cpp)
 target_link_libraries(bdem_tests PRIVATE bdem_drivers Catch2::Catch2 fmt::fmt)
+# Eigen's AVX-512 reductions trip a false -Wmaybe-uninitialized inside GCC 12's own intrinsics
+# header when compiled for a CPU that has them (BDEM_NATIVE).
+set_source_files_properties(test_network_dt.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
 target_compile_definitions(bdem_tests PRIVATE
   BDEM_EXE="$<TARGET_FILE:bdem>"
   BDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

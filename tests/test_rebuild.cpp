@@ -23,16 +23,7 @@ struct BoxSpeeds {
 /// Four axis-aligned walls around [0, L]^2 at the given velocities.
 void add_box(bdem::Engine& e, double L, const BoxSpeeds& v, double kn) {
   auto wall = [&](const char* name, double px, double py, double nx, double ny, double vx, double vy) {
-    bdem::Wall w;
-    w.name = name;
-    w.px = px;
-    w.py = py;
-    w.nx = nx;
-    w.ny = ny;
-    w.vx = vx;
-    w.vy = vy;
-    w.kn = kn;
-    e.walls.push_back(w);
+    e.walls.push_back(bdem::plane_wall(name, px, py, nx, ny, vx, vy, kn));
   };
   wall("left", 0.0, 0.0, 1.0, 0.0, v.left, 0.0);
   wall("right", L, 0.0, -1.0, 0.0, v.right, 0.0);

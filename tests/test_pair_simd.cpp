@@ -1,0 +1,179 @@
+// The eight-row pair loop (Engine::simd_pairs, AVX-512 builds) against the one-row loop: two
+// engines on the same disks, one with each, step for step through compression and shear of a
+// bonded packing whose bonds fail in tension and in shear, must hold the same bits in every
+// column of the pair table, in every disk's force and torque, and in the break events.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "core/engine.hpp"
+#include "support.hpp"
+
+using bdem::testing::kPi;
+
+namespace {
+
+/// Bitwise equality of two arrays of doubles (so that -0 and +0, or two NaNs, are told apart
+/// or matched by their bits, not by ==).
+bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
+}
+
+/// Four walls around [0, L]^2: top and bottom closing at `v`, the sides opening at v/4.
+void add_box(bdem::Engine& e, double L, double v, double kn) {
+  const auto wall = [&](double px, double py, double nx, double ny, double vx, double vy) {
+    e.walls.push_back(bdem::plane_wall("", px, py, nx, ny, vx, vy, kn));
+  };
+  wall(0.0, 0.0, 1.0, 0.0, -0.25 * v, 0.0);
+  wall(L, 0.0, -1.0, 0.0, 0.25 * v, 0.0);
+  wall(0.0, 0.0, 0.0, 1.0, 0.0, v);
+  wall(0.0, L, 0.0, -1.0, 0.0, -v);
+}
+
+struct Setup {
+  bool clip_normal = true;
+  double gravity = 0.0;
+  std::uint64_t seed = 3;
+  double normal_ratio = 0.0, shear_ratio = 0.0;  ///< contact dashpots
+};
+
+/// Disks on a jittered lattice with random velocities and spins in a 0.3 m box, bonded where they
+/// touch after a first settling, with strengths low enough that bonds fail in tension and in
+/// shear as the disks move.
+bdem::Engine make_engine(const Setup& s, bool simd) {
+  const double L = 0.3, rmin = 0.0038, density = 2650.0, kn = 2e7;
+  bdem::Engine e;
+  e.simd_pairs = simd;
+  bdem::ModelParams mp;
+  mp.material.kn = kn;
+  mp.material.ks = 0.4 * kn;
+  mp.material.mu = 0.3;
+  mp.bond.knc = kn;
+  mp.bond.knt = 0.5 * kn;
+  mp.bond.ks = 0.3 * kn;
+  mp.bond.Rt = 150.0;
+  mp.bond.Rs = 250.0;
+  mp.bond.n = 0.3;
+  mp.damping.local_alpha = 0.2;
+  mp.damping.clip_normal = s.clip_normal;
+  mp.damping.normal_ratio = s.normal_ratio;
+  mp.damping.shear_ratio = s.shear_ratio;
+  mp.gy = s.gravity;
+  mp.skin = 0.3 * rmin;
+  mp.dt = 0.1 * std::sqrt(density * kPi * rmin * rmin / kn);
+  e.configure(mp);
+  std::mt19937_64 rng(s.seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  // A triangular lattice of 36 x 36 disks, spacing 8 mm, radii 4 mm +- 4 % and centres jittered
+  // by 0.1 mm: most neighbours touch, some stay apart by a little.
+  const double a = 0.008, r0 = 0.004;
+  bdem::Gid id = 1;
+  for (int row = 0; row < 36; ++row)
+    for (int col = 0; col < 36; ++col) {
+      const double r = r0 * (1.0 + 0.04 * (2 * u(rng) - 1));
+      const double x = 0.006 + a * (col + 0.5 * (row % 2)) + 1e-4 * (2 * u(rng) - 1);
+      const double y = 0.006 + a * 0.8660254037844386 * row + 1e-4 * (2 * u(rng) - 1);
+      e.particles.add_owned(id++, x, y, r, density * kPi * r * r, bdem::Motion::Free, 0.003 * (2 * u(rng) - 1),
+                            0.003 * (2 * u(rng) - 1), 1.0 * (2 * u(rng) - 1));
+    }
+  add_box(e, L, 0.5, kn);
+  e.rebuild();
+  e.compute_forces(0.0, 0);
+  return e;
+}
+
+void step(bdem::Engine& e, std::int64_t n) {
+  const double d2 = e.kick_drift();
+  if (e.needs_rebuild(d2)) e.rebuild();
+  e.compute_forces(e.model.dt, n);
+  e.kick();
+}
+
+/// What the two loops are compared on after a force evaluation.
+bool same_state(const bdem::Engine& a, const bdem::Engine& b) {
+  const auto &ca = a.contacts, &cb = b.contacts;
+  const auto &pa = a.particles, &pb = b.particles;
+  bool same = ca.size() == cb.size() && ca.flags == cb.flags && same_bits(ca.us, cb.us) && same_bits(ca.fn, cb.fn) &&
+              same_bits(ca.fs, cb.fs) && same_bits(ca.fxj, cb.fxj) && same_bits(ca.fyj, cb.fyj) &&
+              same_bits(pa.fx, pb.fx) && same_bits(pa.fy, pb.fy) && same_bits(pa.tq, pb.tq) &&
+              a.events.size() == b.events.size();
+  for (std::size_t k = 0; same && k < a.events.size(); ++k) {
+    const auto &x = a.events[k], &y = b.events[k];
+    same = x.key == y.key && x.mode == y.mode && x.step == y.step && std::memcmp(&x.fn, &y.fn, sizeof(double)) == 0 &&
+           std::memcmp(&x.fs, &y.fs, sizeof(double)) == 0 && std::memcmp(&x.x, &y.x, sizeof(double)) == 0 &&
+           std::memcmp(&x.y, &y.y, sizeof(double)) == 0;
+  }
+  return same;
+}
+
+/// What the rows of a table exercised: counts over all steps.
+struct Coverage {
+  std::int64_t apart = 0, friction_stick = 0, friction_slide = 0, bonded_tension = 0, bonded_compression = 0;
+  std::int64_t broken[4] = {0, 0, 0, 0};
+};
+
+void count(const bdem::Engine& e, Coverage& cov) {
+  const auto& c = e.contacts;
+  const double mu = e.model.material.mu;
+  for (std::size_t k = 0; k < c.size(); ++k) {
+    const bool bonded = (c.flags[k] & bdem::ContactStore::kBonded) != 0;
+    if (bonded) {
+      (c.fn[k] < 0.0 ? cov.bonded_tension : cov.bonded_compression) += 1;
+    } else if (c.fn[k] == 0.0 && c.fs[k] == 0.0) {
+      ++cov.apart;
+    } else {
+      (std::fabs(c.fs[k]) == mu * c.fn[k] ? cov.friction_slide : cov.friction_stick) += 1;
+    }
+  }
+  for (const auto& ev : e.events) ++cov.broken[static_cast<int>(ev.mode)];
+}
+
+/// Runs both loops for `steps` steps, bonding the touching pairs after `bond_at`; returns the
+/// first step at which they differ (0: never) and what the rows exercised.
+std::int64_t compare(const Setup& s, int bond_at, int steps, Coverage& cov) {
+  bdem::Engine a = make_engine(s, true), b = make_engine(s, false);
+  if (!same_state(a, b)) return -1;
+  for (std::int64_t n = 1; n <= steps; ++n) {
+    if (n == bond_at) {
+      a.form_touching_bonds();
+      b.form_touching_bonds();
+    }
+    step(a, n);
+    step(b, n);
+    if (!same_state(a, b)) return n;
+    count(a, cov);
+  }
+  return 0;
+}
+
+}  // namespace
+
+TEST_CASE("the eight-row pair loop gives the one-row loop's bits in every column, force and break event",
+          "[law][simd]") {
+  if (!bdem::Engine::simd_available()) {
+    WARN("this build has no eight-row pair loop (no AVX-512): nothing to compare");
+    return;
+  }
+  const int steps = 1500;
+  // Without dashpots (the study's scenes), with gravity and tensile normal forces allowed, and
+  // with normal and shear dashpots.
+  for (const Setup s :
+       {Setup{true, 0.0, 3, 0.0, 0.0}, Setup{false, -9.81, 5, 0.0, 0.0}, Setup{true, 0.0, 7, 0.3, 0.2}}) {
+    Coverage cov;
+    const std::int64_t differ = compare(s, 100, steps, cov);
+    CAPTURE(s.clip_normal, s.seed, s.normal_ratio, cov.apart, cov.friction_stick, cov.friction_slide,
+            cov.bonded_tension, cov.bonded_compression, cov.broken[1], cov.broken[2], cov.broken[3]);
+    CHECK(differ == 0);
+    // Every branch of both laws was taken, by many rows.
+    CHECK(cov.apart > 1000);
+    CHECK(cov.friction_stick > 1000);
+    CHECK(cov.friction_slide > 100);
+    CHECK(cov.bonded_tension > 1000);
+    CHECK(cov.bonded_compression > 1000);
+    CHECK(cov.broken[1] + cov.broken[2] > 0);  // in tension and on the tensile part of the envelope
+    CHECK(cov.broken[3] > 0);                  // in compression and shear
+  }
+}
