@@ -30,3 +30,20 @@ packing_scene() {
     echo "every = 1000000000"
   } >"$scene"
 }
+
+# sheared_packing_scene TITLE PACKING SCENE RATE STRAIN
+#   writes SCENE: packing_scene's bonded packing with dt_factor 0.25 and one biaxial stage
+#   (confining 100 kPa, strain rate RATE 1/s, to axial strain STRAIN).
+sheared_packing_scene() {
+  local title=$1 packing=$2 scene=$3 rate=$4 strain=$5
+  packing_scene "$title" "$packing" bonded "$scene"
+  # A scene with stages has no [run] length: the stage sets it.
+  sed -i -e '/^steps = 1$/d' -e 's/^\[run\]$/[run]\ndt_factor = 0.25/' "$scene"
+  cat >>"$scene" <<SCENE
+[[stages]]
+kind = "biaxial"
+confining = 100000
+strain_rate = $rate
+axial_strain = $strain
+SCENE
+}

@@ -95,7 +95,7 @@ int main(int argc, char** argv) {
     t = Clock::now();
     bdem::Engine e;
     e.configure(scene.model);
-    e.simd_pairs = scene.parallel.vector_pairs;
+    e.simd = scene.parallel.simd;
     auto& p = e.particles;
     const auto& mat = scene.model.material;
     p.reserve(scene.particles.size());

@@ -81,6 +81,78 @@ inline void half_kick(const KickArrays& q, std::size_t k, double h, double spin,
     q.w[k] += spin * tq * q.inv_I[k];
   }
 }
+
+#if BDEM_PAIR_SIMD
+/// Cundall's damping of eight forces, as damped() does it lane by lane: f - alpha |f| sgn(v).
+inline __m512d damped8(__m512d f, __m512d v, __m512d alpha) {
+  const __m512d zero = _mm512_setzero_pd();
+  const __m512d d = _mm512_mul_pd(alpha, _mm512_andnot_pd(_mm512_set1_pd(-0.0), f));
+  __m512d sgn = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(v, zero, _CMP_LT_OQ), zero, _mm512_set1_pd(-1.0));
+  sgn = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(v, zero, _CMP_GT_OQ), sgn, _mm512_set1_pd(1.0));
+  return _mm512_sub_pd(f, _mm512_mul_pd(d, sgn));
+}
+
+/// The velocities of disks k..k+7 (lanes `valid`) after half_kick, lane by lane its operations;
+/// stored for the free ones (lanes `free`), the others keep theirs.
+struct Velocities8 {
+  __m512d vx, vy, w;
+};
+template <bool kDamp, bool kFrame, bool kGlobal>
+inline Velocities8 half_kick8(const KickArrays& q, std::size_t k, __mmask8 valid, __mmask8 free, double h, double spin,
+                              double a, double c, const DampingFrame& fr) {
+  Velocities8 v{_mm512_maskz_loadu_pd(valid, q.vx + k), _mm512_maskz_loadu_pd(valid, q.vy + k),
+                _mm512_maskz_loadu_pd(valid, q.w + k)};
+  if (!free) return v;
+  const __m512d zero = _mm512_setzero_pd();
+  __m512d fx = _mm512_maskz_loadu_pd(free, q.fx + k), fy = _mm512_maskz_loadu_pd(free, q.fy + k);
+  __m512d tq = _mm512_maskz_loadu_pd(free, q.tq + k);
+  __m512d rvx = zero, rvy = zero;  // velocity in the damping frame
+  if constexpr (kDamp || kGlobal) {
+    rvx = v.vx;
+    rvy = v.vy;
+    if constexpr (kFrame) {
+      const __m512d x = _mm512_maskz_loadu_pd(free, q.x + k), y = _mm512_maskz_loadu_pd(free, q.y + k);
+      rvx = _mm512_sub_pd(
+          v.vx, _mm512_add_pd(_mm512_set1_pd(fr.vx0),
+                              _mm512_mul_pd(_mm512_set1_pd(fr.exx), _mm512_sub_pd(x, _mm512_set1_pd(fr.x0)))));
+      rvy = _mm512_sub_pd(
+          v.vy, _mm512_add_pd(_mm512_set1_pd(fr.vy0),
+                              _mm512_mul_pd(_mm512_set1_pd(fr.eyy), _mm512_sub_pd(y, _mm512_set1_pd(fr.y0)))));
+    }
+  }
+  if constexpr (kDamp) {
+    const __m512d alpha = _mm512_set1_pd(a);
+    fx = damped8(fx, rvx, alpha);
+    fy = damped8(fy, rvy, alpha);
+    tq = damped8(tq, v.w, alpha);
+  }
+  const __m512d H = _mm512_set1_pd(h), S = _mm512_set1_pd(spin);
+  const __m512d im = _mm512_maskz_loadu_pd(free, q.inv_m + k), ii = _mm512_maskz_loadu_pd(free, q.inv_I + k);
+  __m512d dvx = _mm512_mul_pd(_mm512_mul_pd(H, fx), im), dvy = _mm512_mul_pd(_mm512_mul_pd(H, fy), im);
+  __m512d dw = _mm512_mul_pd(_mm512_mul_pd(S, tq), ii);
+  if constexpr (kGlobal) {
+    const __m512d hc = _mm512_set1_pd(h * c);
+    dvx = _mm512_sub_pd(dvx, _mm512_mul_pd(hc, rvx));
+    dvy = _mm512_sub_pd(dvy, _mm512_mul_pd(hc, rvy));
+    dw = _mm512_sub_pd(dw, spin > 0.0 ? _mm512_mul_pd(hc, v.w) : zero);
+  }
+  v.vx = _mm512_mask_add_pd(v.vx, free, v.vx, dvx);
+  v.vy = _mm512_mask_add_pd(v.vy, free, v.vy, dvy);
+  v.w = _mm512_mask_add_pd(v.w, free, v.w, dw);
+  _mm512_mask_storeu_pd(q.vx + k, free, v.vx);
+  _mm512_mask_storeu_pd(q.vy + k, free, v.vy);
+  _mm512_mask_storeu_pd(q.w + k, free, v.w);
+  return v;
+}
+
+/// Lanes of disks k..k+7 (of n) that exist, and those of them that are free.
+inline void lanes8(const KickArrays& q, std::size_t k, std::size_t n, __mmask8& valid, __mmask8& free) {
+  valid = static_cast<__mmask8>(n - k >= 8 ? 0xFFu : (1u << (n - k)) - 1u);
+  static_assert(static_cast<int>(Motion::Free) == 0);
+  const __m128i motion = _mm_maskz_loadu_epi8(valid, reinterpret_cast<const void*>(q.motion + k));
+  free = static_cast<__mmask8>(_mm_mask_cmpeq_epi8_mask(valid, motion, _mm_setzero_si128()));
+}
+#endif
 }  // namespace
 
 template <bool kDamp, bool kFrame, bool kGlobal>
@@ -104,17 +176,56 @@ double Engine::kick_drift_loop() {
   // x - x_ref exactly).
   map_ = box_map();
   const BoxMap mp = map_;
-  for (std::size_t k = 0; k < n; ++k) {
-    half_kick<kDamp, kFrame, kGlobal>(q, k, h, spin, a, c, fr);
-    q.x[k] += dt * q.vx[k];
-    q.y[k] += dt * q.vy[k];
-    q.theta[k] += dt * q.w[k];
-    max_v2 = std::max(max_v2, q.vx[k] * q.vx[k] + q.vy[k] * q.vy[k]);
-    const double dx = q.x[k] - (mp.sx * x_ref[k] + mp.bx), dy = q.y[k] - (mp.sy * y_ref[k] + mp.by);
-    const double d2 = dx * dx + dy * dy;
-    max_d2 = std::max(max_d2, d2);
-    sum_d2 += d2;
-  }
+#if BDEM_PAIR_SIMD
+  if (simd) {
+    // Eight disks at a time, lane by lane the loop below. The largest squares are exact in any
+    // order (the maximum ignores a NaN as std::max does here); the sum only says whether every
+    // drift is finite.
+    const __m512d DT = _mm512_set1_pd(dt), SX = _mm512_set1_pd(mp.sx), BX = _mm512_set1_pd(mp.bx);
+    const __m512d SY = _mm512_set1_pd(mp.sy), BY = _mm512_set1_pd(mp.by);
+    __m512d vmax_d2 = _mm512_setzero_pd(), vsum_d2 = _mm512_setzero_pd(), vmax_v2 = _mm512_setzero_pd();
+    for (std::size_t k = 0; k < n; k += 8) {
+      __mmask8 valid, free;
+      lanes8(q, k, n, valid, free);
+      const Velocities8 v = half_kick8<kDamp, kFrame, kGlobal>(q, k, valid, free, h, spin, a, c, fr);
+      const __m512d x = _mm512_add_pd(_mm512_maskz_loadu_pd(valid, q.x + k), _mm512_mul_pd(DT, v.vx));
+      const __m512d y = _mm512_add_pd(_mm512_maskz_loadu_pd(valid, q.y + k), _mm512_mul_pd(DT, v.vy));
+      _mm512_mask_storeu_pd(q.x + k, valid, x);
+      _mm512_mask_storeu_pd(q.y + k, valid, y);
+      _mm512_mask_storeu_pd(q.theta + k, valid,
+                            _mm512_add_pd(_mm512_maskz_loadu_pd(valid, q.theta + k), _mm512_mul_pd(DT, v.w)));
+      const __m512d v2 = _mm512_add_pd(_mm512_mul_pd(v.vx, v.vx), _mm512_mul_pd(v.vy, v.vy));
+      vmax_v2 = _mm512_mask_max_pd(vmax_v2, valid, v2, vmax_v2);
+      const __m512d dx =
+          _mm512_sub_pd(x, _mm512_add_pd(_mm512_mul_pd(SX, _mm512_maskz_loadu_pd(valid, x_ref + k)), BX));
+      const __m512d dy =
+          _mm512_sub_pd(y, _mm512_add_pd(_mm512_mul_pd(SY, _mm512_maskz_loadu_pd(valid, y_ref + k)), BY));
+      const __m512d d2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
+      vmax_d2 = _mm512_mask_max_pd(vmax_d2, valid, d2, vmax_d2);
+      vsum_d2 = _mm512_mask_add_pd(vsum_d2, valid, vsum_d2, d2);
+    }
+    alignas(64) double l_d2[8], l_v2[8], l_sum[8];
+    _mm512_store_pd(l_d2, vmax_d2);
+    _mm512_store_pd(l_v2, vmax_v2);
+    _mm512_store_pd(l_sum, vsum_d2);
+    for (int l = 0; l < 8; ++l) {
+      max_d2 = std::max(max_d2, l_d2[l]);
+      max_v2 = std::max(max_v2, l_v2[l]);
+      sum_d2 += l_sum[l];
+    }
+  } else
+#endif
+    for (std::size_t k = 0; k < n; ++k) {
+      half_kick<kDamp, kFrame, kGlobal>(q, k, h, spin, a, c, fr);
+      q.x[k] += dt * q.vx[k];
+      q.y[k] += dt * q.vy[k];
+      q.theta[k] += dt * q.w[k];
+      max_v2 = std::max(max_v2, q.vx[k] * q.vx[k] + q.vy[k] * q.vy[k]);
+      const double dx = q.x[k] - (mp.sx * x_ref[k] + mp.bx), dy = q.y[k] - (mp.sy * y_ref[k] + mp.by);
+      const double d2 = dx * dx + dy * dy;
+      max_d2 = std::max(max_d2, d2);
+      sum_d2 += d2;
+    }
   max_step_ = dt * std::sqrt(max_v2);
   return std::isfinite(sum_d2) ? max_d2 : std::numeric_limits<double>::quiet_NaN();
 }
@@ -162,6 +273,16 @@ void Engine::kick_loop() {
   const KickArrays q(particles);
   const std::size_t n = particles.n_owned();
   const DampingFrame fr = frame;
+#if BDEM_PAIR_SIMD
+  if (simd) {
+    for (std::size_t k = 0; k < n; k += 8) {
+      __mmask8 valid, free;
+      lanes8(q, k, n, valid, free);
+      half_kick8<kDamp, kFrame, kGlobal>(q, k, valid, free, h, spin, a, c, fr);
+    }
+    return;
+  }
+#endif
   for (std::size_t k = 0; k < n; ++k) half_kick<kDamp, kFrame, kGlobal>(q, k, h, spin, a, c, fr);
 }
 
@@ -347,7 +468,7 @@ void Engine::pair_forces(double dt_shear, std::int64_t step) {
                       std::sqrt(model.material.kn),
                       std::sqrt(model.material.ks)};
 #if BDEM_PAIR_SIMD
-  if (simd_pairs) {
+  if (simd) {
     pair_forces_simd<kBonds, kViscous>(pc);
     return;
   }

@@ -23,8 +23,8 @@
 #include "core/walls.hpp"
 
 /// 1 where the build targets a CPU with AVX-512 (F, BW, DQ, VL; the default build compiles for
-/// the build machine, CMake option BDEM_NATIVE): the pair loop then evaluates eight rows at a time
-/// (Engine::simd_pairs).
+/// the build machine, CMake option BDEM_NATIVE): the pair loop then evaluates eight rows at a time and the kicks take
+/// eight disks (Engine::simd).
 #if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
 #define BDEM_PAIR_SIMD 1
 #else
@@ -107,12 +107,12 @@ class Engine {
   std::vector<BreakEvent> events;
   LocalCounts counts;
 
-  /// Evaluate the contact laws eight rows at a time where the build has AVX-512
-  /// (BDEM_PAIR_SIMD); false: one row at a time. Both give
-  /// the same bits (each lane does the scalar row's IEEE operations in its order, and the forces
-  /// are summed onto the disks in the same row order); tests/test_pair_simd.cpp compares them.
-  bool simd_pairs = true;
-  /// Whether this build has the eight-row pair loop.
+  /// Evaluate the contact laws eight pair-table rows at a time, and kick and drift eight disks at
+  /// a time, where the build has AVX-512 (BDEM_PAIR_SIMD); false: one at a time. Both give the
+  /// same bits (each lane does the scalar code's IEEE operations in its order, and the forces are
+  /// summed onto the disks in the same row order); tests/test_pair_simd.cpp compares them.
+  bool simd = true;
+  /// Whether this build has the eight-lane loops.
   static constexpr bool simd_available() { return BDEM_PAIR_SIMD != 0; }
 
   /// Sets the parameters; prepares the contact laws.

@@ -222,7 +222,7 @@ void Simulation::derive_run_constants(const DiskSums& disks) {
   has_box_ = box_.complete();
   // Walls that move with the specimen need not trigger rebuilds (from the next rebuild on).
   engine_.set_rebuild_box(scene_.rebuild_box ? box_ : WallBox{}, disks.r_max);
-  engine_.simd_pairs = scene_.parallel.vector_pairs;
+  engine_.simd = scene_.parallel.simd;
   // The wall measurements are a collective reduction: every step only where they are used every
   // step (servo-controlled stages, and the macroscopic state stamped on breakage rows).
   box_every_step_ = has_box_ && (!scene_.stages.empty() || scene_.bonds_possible);

@@ -73,7 +73,7 @@ const std::vector<TableKeys>& schema() {
        {"every", "trace_every", "trace_particles", "trace_pairs", "final_state", "snapshot_every", "snapshot_stage_end",
         "snapshot_strains"}},
       {"checkpoint", {"every", "seconds", "stage_end", "keep"}},
-      {"parallel", {"repartition", "imbalance", "blocks_per_rank", "vector_pairs"}},
+      {"parallel", {"repartition", "imbalance", "blocks_per_rank", "simd"}},
       {"specimen",
        {"count", "method", "start_fraction", "d_min", "d_max", "seed", "width", "void_ratio", "layers",
         "undercompaction", "compaction_speed", "friction", "rotation", "kn"}},
@@ -1322,7 +1322,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
     s.parallel.imbalance = t->in_range("imbalance", s.parallel.imbalance, 1.0, 1e9, false, false);
     s.parallel.blocks_per_rank =
         static_cast<int>(t->integer("blocks_per_rank", s.parallel.blocks_per_rank, 1, std::int64_t{1} << 20));
-    s.parallel.vector_pairs = t->boolean("vector_pairs", s.parallel.vector_pairs);
+    s.parallel.simd = t->boolean("simd", s.parallel.simd);
   }
 
   std::ostringstream os;
@@ -1452,9 +1452,9 @@ std::string describe(const Scene& s) {
   }
   line(fmt::format("skin             {:.6g} m", m.skin));
   line(fmt::format("rebuild frame    {}", s.rebuild_box ? "box" : "absolute"));
-  line(fmt::format("pair loop        {}", !s.parallel.vector_pairs   ? "one row at a time"
-                                          : Engine::simd_available() ? "eight rows at a time"
-                                                                     : "one row at a time (no AVX-512 in this build)"));
+  line(fmt::format("simd             {}", !s.parallel.simd           ? "off: one contact and one disk at a time"
+                                          : Engine::simd_available() ? "eight contacts and eight disks at a time"
+                                                                     : "none in this build (no AVX-512)"));
   line(fmt::format("output           every {} steps; traces of {} particles, {} pairs every {} steps{}", s.output_every,
                    s.trace_particles.size(), s.trace_pairs.size(), s.trace_every,
                    s.final_state ? "; final state" : ""));

@@ -45,9 +45,9 @@ struct ParallelSettings {
   bool repartition = true;   ///< re-partition when imbalanced or when the specimen outgrows the grid
   double imbalance = 1.10;   ///< threshold of max/mean owned particles per rank
   int blocks_per_rank = 64;  ///< target number of partition blocks per rank
-  /// Evaluate the contact laws eight rows at a time where the build allows (Engine::simd_pairs);
-  /// false: one row at a time. The same bits either way.
-  bool vector_pairs = true;
+  /// Evaluate the contact laws, kick and drift eight at a time where the build allows
+  /// (Engine::simd); false: one at a time. The same bits either way.
+  bool simd = true;
 };
 
 /// One load stage of the test programme (docs/physics.md §6), run in scene order.

@@ -1,7 +1,8 @@
-// The eight-row pair loop (Engine::simd_pairs, AVX-512 builds) against the one-row loop: two
-// engines on the same disks, one with each, step for step through compression and shear of a
-// bonded packing whose bonds fail in tension and in shear, must hold the same bits in every
-// column of the pair table, in every disk's force and torque, and in the break events.
+// The eight-lane loops (Engine::simd, AVX-512 builds: contact laws eight pair-table rows at a
+// time, kick and drift eight disks at a time) against the one-at-a-time loops: two engines on the
+// same disks, one with each, step for step through compression and shear of a bonded packing
+// whose bonds fail in tension and in shear, under each damping case, must hold the same bits in
+// every column of the pair table, in every disk's state, force and torque, and in the break events.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
@@ -38,6 +39,11 @@ struct Setup {
   double gravity = 0.0;
   std::uint64_t seed = 3;
   double normal_ratio = 0.0, shear_ratio = 0.0;  ///< contact dashpots
+  double local = 0.2;                            ///< Cundall's damping
+  double global = 0.0;                           ///< global damping, 1/s
+  bool frame = false;                            ///< damping relative to an affine field
+  bool rotation = true;
+  bool prescribed = false;  ///< every 37th disk moves at a prescribed velocity
 };
 
 /// Disks on a jittered lattice with random velocities and spins in a 0.3 m box, bonded where they
@@ -46,7 +52,7 @@ struct Setup {
 bdem::Engine make_engine(const Setup& s, bool simd) {
   const double L = 0.3, rmin = 0.0038, density = 2650.0, kn = 2e7;
   bdem::Engine e;
-  e.simd_pairs = simd;
+  e.simd = simd;
   bdem::ModelParams mp;
   mp.material.kn = kn;
   mp.material.ks = 0.4 * kn;
@@ -57,7 +63,9 @@ bdem::Engine make_engine(const Setup& s, bool simd) {
   mp.bond.Rt = 150.0;
   mp.bond.Rs = 250.0;
   mp.bond.n = 0.3;
-  mp.damping.local_alpha = 0.2;
+  mp.damping.local_alpha = s.local;
+  mp.damping.global_rate = s.global;
+  mp.rotation = s.rotation;
   mp.damping.clip_normal = s.clip_normal;
   mp.damping.normal_ratio = s.normal_ratio;
   mp.damping.shear_ratio = s.shear_ratio;
@@ -76,10 +84,12 @@ bdem::Engine make_engine(const Setup& s, bool simd) {
       const double r = r0 * (1.0 + 0.04 * (2 * u(rng) - 1));
       const double x = 0.006 + a * (col + 0.5 * (row % 2)) + 1e-4 * (2 * u(rng) - 1);
       const double y = 0.006 + a * 0.8660254037844386 * row + 1e-4 * (2 * u(rng) - 1);
-      e.particles.add_owned(id++, x, y, r, density * kPi * r * r, bdem::Motion::Free, 0.003 * (2 * u(rng) - 1),
-                            0.003 * (2 * u(rng) - 1), 1.0 * (2 * u(rng) - 1));
+      const auto motion = s.prescribed && id % 37 == 0 ? bdem::Motion::Prescribed : bdem::Motion::Free;
+      e.particles.add_owned(id++, x, y, r, density * kPi * r * r, motion, 0.003 * (2 * u(rng) - 1),
+                            0.003 * (2 * u(rng) - 1), s.rotation ? 1.0 * (2 * u(rng) - 1) : 0.0);
     }
   add_box(e, L, 0.5, kn);
+  if (s.frame) e.frame = bdem::DampingFrame{true, 0.5 * L, 0.5 * L, 0.0, 0.0, 0.4, -1.6};
   e.rebuild();
   e.compute_forces(0.0, 0);
   return e;
@@ -98,8 +108,9 @@ bool same_state(const bdem::Engine& a, const bdem::Engine& b) {
   const auto &pa = a.particles, &pb = b.particles;
   bool same = ca.size() == cb.size() && ca.flags == cb.flags && same_bits(ca.us, cb.us) && same_bits(ca.fn, cb.fn) &&
               same_bits(ca.fs, cb.fs) && same_bits(ca.fxj, cb.fxj) && same_bits(ca.fyj, cb.fyj) &&
-              same_bits(pa.fx, pb.fx) && same_bits(pa.fy, pb.fy) && same_bits(pa.tq, pb.tq) &&
-              a.events.size() == b.events.size();
+              same_bits(pa.fx, pb.fx) && same_bits(pa.fy, pb.fy) && same_bits(pa.tq, pb.tq) && same_bits(pa.x, pb.x) &&
+              same_bits(pa.y, pb.y) && same_bits(pa.vx, pb.vx) && same_bits(pa.vy, pb.vy) && same_bits(pa.w, pb.w) &&
+              same_bits(pa.theta, pb.theta) && a.events.size() == b.events.size();
   for (std::size_t k = 0; same && k < a.events.size(); ++k) {
     const auto &x = a.events[k], &y = b.events[k];
     same = x.key == y.key && x.mode == y.mode && x.step == y.step && std::memcmp(&x.fn, &y.fn, sizeof(double)) == 0 &&
@@ -151,21 +162,28 @@ std::int64_t compare(const Setup& s, int bond_at, int steps, Coverage& cov) {
 
 }  // namespace
 
-TEST_CASE("the eight-row pair loop gives the one-row loop's bits in every column, force and break event",
+TEST_CASE("the eight-lane loops give the one-at-a-time loops' bits in every column, state, force and break event",
           "[law][simd]") {
   if (!bdem::Engine::simd_available()) {
-    WARN("this build has no eight-row pair loop (no AVX-512): nothing to compare");
+    WARN("this build has no eight-lane loops (no AVX-512): nothing to compare");
     return;
   }
   const int steps = 1500;
-  // Without dashpots (the study's scenes), with gravity and tensile normal forces allowed, and
-  // with normal and shear dashpots.
-  for (const Setup s :
-       {Setup{true, 0.0, 3, 0.0, 0.0}, Setup{false, -9.81, 5, 0.0, 0.0}, Setup{true, 0.0, 7, 0.3, 0.2}}) {
+  // Local damping without dashpots (the study's scenes); gravity, tensile normal forces allowed,
+  // local and global damping relative to an affine field and disks of prescribed motion; normal
+  // and shear dashpots with global damping alone and no rotation; no damping at all.
+  const Setup setups[] = {
+      {},
+      {false, -9.81, 5, 0.0, 0.0, 0.2, 50.0, true, true, true},
+      {true, 0.0, 7, 0.3, 0.2, 0.0, 100.0, false, false, false},
+      {true, 0.0, 9, 0.0, 0.0, 0.0, 0.0, false, true, false},
+  };
+  for (const Setup& s : setups) {
     Coverage cov;
     const std::int64_t differ = compare(s, 100, steps, cov);
-    CAPTURE(s.clip_normal, s.seed, s.normal_ratio, cov.apart, cov.friction_stick, cov.friction_slide,
-            cov.bonded_tension, cov.bonded_compression, cov.broken[1], cov.broken[2], cov.broken[3]);
+    CAPTURE(s.clip_normal, s.seed, s.normal_ratio, s.local, s.global, s.frame, s.rotation, cov.apart,
+            cov.friction_stick, cov.friction_slide, cov.bonded_tension, cov.bonded_compression, cov.broken[1],
+            cov.broken[2], cov.broken[3]);
     CHECK(differ == 0);
     // Every branch of both laws was taken, by many rows.
     CHECK(cov.apart > 1000);
