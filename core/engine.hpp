@@ -23,8 +23,8 @@
 #include "core/walls.hpp"
 
 /// 1 where the build targets a CPU with AVX-512 (F, BW, DQ, VL; the default build compiles for
-/// the build machine, CMake option BDEM_NATIVE): the pair loop then evaluates eight rows at a time and the kicks take
-/// eight disks (Engine::simd).
+/// the build machine, CMake option BDEM_NATIVE): the pair loop then evaluates eight rows at a
+/// time, and the kicks and the drift take eight disks at a time (Engine::simd).
 #if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
 #define BDEM_PAIR_SIMD 1
 #else
