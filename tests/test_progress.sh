@@ -7,8 +7,9 @@ set -euo pipefail
 bdem="$1"; mpiexec="$2"; work="$3"
 scene="$(cd "$(dirname "$0")" && pwd)/scenes/bonded2000.toml"
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
-# Long enough (several seconds) for the line, which is rewritten at most once a second.
-args=(run "$scene" --overwrite --set run.steps=12000 --set output.every=12000)
+# Long enough (several seconds, also with the eight-lane loops) for the line, which is rewritten
+# at most once a second.
+args=(run "$scene" --overwrite --set run.steps=36000 --set output.every=36000)
 lines() { tr '\r' '\n' <"$1" | grep -c ': step [0-9]*, ' || true; }
 fail() { echo "FAIL: $*"; exit 1; }
 
