@@ -22,10 +22,11 @@ option(BDEM_BUILD_BENCHMARKS "Build the benchmarks" ON)
 add_compile_options(-Wall -Wextra -Wpedantic -ffp-contract=off -fno-fast-math -fno-math-errno)
 
 # Compiled for the build machine's CPU by default: where it has AVX-512 the pair loop evaluates
-# eight rows at a time and the kicks take eight disks at a time (core/engine.hpp, BDEM_PAIR_SIMD). Every operation stays a correctly
-# rounded IEEE one and nothing is contracted, so the results are the same bits with the option
-# on or off, on any x86-64 machine (tests/test_pair_simd.cpp; benchmarks/RESULTS.md). Turn it
-# off to build a binary for other CPUs than the build machine's.
+# eight rows at a time and the kicks take eight disks at a time (core/engine.hpp,
+# BDEM_PAIR_SIMD). Every operation stays a correctly rounded IEEE one in the scalar code's order
+# and nothing is contracted, so the results are the same bits with the option on or off
+# (tests/test_pair_simd.cpp; whole runs compared in benchmarks/RESULTS.md). Turn it off to build
+# a binary for other CPUs than the build machine's.
 option(BDEM_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
 if(BDEM_NATIVE)
   add_compile_options(-march=native)

@@ -14,10 +14,11 @@
 #   --strain-rate R    its strain rate, 1/s (default 0.82, the 1,000,000-disk study test's)
 #
 # The scene is benchmarks/packing_scene.sh's sheared_packing_scene: the bonded packing (every
-# touching pair bonded, R_t = 20 kN) with dt_factor 0.25 and one biaxial stage (confining 100 kPa). Each criterion runs once;
-# the script checks that history.csv, stages.csv and breakage.csv are the same byte for byte
-# (the criterion decides only when the pair table is rebuilt) and prints one table row each from
-# summary.json. MPI runs as root need OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1.
+# touching pair bonded, R_t = 20 kN) with dt_factor 0.25 and one biaxial stage (confining
+# 100 kPa). Each criterion runs once; the script checks that history.csv, stages.csv and
+# breakage.csv are the same byte for byte (the criterion decides only when the pair table is
+# rebuilt) and prints one table row each from summary.json. MPI runs as root need
+# OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="$root/build/release"

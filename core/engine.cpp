@@ -468,7 +468,10 @@ void Engine::pair_forces(double dt_shear, std::int64_t step) {
                       std::sqrt(model.material.kn),
                       std::sqrt(model.material.ks)};
 #if BDEM_PAIR_SIMD
-  if (simd) {
+  // The eight-row loop gathers with signed 32-bit indices and numbers its rows so: a rank beyond
+  // 2^31 disks or rows takes the one-row loop.
+  constexpr std::size_t kLanesMax = std::numeric_limits<std::int32_t>::max();
+  if (simd && p.size() <= kLanesMax && contacts.size() <= kLanesMax) {
     pair_forces_simd<kBonds, kViscous>(pc);
     return;
   }
