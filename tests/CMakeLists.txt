@@ -109,3 +109,9 @@ set_tests_properties(bands_py PROPERTIES TIMEOUT 60)
 add_test(NAME progress_line COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_progress.sh $<TARGET_FILE:bdem>
   ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_BINARY_DIR}/tmp/progress)
 set_tests_properties(progress_line PROPERTIES ENVIRONMENT "${BDEM_MPI_ENV}" TIMEOUT 300)
+
+# The documentation stands alone: every docs/<name>.md named anywhere, and every relative link of
+# README.md and docs/*.md, resolves to a file of the repository; nothing names another tree's docs.
+add_test(NAME doc_references COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_doc_references.py
+  ${PROJECT_SOURCE_DIR})
+set_tests_properties(doc_references PROPERTIES TIMEOUT 60)
