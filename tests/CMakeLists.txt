@@ -115,3 +115,6 @@ set_tests_properties(progress_line PROPERTIES ENVIRONMENT "${BDEM_MPI_ENV}" TIME
 add_test(NAME doc_references COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_doc_references.py
   ${PROJECT_SOURCE_DIR})
 set_tests_properties(doc_references PROPERTIES TIMEOUT 60)
+
+# CITATION.cff gives the version of project() in the top-level CMakeLists.txt.
+add_test(NAME citation_version COMMAND grep -qx "version: ${PROJECT_VERSION}" ${PROJECT_SOURCE_DIR}/CITATION.cff)
