@@ -45,11 +45,31 @@ find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 
 configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/bdem/version.hpp @ONLY)
+include(GNUInstallDirs)
 
 add_subdirectory(core)
 add_subdirectory(parallel)
 add_subdirectory(io)
 add_subdirectory(drivers)
+
+# Installation (README.md, "Install"): the bdem command in bin/; the core library, its headers
+# (include/bdem/core/*.hpp, included as "core/<name>.hpp") and the CMake package bdem with the
+# target bdem::core in lib/; the scenes and the user tools in share/bdem/, beside each other as in
+# the source tree; the documentation in share/doc/bdem/.
+include(CMakePackageConfigHelpers)
+set(BDEM_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/bdem)
+install(EXPORT bdemTargets NAMESPACE bdem:: DESTINATION ${BDEM_CMAKE_DIR})
+configure_package_config_file(cmake/bdemConfig.cmake.in ${PROJECT_BINARY_DIR}/bdemConfig.cmake
+  INSTALL_DESTINATION ${BDEM_CMAKE_DIR})
+# Before 1.0 a minor version may change the interface.
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/bdemConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/bdemConfig.cmake ${PROJECT_BINARY_DIR}/bdemConfigVersion.cmake
+  DESTINATION ${BDEM_CMAKE_DIR})
+install(DIRECTORY scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/bdem/scenes)
+install(PROGRAMS tools/figures.py tools/bands.py tools/check_snapshots.py tools/compare_h5.py tools/make_lattice.py
+  tools/make_study_scenes.py tools/run_study.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/bdem/tools)
+install(FILES README.md LICENSE CITATION.cff DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs)
 
 if(BDEM_BUILD_TESTS)
   enable_testing()

@@ -3,3 +3,4 @@ target_link_libraries(bdem_drivers PUBLIC bdem_core bdem_io bdem_parallel PRIVAT
 
 add_executable(bdem main.cpp)
 target_link_libraries(bdem PRIVATE bdem_drivers CLI11::CLI11 fmt::fmt)
+install(TARGETS bdem RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -18,7 +18,7 @@ add_executable(bdem_tests
   test_stability.cpp
   test_stability_limits.cpp
   test_network_dt.cpp)
-target_link_libraries(bdem_tests PRIVATE bdem_drivers Catch2::Catch2 fmt::fmt)
+target_link_libraries(bdem_tests PRIVATE bdem_drivers Catch2::Catch2 fmt::fmt Eigen3::Eigen)
 # Eigen's AVX-512 reductions trip a false -Wmaybe-uninitialized inside GCC 12's own intrinsics
 # header when compiled for a CPU that has them (BDEM_NATIVE).
 set_source_files_properties(test_network_dt.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
@@ -118,3 +118,11 @@ set_tests_properties(doc_references PROPERTIES TIMEOUT 60)
 
 # CITATION.cff gives the version of project() in the top-level CMakeLists.txt.
 add_test(NAME citation_version COMMAND grep -qx "version: ${PROJECT_VERSION}" ${PROJECT_SOURCE_DIR}/CITATION.cff)
+
+# `cmake --install` into a fresh prefix: bin/bdem checks the installed scenes, the installed tools
+# run from there, and tests/consumer builds against the CMake package (bdem::core) and passes.
+add_test(NAME install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR}
+  ${CMAKE_CURRENT_BINARY_DIR}/tmp/install ${CMAKE_CXX_COMPILER})
+set_tests_properties(install PROPERTIES TIMEOUT 180 ENVIRONMENT
+  "OMPI_MCA_ess_singleton_isolated=1;OMPI_MCA_btl=self;OMPI_MCA_pml=ob1;OMPI_MCA_mtl=^all;OMPI_MCA_osc=^all;OMPI_MCA_orte_tmpdir_base=${CMAKE_CURRENT_BINARY_DIR}/tmp/install_mpi")
+

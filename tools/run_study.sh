@@ -4,12 +4,21 @@
 #   tools/run_study.sh [OUT] [NP] [JOBS]   (default OUT = out/study, NP = 1 rank per run, JOBS = 1)
 # The 22 runs are independent: JOBS of them run at once, each on NP ranks (use NP x JOBS = cores).
 # The wall time of each call is appended to OUT/times.txt (a continued run adds a line).
+# In the source tree it runs build/release/drivers/bdem and OUT defaults to out/study there;
+# installed (PREFIX/share/bdem/tools/run_study.sh) it runs PREFIX/bin/bdem and OUT defaults to
+# out/study in the current folder. The environment variable BDEM names another bdem executable.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
-out="${1:-$root/out/study}"
+if [ -f "$root/CMakeLists.txt" ]; then  # the source tree
+  out="${1:-$root/out/study}"
+  bdem="${BDEM:-$root/build/release/drivers/bdem}"
+else  # installed: root is PREFIX/share/bdem
+  out="${1:-$PWD/out/study}"
+  bdem="${BDEM:-$(cd "$root/../.." && pwd)/bin/bdem}"
+fi
 np="${2:-1}"
 jobs="${3:-1}"
-bdem="$root/build/release/drivers/bdem"
+[ -x "$bdem" ] || { echo "run_study.sh: no bdem executable at $bdem (build it, or set BDEM)" >&2; exit 2; }
 mkdir -p "$out"
 # Checkpoints every 10 minutes of wall time: a run stopped midway (SIGTERM, a crash, the end of a
 # batch job) continues from its newest checkpoint when this script is called again.
