@@ -126,3 +126,7 @@ add_test(NAME install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${CMAK
 set_tests_properties(install PROPERTIES TIMEOUT 180 ENVIRONMENT
   "OMPI_MCA_ess_singleton_isolated=1;OMPI_MCA_btl=self;OMPI_MCA_pml=ob1;OMPI_MCA_mtl=^all;OMPI_MCA_osc=^all;OMPI_MCA_orte_tmpdir_base=${CMAKE_CURRENT_BINARY_DIR}/tmp/install_mpi")
 
+# `tools/dev run` refuses to replace an earlier run in out/<scene> unless asked to.
+add_test(NAME dev_run_keeps_earlier_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_dev_run.sh
+  ${CMAKE_CURRENT_BINARY_DIR}/tmp/dev_run)
+set_tests_properties(dev_run_keeps_earlier_run PROPERTIES TIMEOUT 60)
