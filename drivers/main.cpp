@@ -80,9 +80,9 @@ int info(const bdem::Comm& comm, const std::string& path) {
     if (comm.root())
       fmt::print(
           "{}: bdem snapshot, schema version {}, written by bdem {} on {} rank(s)\n"
-          "  step {}, time {:.9g} s, stage {}\n  particles {}, contacts {}, bonds {}\n",
+          "  step {}, time {:.9g} s, stage {}\n  particles {}, contacts {}, bonds {}, walls {}\n",
           path, f.attr_int("schema_version"), f.attr_string("bdem_version"), f.attr_int("ranks"), s.step, s.time,
-          f.attr_string("stage"), s.particles, s.contacts, sizes.size() > 2 ? sizes[2] : 0);
+          f.attr_string("stage"), s.particles, s.contacts, sizes.size() > 2 ? sizes[2] : 0, s.walls);
     return 0;
   } catch (const bdem::h5::Error& e) {
     return fail(comm, 2, fmt::format("{}: neither a bdem checkpoint nor a snapshot ({})", path, e.what()));

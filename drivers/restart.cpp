@@ -201,9 +201,7 @@ void Simulation::snapshot() {
   const auto entry = write_snapshot((dir / fmt::format("snap_{:010d}.h5", step_)).string(), engine_, comm_, m);
   if (!snapshots_.empty() && snapshots_.back().step == entry.step) snapshots_.pop_back();  // rewritten
   snapshots_.push_back(entry);
-  on_root([&] {
-    write_file_atomic((fs::path(out_dir_) / "snapshots.xdmf").string(), snapshots_xdmf(snapshots_, "snapshots"));
-  });
+  on_root([&] { write_snapshot_index(dir.string(), snapshots_); });
   snapshot_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
@@ -239,9 +237,8 @@ void Simulation::snapshots_resume() {
     }
   }
   on_root([&] {
-    const auto xdmf = fs::path(out_dir_) / "snapshots.xdmf";
-    if (!snapshots_.empty() || fs::exists(xdmf))
-      write_file_atomic(xdmf.string(), snapshots_xdmf(snapshots_, "snapshots"));
+    const auto dir = fs::path(out_dir_) / "snapshots";
+    if (!snapshots_.empty() || fs::exists(dir / "particles.xdmf")) write_snapshot_index(dir.string(), snapshots_);
   });
 }
 

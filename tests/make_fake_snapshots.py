@@ -4,15 +4,19 @@ specifies, for testing tools/check_snapshots.py and the snapshot figures of tool
 without running bdem.
 
 Usage: /usr/bin/python3 tests/make_fake_snapshots.py OUTDIR [--seed S] [--no-box] [--no-bonds]
+       [--history]
 
 The specimen is a jittered triangular lattice of about 120 polydisperse disks (ids shuffled and
 with gaps, so that table rows and ids differ), bonded at its neighbour pairs, deformed in two
-steps of a biaxial compression (eps_a = 2 % and 5 %). Each snapshot has its contacts (every
-overlapping pair and every intact bond, with linear-spring forces, so bonds in tension have
-fn < 0), bonds broken in all three modes (more in the second), and a velocity field that is an
-affine field plus a shear band along a diagonal plus noise. OUTDIR/snapshots.xdmf names both.
---no-box leaves out the box attributes (a scene without walls); --no-bonds writes no /bonds group
-and no bonded contacts (a scene without bonds).
+steps of a biaxial compression (eps_a = 2 % and 5 %) between a box of four walls. Each snapshot
+has its contacts (every overlapping pair and every intact bond, with linear-spring forces, so
+bonds in tension have fn < 0), bonds broken in all three modes (more in the second), and a
+velocity field that is an affine field plus a shear band along a diagonal plus noise.
+OUTDIR/snapshots/particles.xdmf, contacts.xdmf and walls.xdmf index both.
+--no-box leaves out the box attributes and the walls (a scene without walls); --no-bonds writes
+no /bonds group and no bonded contacts (a scene without bonds); --history also writes a
+history.csv with a row at each snapshot step (time, contacts carrying a force, intact bonds and,
+with the box, eps_a, eps_v, e, p, q, as bdem would) and a summary.json with the disk count.
 """
 import argparse
 import math
@@ -80,6 +84,7 @@ def write_snapshot(path, k, ids, x0, r, bonds, modes, a, rng):
     fn[(bonded == 0) & (fn < 0)] = 0.0
     fs = 0.3 * np.abs(fn) * rng.uniform(-1, 1, m)
     pbonds = np.bincount(index[bonded == 1].reshape(-1), minlength=n).astype(np.int32)
+    box = np.array([(x[:, 0] - r).min(), (x[:, 1] - r).min(), (x[:, 0] + r).max(), (x[:, 1] + r).max()])
     # Velocity: the affine field of the walls, a shear band along the diagonal, noise.
     rate = 10.0  # 1/s
     L = rate * np.diag([-EPS_X[k] / EPS_A[k] * 0.5, -1.0])
@@ -93,24 +98,24 @@ def write_snapshot(path, k, ids, x0, r, bonds, modes, a, rng):
     step = STEPS[k]
     with h5py.File(path, "w") as f:
         f.attrs["schema"] = np.bytes_("bdem-snapshot")
-        f.attrs["schema_version"] = np.int32(1)
+        f.attrs["schema_version"] = np.int32(2)
         f.attrs["bdem_version"] = np.bytes_("0.1.0")
         f.attrs["step"] = np.int64(step)
         f.attrs["time"] = np.float64(step * DT)
         f.attrs["ranks"] = np.int32(1)
         f.attrs["stage"] = np.bytes_("biaxial")
+        attrs = {}
         if a.box:
-            box = np.array([(x[:, 0] - r).min(), (x[:, 1] - r).min(), (x[:, 0] + r).max(), (x[:, 1] + r).max()])
             area = (box[2] - box[0]) * (box[3] - box[1])
             solid = float(np.sum(math.pi * r**2))
-            f.attrs["eps_a"] = np.float64(EPS_A[k])
-            f.attrs["eps_v"] = np.float64(EPS_A[k] + EPS_X[k])
-            f.attrs["e"] = np.float64((area - solid) / solid)
-            f.attrs["p"] = np.float64(120e3 + 10e3 * k)
-            f.attrs["q"] = np.float64(40e3 + 20e3 * k)
+            attrs = {"eps_a": EPS_A[k], "eps_v": EPS_A[k] + EPS_X[k], "e": (area - solid) / solid,
+                     "p": 120e3 + 10e3 * k, "q": 40e3 + 20e3 * k}
+            for name, v in attrs.items():
+                f.attrs[name] = np.float64(v)
             f.attrs["box"] = box
         g = f.create_group("particles")
         g["id"] = ids.astype(np.int64)
+        g["index"] = np.arange(n, dtype=np.int64)
         g["position"] = x
         g["radius"] = r
         g["velocity"] = vel
@@ -126,12 +131,39 @@ def write_snapshot(path, k, ids, x0, r, bonds, modes, a, rng):
         g["fs"] = fs
         g["bonded"] = bonded
         g["mode"] = mode
+        # The box of four walls (bottom, top, left, right), pushed by the disks.
+        walls = box_walls(box) if a.box else []
+        nw = len(walls)
+        g = f.create_group("walls")
+        g["point"] = np.array([w[0] for w in walls], dtype=float).reshape(-1, 2)
+        g["normal"] = np.array([w[1] + (0.0,) for w in walls], dtype=float).reshape(-1, 3)
+        g["velocity"] = np.array([(-0.5 * w[1][0] * rate * 1e-3, -w[1][1] * rate * 1e-3, 0.0) for w in walls],
+                                 dtype=float).reshape(-1, 3)
+        g["force"] = np.array([(-w[1][0] * 50.0, -w[1][1] * 80.0, 0.0) for w in walls], dtype=float).reshape(-1, 3)
+        g["contacts"] = np.full(nw, 9, dtype=np.int64)
+        g["ends"] = np.array([e for w in walls for e in w[2]], dtype=float).reshape(-1, 2)
+        g["index"] = np.arange(2 * nw, dtype=np.int64).reshape(-1, 2)
+        nb = 0
         if a.bonds:
             g = f.create_group("bonds")
             keys = sorted(state)
             g["id"] = np.array(keys, dtype=np.int64).reshape(-1, 2)
             g["state"] = np.array([state[ij] for ij in keys], dtype=np.int8)
-    return step * DT, n, m
+            nb = len(keys)
+        f.attrs["sizes"] = np.array([n, m, nb, nw], dtype=np.int64)
+    forced = int(np.sum((fn != 0) | (fs != 0)))
+    hist = {"step": step, "time": step * DT, "contacts": forced, "bonds_intact": int(np.sum(bonded == 1)), **attrs}
+    return step * DT, n, m, nw, hist
+
+
+def box_walls(box):
+    """The walls of a box xmin, ymin, xmax, ymax: (point, inward normal, (end, end)) each, the
+    segments running along (-ny, nx)."""
+    x0, y0, x1, y1 = box
+    return [((x0, y0), (0.0, 1.0), ((x1, y0), (x0, y0))),
+            ((x0, y1), (0.0, -1.0), ((x0, y1), (x1, y1))),
+            ((x0, y0), (1.0, 0.0), ((x0, y0), (x0, y1))),
+            ((x1, y0), (-1.0, 0.0), ((x1, y1), (x1, y0)))]
 
 
 def item(file, path, dims, ntype, prec):
@@ -140,32 +172,38 @@ def item(file, path, dims, ntype, prec):
             f"{file}:{path}</DataItem>")
 
 
-def xdmf_step(file, time, n, m):
-    """The XDMF of one snapshot: a spatial collection of the grids particles and contacts."""
-    pos = item(file, "/particles/position", (n, 2), "Float", 8)
-    node = [("id", "Scalar", (n,), "Int", 8), ("radius", "Scalar", (n,), "Float", 8),
-            ("velocity", "Vector", (n, 3), "Float", 8), ("omega", "Scalar", (n,), "Float", 8),
-            ("theta", "Scalar", (n,), "Float", 8), ("force", "Vector", (n, 3), "Float", 8),
-            ("torque", "Scalar", (n,), "Float", 8), ("bonds", "Scalar", (n,), "Int", 4)]
-    cell = [("fn", "Scalar", (m,), "Float", 8), ("fs", "Scalar", (m,), "Float", 8),
-            ("bonded", "Scalar", (m,), "Char", 1), ("mode", "Scalar", (m,), "Char", 1)]
-    out = [f'      <Grid Name="{os.path.basename(file)[:-3]}" GridType="Collection" CollectionType="Spatial">',
-           f'        <Time Value="{time!r}"/>',
-           '        <Grid Name="particles" GridType="Uniform">',
-           f'          <Topology TopologyType="Polyvertex" NumberOfElements="{n}" NodesPerElement="1"/>',
-           f'          <Geometry GeometryType="XY">{pos}</Geometry>']
-    for name, kind, dims, ntype, prec in node:
-        out.append(f'          <Attribute Name="{name}" AttributeType="{kind}" Center="Node">'
-                   f'{item(file, "/particles/" + name, dims, ntype, prec)}</Attribute>')
-    out += ['        </Grid>',
-            '        <Grid Name="contacts" GridType="Uniform">',
-            f'          <Topology TopologyType="Polyline" NodesPerElement="2" NumberOfElements="{m}">'
-            f'{item(file, "/contacts/index", (m, 2), "Int", 8)}</Topology>',
-            f'          <Geometry GeometryType="XY">{pos}</Geometry>']
-    for name, kind, dims, ntype, prec in cell:
-        out.append(f'          <Attribute Name="{name}" AttributeType="{kind}" Center="Cell">'
-                   f'{item(file, "/contacts/" + name, dims, ntype, prec)}</Attribute>')
-    out += ['        </Grid>', '      </Grid>']
+def xdmf_step(grid, file, time, n, m, nw):
+    """The XDMF of one snapshot in the index of one grid: a uniform grid named as the series."""
+    if grid == "particles":
+        topo = ("Polyvertex", 1, n, "/particles/index")
+        geo = ("/particles/position", n)
+        attrs = [("id", "Scalar", (n,), "Int", 8), ("radius", "Scalar", (n,), "Float", 8),
+                 ("velocity", "Vector", (n, 3), "Float", 8), ("omega", "Scalar", (n,), "Float", 8),
+                 ("theta", "Scalar", (n,), "Float", 8), ("force", "Vector", (n, 3), "Float", 8),
+                 ("torque", "Scalar", (n,), "Float", 8), ("bonds", "Scalar", (n,), "Int", 4)]
+    elif grid == "contacts":
+        topo = ("Polyline", 2, m, "/contacts/index")
+        geo = ("/particles/position", n)
+        attrs = [("fn", "Scalar", (m,), "Float", 8), ("fs", "Scalar", (m,), "Float", 8),
+                 ("bonded", "Scalar", (m,), "Char", 1), ("mode", "Scalar", (m,), "Char", 1)]
+    else:
+        topo = ("Polyline", 2, nw, "/walls/index")
+        geo = ("/walls/ends", 2 * nw)
+        attrs = [("normal", "Vector", (nw, 3), "Float", 8), ("velocity", "Vector", (nw, 3), "Float", 8),
+                 ("force", "Vector", (nw, 3), "Float", 8), ("contacts", "Scalar", (nw,), "Int", 8)]
+    center = "Node" if grid == "particles" else "Cell"
+    kind, nodes, cells, conn = topo
+    dims = (cells,) if nodes == 1 else (cells, nodes)
+    out = [f'    <Grid Name="{grid}" GridType="Uniform">',
+           f'      <Time Value="{time!r}"/>',
+           f'      <Topology TopologyType="{kind}" NodesPerElement="{nodes}" NumberOfElements="{cells}">'
+           f'{item(file, conn, dims, "Int", 8)}</Topology>',
+           f'      <Geometry GeometryType="XY">{item(file, geo[0], (geo[1], 2), "Float", 8)}</Geometry>']
+    table = conn.rsplit("/", 1)[0]
+    for name, akind, adims, ntype, prec in attrs:
+        out.append(f'      <Attribute Name="{name}" AttributeType="{akind}" Center="{center}">'
+                   f'{item(file, table + "/" + name, adims, ntype, prec)}</Attribute>')
+    out.append('    </Grid>')
     return out
 
 
@@ -175,6 +213,7 @@ def main():
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--no-box", dest="box", action="store_false", help="no box attributes")
     ap.add_argument("--no-bonds", dest="bonds", action="store_false", help="no /bonds group, no bonded contacts")
+    ap.add_argument("--history", action="store_true", help="also history.csv and summary.json")
     a = ap.parse_args()
     rng = np.random.default_rng(a.seed)
     x0, r = specimen(rng)
@@ -184,18 +223,32 @@ def main():
     bonds = pairs_within(x0, r, 0.03e-3) if a.bonds else []
     bonds = [bonds[t] for t in rng.permutation(len(bonds))]  # the first ones break first
     modes = [int(v) for v in rng.choice([1, 2, 3], size=len(bonds), p=[0.5, 0.2, 0.3])]
-    os.makedirs(os.path.join(a.outdir, "snapshots"), exist_ok=True)
-    lines = ['<?xml version="1.0" ?>', '<Xdmf Version="3.0">', "  <Domain>",
-             '    <Grid Name="snapshots" GridType="Collection" CollectionType="Temporal">']
+    sdir = os.path.join(a.outdir, "snapshots")
+    os.makedirs(sdir, exist_ok=True)
+    written, history = [], []
     for k, step in enumerate(STEPS):
-        rel = f"snapshots/snap_{step:010d}.h5"
-        time, n_rows, m = write_snapshot(os.path.join(a.outdir, rel), k, ids, x0, r, bonds, modes, a, rng)
-        lines += xdmf_step(rel, time, n_rows, m)
-    lines += ["    </Grid>", "  </Domain>", "</Xdmf>"]
-    tmp = os.path.join(a.outdir, "snapshots.xdmf.tmp")
-    with open(tmp, "w") as f:
-        f.write("\n".join(lines) + "\n")
-    os.replace(tmp, os.path.join(a.outdir, "snapshots.xdmf"))
+        name = f"snap_{step:010d}.h5"
+        time, n_rows, m, nw, hist = write_snapshot(os.path.join(sdir, name), k, ids, x0, r, bonds, modes, a, rng)
+        written.append((name, time, n_rows, m, nw))
+        history.append(hist)
+    for grid in ("particles", "contacts", "walls"):
+        lines = ['<?xml version="1.0" ?>', '<Xdmf Version="3.0">', "  <Domain>",
+                 f'  <Grid Name="{grid}" GridType="Collection" CollectionType="Temporal">']
+        for name, time, n_rows, m, nw in written:
+            lines += xdmf_step(grid, name, time, n_rows, m, nw)
+        lines += ["  </Grid>", "  </Domain>", "</Xdmf>"]
+        tmp = os.path.join(sdir, grid + ".xdmf.tmp")
+        with open(tmp, "w") as f:
+            f.write("\n".join(lines) + "\n")
+        os.replace(tmp, os.path.join(sdir, grid + ".xdmf"))
+    if a.history:
+        cols = list(history[0])
+        with open(os.path.join(a.outdir, "history.csv"), "w") as f:
+            f.write(",".join(cols) + "\n")
+            for h in history:
+                f.write(",".join(repr(h[c]) for c in cols) + "\n")
+        with open(os.path.join(a.outdir, "summary.json"), "w") as f:
+            f.write(f'{{\n  "particles": {n}\n}}\n')
     print(f"wrote {len(STEPS)} snapshots of {n} disks and {len(bonds)} bonds to {a.outdir}")
 
 

@@ -255,7 +255,9 @@ snapshots)
   at=$(ck s3 $(((biax_start / 1000 + 1) * 1000)))
   "$mpiexec" -n 2 "$bdem" run "$scene" -q --restart "$at" "${snap[@]}"
   "$py" "$root/tools/check_snapshots.py" s3
-  cmp -s s1/snapshots.xdmf s3/snapshots.xdmf || fail "the continued run's XDMF index differs"
+  for g in particles contacts walls; do
+    cmp -s "s1/snapshots/$g.xdmf" "s3/snapshots/$g.xdmf" || fail "the continued run's XDMF index $g.xdmf differs"
+  done
   for f in s1/snapshots/*.h5; do
     "$py" "$root/tools/compare_h5.py" "$f" "s3/snapshots/$(basename "$f")" --ignore-attr ranks || fail "snapshot $f"
   done

@@ -26,15 +26,17 @@ rm -rf "$work"
 mkdir -p "$work"
 "$py" "$fake" "$work/fake" > /dev/null
 "$py" "$fake" "$work/plain" --no-box --no-bonds > /dev/null
+"$py" "$fake" "$work/hist" --history > /dev/null
 s1=snapshots/snap_0000001000.h5
 s2=snapshots/snap_0000002000.h5
 
 # 1. The fake folders pass.
-for d in fake plain; do
+for d in fake plain hist; do
   "$py" "$check" "$work/$d" > "$work/check_$d.log" || { cat "$work/check_$d.log"; fail "check_snapshots.py rejects $d"; }
   grep -Eq '^2 snapshots .* datasets checked' "$work/check_$d.log" || fail "no summary line for $d: $(cat "$work/check_$d.log")"
 done
-echo "check_snapshots.py: $(cat "$work/check_fake.log")"
+grep -q ', 2 against history.csv: no problems' "$work/check_hist.log" || fail "hist: $(cat "$work/check_hist.log")"
+echo "check_snapshots.py: $(cat "$work/check_hist.log")"
 
 # 2. Each broken copy fails, with a line saying what is wrong.
 expect_fail() {  # expect_fail NAME PATTERN: check_snapshots.py exits 1 on WORKDIR/NAME and prints PATTERN
@@ -44,8 +46,19 @@ expect_fail() {  # expect_fail NAME PATTERN: check_snapshots.py exits 1 on WORKD
   grep -Eq -- "$2" "$work/check_$1.log" || { cat "$work/check_$1.log"; fail "$1: no line matching: $2"; }
   echo "$1: rejected ($(grep -Ec ': ' "$work/check_$1.log") lines), e.g. $(grep -E -m1 -- "$2" "$work/check_$1.log" | sed "s|$work/||g")"
 }
-copy() {  # copy NAME: a copy of the fake folder
-  cp -r "$work/fake" "$work/$1"
+copy() {  # copy NAME [FROM]: a copy of the fake folder (or of WORKDIR/FROM)
+  cp -r "$work/${2:-fake}" "$work/$1"
+}
+edit_xdmf() {  # edit_xdmf NAME GRID CODE: runs Python CODE on s, the text of WORKDIR/NAME/snapshots/GRID.xdmf
+  "$py" - "$work/$1/snapshots/$2.xdmf" <<PYEOF
+import re
+import sys
+s = open(sys.argv[1]).read()
+t = s
+$3
+assert t != s, "the edit changed nothing"
+open(sys.argv[1], "w").write(t)
+PYEOF
 }
 edit_h5() {  # edit_h5 NAME FILE CODE: runs Python CODE with f = WORKDIR/NAME/FILE opened for writing
   "$py" - "$work/$1/$2" <<PYEOF
@@ -59,7 +72,7 @@ PYEOF
 }
 
 copy bad_dims
-sed -i '0,/Dimensions="120 2"/s//Dimensions="121 2"/' "$work/bad_dims/snapshots.xdmf"
+sed -i '0,/Dimensions="120 2"/s//Dimensions="121 2"/' "$work/bad_dims/snapshots/particles.xdmf"
 expect_fail bad_dims 'Dimensions "121 2" but the dataset has shape 120 x 2'
 
 copy no_dataset
@@ -69,11 +82,28 @@ grep -q 'no dataset /contacts/fn' "$work/check_no_dataset.log" || fail "no_datas
 
 copy no_file
 rm "$work/no_file/$s1"
-expect_fail no_file 'snap_0000001000.h5:/particles/position: file .* missing'
+expect_fail no_file 'snap_0000001000.h5:/particles/index: file .* missing'
 
 copy time_order
-sed -i 's/<Time Value="0.002"\/>/<Time Value="0.0005"\/>/' "$work/time_order/snapshots.xdmf"
+sed -i 's/<Time Value="0.002"\/>/<Time Value="0.0005"\/>/' "$work/time_order/snapshots/particles.xdmf"
 expect_fail time_order 'Time values not increasing'
+grep -q "contacts.xdmf: names 2 time steps .* unlike particles.xdmf's 2 .*, or at other times" \
+  "$work/check_time_order.log" || fail "time_order: the indexes' disagreement is not reported"
+
+# The particles' Polyvertex topology without its connectivity: ParaView would read no cells.
+copy no_connectivity
+edit_xdmf no_connectivity particles \
+  't = re.sub(r"(<Topology [^>]*)><DataItem[^<]*</DataItem></Topology>", r"\1/>", s)'
+expect_fail no_connectivity 'grid particles: the Polyvertex connectivity is not /particles/index'
+
+# A time step's grid named otherwise (ParaView would give the dataset another name there).
+copy renamed_step
+edit_xdmf renamed_step contacts 'k = s.rindex("<Grid Name=\"contacts\""); t = s[:k] + s[k:].replace("contacts", "step 2000", 1)'
+expect_fail renamed_step "time step 1: Grid named 'step 2000', not 'contacts'"
+
+copy missing_step
+edit_xdmf missing_step walls 'k = s.rindex("    <Grid Name="); t = s[:k] + s[s.index("    </Grid>", k) + 12:]'
+expect_fail missing_step "walls.xdmf: names 1 time steps \(snap_0000001000.h5\) unlike particles.xdmf's 2"
 
 copy wrong_type
 edit_h5 wrong_type $s2 'm = f["/contacts/mode"][()]; del f["/contacts/mode"]; f["/contacts/mode"] = m.astype(np.int32)'
@@ -112,9 +142,34 @@ expect_fail half_box 'box attributes incomplete'
 
 copy unlisted
 cp "$work/unlisted/$s2" "$work/unlisted/snapshots/snap_0000003000.h5"
-expect_fail unlisted 'snap_0000003000.h5: not named in snapshots.xdmf'
+expect_fail unlisted 'snap_0000003000.h5: not named in particles.xdmf'
 grep -q 'root attribute step = 2000 but the file name says 3000' "$work/check_unlisted.log" ||
   fail "unlisted: step/file name mismatch not reported"
+
+copy bad_row_index
+edit_h5 bad_row_index $s1 'x = f["/particles/index"][()]; x[[3, 4]] = x[[4, 3]]; f["/particles/index"][...] = x'
+expect_fail bad_row_index '/particles/index is not 0, 1, ..., N-1'
+
+copy bad_sizes
+edit_h5 bad_sizes $s2 'z = f.attrs["sizes"]; z[3] = 3; f.attrs["sizes"] = z'
+expect_fail bad_sizes 'root attribute sizes is \[120, [0-9]+, [0-9]+, 3\], but the tables have N, M, B, W = \[120, [0-9]+, [0-9]+, 4\]'
+
+copy wall_off
+edit_h5 wall_off $s1 'e = f["/walls/ends"][()]; e[5] += 1e-4; f["/walls/ends"][...] = e'
+expect_fail wall_off "wall 2: its segment's ends lie .* m off its line"
+grep -q "the walls' segments span .*, not the box attribute" "$work/check_wall_off.log" ||
+  fail "wall_off: the segments beyond the box are not reported"
+
+# Against the run's other outputs: a history.csv contact count, a void ratio, the disk count.
+copy history_contacts hist
+sed -i '2s/^\(1000,0.001,\)\([0-9]*\),/\1999,/' "$work/history_contacts/history.csv"
+sed -i '3s/,\([0-9.e-]*\),\([0-9.e+-]*\),\([0-9.e+-]*\)$/,0.5,\2,\3/' "$work/history_contacts/history.csv"
+sed -i 's/"particles": 120/"particles": 121/' "$work/history_contacts/summary.json"
+expect_fail history_contacts "snap_0000001000.h5 against history.csv \(step 1000\): [0-9]+ contacts carrying a force, but history.csv's contacts is 999"
+grep -q "snap_0000002000.h5 against history.csv (step 2000): attribute e = .*, but history.csv has 0.5" \
+  "$work/check_history_contacts.log" || fail "history_contacts: the void ratio is not compared"
+grep -q "120 particles, but summary.json says the run has 121" "$work/check_history_contacts.log" ||
+  fail "history_contacts: the disk count is not compared"
 
 # Without h5py: exit 77.
 no_h5py() {  # no_h5py SCRIPT ARGS...: runs SCRIPT with h5py made unimportable

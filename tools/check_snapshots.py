@@ -3,26 +3,38 @@
 
 Usage: /usr/bin/python3 tools/check_snapshots.py OUTDIR
 
-Reads OUTDIR/snapshots.xdmf (XDMF 3: a temporal collection, each time step either a spatial
-collection of the grids `particles` and `contacts`, or those two grids directly, each with a
+Reads the XDMF indexes OUTDIR/snapshots/particles.xdmf, contacts.xdmf and walls.xdmf (XDMF 3:
+each a temporal collection, named after its grid, of uniform grids of that name, each with a
 Time) and checks
 
 - every HDF DataItem: the file exists (relative to the XDMF file's folder), the dataset exists,
   its shape equals Dimensions and its type matches NumberType/Precision;
-- the grids: Polyvertex topology and XY geometry on /particles/position for `particles`,
-  Polyline topology (2 nodes an element) on /contacts/index and cell attributes fn, fs, bonded,
-  mode for `contacts`, element counts equal to the table rows;
-- Time values strictly increasing, equal to the files' `time` attribute;
-- every snapshot file (those the XDMF names, and any other OUTDIR/snapshots/*.h5): root
-  attributes, datasets with their types and shapes (N rows for particle tables, M for contact
-  tables, B for bond tables), ids strictly increasing, pairs with id1 < id2 in increasing order,
+- the grids: Polyvertex topology (1 node an element) on the connectivity /particles/index and XY
+  geometry on /particles/position for `particles`; Polyline topology (2 nodes an element) on
+  /contacts/index, the same geometry and cell attributes fn, fs, bonded, mode for `contacts`;
+  Polyline topology on /walls/index, geometry /walls/ends and cell attributes normal, velocity,
+  force, contacts for `walls`; element counts equal to the table rows;
+- Time values strictly increasing, equal to the files' `time` attribute; the three indexes
+  naming the same files at the same times;
+- every snapshot file (those the indexes name, and any other OUTDIR/snapshots/*.h5): root
+  attributes, the `sizes` attribute against the tables, datasets with their types and shapes
+  (N rows for particle tables, M for contact tables, B for bond tables, W for wall tables), ids
+  strictly increasing, pairs with id1 < id2 in increasing order, /particles/index 0..N-1,
   /contacts/index pointing at the rows of id1 and id2, bonded in {0, 1}, mode and state in 0..3,
-  bonded coordination and bond states consistent with the contact table.
+  bonded coordination and bond states consistent with the contact table, wall normals of unit
+  length, each wall's segment on its line, the walls' segments spanning the box attribute;
+- against the run's other outputs, where OUTDIR has them: at a snapshot step with a row in
+  history.csv, its time, the contacts carrying a force (`contacts`), the bonded ones
+  (`bonds_intact`, except where stages.csv shows a stage of no steps ending at that step: a
+  bonding stage forms its bonds after the step's history row) and the box attributes eps_a,
+  eps_v, e, p, q; the number of disks against summary.json's `particles`.
 
 Prints one line per problem and exits 1 if there is any; otherwise prints a one-line summary and
 exits 0. Exits 2 on a usage error and 77 (a skipped test) when h5py cannot be imported.
 """
+import csv
 import glob
+import json
 import math
 import os
 import re
@@ -37,13 +49,15 @@ except ImportError as err:
     sys.exit(77)
 
 SCHEMA = "bdem-snapshot"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+GRIDS = ("particles", "contacts", "walls")
 FILE_NAME = re.compile(r"^snap_(\d{10})\.h5$")
 
 # Datasets of a snapshot: name -> (kind, item size, columns or None for a 1-D table).
 # kind is numpy's dtype kind: 'i' signed integer, 'f' floating point.
 PARTICLES = {
     "id": ("i", 8, None),
+    "index": ("i", 8, None),
     "position": ("f", 8, 2),
     "radius": ("f", 8, None),
     "velocity": ("f", 8, 3),
@@ -65,9 +79,22 @@ BONDS = {
     "id": ("i", 8, 2),
     "state": ("i", 1, None),
 }
+WALLS = {
+    "point": ("f", 8, 2),
+    "normal": ("f", 8, 3),
+    "velocity": ("f", 8, 3),
+    "force": ("f", 8, 3),
+    "contacts": ("i", 8, None),
+    "index": ("i", 8, 2),
+}
 # Root attributes present when the scene has a box of walls (all or none).
 BOX_ATTRS = ("eps_a", "eps_v", "e", "p", "q", "box")
-CONTACT_CELL_ATTRS = ("fn", "fs", "bonded", "mode")
+CELL_ATTRS = {"contacts": ("fn", "fs", "bonded", "mode"), "walls": ("normal", "velocity", "force", "contacts")}
+# Per grid: topology, nodes per element, connectivity dataset, geometry dataset, rows of the
+# geometry per element row (None: the particle table).
+TOPOLOGY = {"particles": ("Polyvertex", 1, "/particles/index", "/particles/position"),
+            "contacts": ("Polyline", 2, "/contacts/index", "/particles/position"),
+            "walls": ("Polyline", 2, "/walls/index", "/walls/ends")}
 
 # XDMF NumberType/Precision -> the (kind, item size) of the datasets it may describe. An int8
 # dataset may be declared Char or UChar.
@@ -121,11 +148,16 @@ class Snapshot:
         self.time = None
         self.n = None
         self.m = None
+        self.w = None
+        self.attrs = {}
+        self.forced = None  # contacts carrying a force
+        self.bonded = None  # contacts with an intact bond
         self.datasets = 0
 
 
 def check_attrs(f, where, snap, problem):
     a = f.attrs
+    snap.attrs = {k: scalar(a[k]) for k in a if k != "box"}
     for name in ("schema", "schema_version", "bdem_version", "step", "time", "ranks", "stage"):
         if name not in a:
             problem(where, f"root attribute '{name}' missing")
@@ -256,11 +288,19 @@ def check_file(path, problem):
         check_attrs(f, where, snap, problem)
         p, n = read_table(f, "particles", PARTICLES, None, where, snap, problem)
         c, m = read_table(f, "contacts", CONTACTS, None, where, snap, problem)
-        snap.n, snap.m = n, m
+        w, nw = read_table(f, "walls", WALLS, None, where, snap, problem)
+        snap.n, snap.m, snap.w = n, m, nw
         if "bonds" in f:
-            b, _ = read_table(f, "bonds", BONDS, None, where, snap, problem)
+            b, nb = read_table(f, "bonds", BONDS, None, where, snap, problem)
         else:
-            b = None
+            b, nb = None, 0
+        check_sizes(f, (n, m, nb, nw), where, problem)
+        if "index" in p and not np.array_equal(p["index"], np.arange(len(p["index"]))):
+            problem(where, "/particles/index is not 0, 1, ..., N-1")
+        check_walls(f, w, nw, where, problem)
+        if "fn" in c and "fs" in c and "bonded" in c:
+            snap.forced = int(np.sum((c["fn"] != 0) | (c["fs"] != 0)))
+            snap.bonded = int(np.sum(c["bonded"] == 1))
         pid = p.get("id")
         if pid is not None and len(pid) > 1 and not np.all(np.diff(pid) > 0):
             k = first_bad(np.diff(pid) <= 0)
@@ -277,6 +317,49 @@ def check_file(path, problem):
         if b is not None:
             check_bonds(p, pid, c, b, where, problem)
     return snap
+
+
+def check_sizes(f, rows, where, problem):
+    """The root attribute sizes: N, M, B, W as the tables have them (B = 0 without /bonds)."""
+    if "sizes" not in f.attrs:
+        problem(where, "root attribute 'sizes' missing")
+        return
+    sizes = np.ravel(f.attrs["sizes"]).tolist()
+    if None not in rows and sizes != list(rows):
+        problem(where, f"root attribute sizes is {sizes}, but the tables have N, M, B, W = {list(rows)} rows")
+
+
+def check_walls(f, w, nw, where, problem):
+    """Wall normals of unit length; /walls/index the pairs (2k, 2k+1) of /walls/ends, each a
+    segment on its wall's line; with a box of four walls, the segments span the box."""
+    if "/walls/ends" not in f or not isinstance(f["/walls/ends"], h5py.Dataset):
+        problem(where, "dataset /walls/ends missing")
+        return
+    ends = f["/walls/ends"][()]
+    if nw is None or ends.shape != (2 * nw, 2) or ends.dtype.kind != "f":
+        problem(where, f"/walls/ends has shape {ends.shape} and type {ends.dtype}, not ({2 * (nw or 0)}, 2) float64 "
+                       "(two ends a wall)")
+        return
+    if "index" in w and not np.array_equal(w["index"], np.arange(2 * nw).reshape(-1, 2)):
+        problem(where, "/walls/index is not the pairs of ends (0, 1), (2, 3), ...")
+    if "normal" not in w or "point" not in w or nw == 0:
+        return
+    nrm = w["normal"]
+    if np.any(np.abs(np.hypot(nrm[:, 0], nrm[:, 1]) - 1) > 1e-12) or np.any(nrm[:, 2] != 0):
+        problem(where, "/walls/normal: not unit vectors in the plane")
+        return
+    scale = max(float(np.abs(ends).max()), 1e-300)
+    for k in range(nw):
+        off = (ends[2 * k:2 * k + 2] - w["point"][k]) @ nrm[k, :2]
+        if np.any(np.abs(off) > 1e-12 * scale):
+            problem(where, f"wall {k}: its segment's ends lie {off.tolist()} m off its line")
+    if "box" in f.attrs:
+        box = np.ravel(f.attrs["box"]).tolist()
+        axis = [tuple(v) for v in nrm[:, :2].tolist()]
+        if all(a in axis for a in ((1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0))):
+            span = [ends[:, 0].min(), ends[:, 1].min(), ends[:, 0].max(), ends[:, 1].max()]
+            if span != box:
+                problem(where, f"the walls' segments span {span}, not the box attribute {box}")
 
 
 def check_contacts(p, pid, c, b, n, m, where, problem):
@@ -360,7 +443,7 @@ def check_bonds(p, pid, c, b, where, problem):
 
 
 # ----------------------------------------------------------------------------------------------
-# The XDMF file.
+# The XDMF indexes.
 
 
 def local(tag):
@@ -372,34 +455,16 @@ def children(el, name):
     return [c for c in el if local(c.tag) == name]
 
 
-def grid_time(grid):
-    """The Value of the Time element of a grid or, if it has none, of its first sub-grid that has
-    one. None when there is no Time element or it has no Value."""
-    for t in children(grid, "Time"):
-        return t.get("Value")
-    for g in children(grid, "Grid"):
-        if any(local(e.tag) == "Time" for e in g.iter()):
-            return grid_time(g)
-    return None
-
-
-def uniform_grids(grid):
-    """The uniform (non-collection) grids under a grid, itself included."""
-    if grid.get("GridType", "Uniform").lower() == "collection":
-        out = []
-        for g in children(grid, "Grid"):
-            out += uniform_grids(g)
-        return out
-    return [grid]
-
-
 class XdmfCheck:
-    def __init__(self, xdmf, problem):
+    """The XDMF index of one grid, `kind`, and the HDF5 data it names."""
+
+    def __init__(self, xdmf, kind, problem, open_files):
         self.xdmf = xdmf
+        self.kind = kind
         self.base = os.path.dirname(os.path.abspath(xdmf))
         self.problem = problem
         self.items = 0  # HDF data items checked
-        self.open = {}  # path -> h5py.File or None
+        self.open = open_files  # path -> h5py.File or None, shared by the indexes
         self.reported = set()  # files already reported missing or unreadable
 
     def h5(self, path):
@@ -410,13 +475,9 @@ class XdmfCheck:
                 self.open[path] = None
         return self.open[path]
 
-    def close(self):
-        for f in self.open.values():
-            if f is not None:
-                f.close()
-
-    def snapshots(self):
-        """Parses the file; returns a list of (time string, [uniform grids]) in file order, or None."""
+    def steps(self):
+        """Parses the file; returns its time steps, a list of (time string, uniform grid) in file
+        order, or None."""
         where = self.xdmf
         try:
             root = ET.parse(self.xdmf).getroot()
@@ -428,8 +489,7 @@ class XdmfCheck:
             return None
         if not str(root.get("Version", "")).startswith("3"):
             self.problem(where, f"Xdmf Version is {root.get('Version')!r}, not 3.x")
-        domains = children(root, "Domain")
-        tops = [g for d in domains for g in children(d, "Grid")]
+        tops = [g for d in children(root, "Domain") for g in children(d, "Grid")]
         if len(tops) != 1:
             self.problem(where, f"expected one Grid in Xdmf/Domain, found {len(tops)}")
             if not tops:
@@ -437,17 +497,21 @@ class XdmfCheck:
         top = tops[0]
         if top.get("GridType") != "Collection" or top.get("CollectionType") != "Temporal":
             self.problem(where, "Xdmf/Domain/Grid is not GridType=\"Collection\" CollectionType=\"Temporal\"")
-        steps = []
+        if top.get("Name") != self.kind:
+            self.problem(where, f"the temporal collection is named {top.get('Name')!r}, not {self.kind!r}")
+        out = []
         for k, g in enumerate(children(top, "Grid")):
-            t = grid_time(g)
-            if t is None:
-                self.problem(where, f"time step {k} (Grid {g.get('Name')!r}) has no Time Value")
-            grids = uniform_grids(g)
-            if g.get("GridType", "Uniform").lower() != "collection" and steps and steps[-1][0] == t:
-                steps[-1][1].extend(grids)  # two uniform grids at one time: one snapshot
-            else:
-                steps.append((t, grids))
-        return steps
+            # One uniform grid a time step, named as the series: ParaView then gives the same
+            # dataset at every step (a collection inside would be merged or renamed).
+            if g.get("GridType", "Uniform") != "Uniform":
+                self.problem(where, f"time step {k}: Grid GridType {g.get('GridType')!r}, not Uniform")
+            if g.get("Name") != self.kind:
+                self.problem(where, f"time step {k}: Grid named {g.get('Name')!r}, not {self.kind!r}")
+            times = [t.get("Value") for t in children(g, "Time")]
+            if len(times) != 1 or times[0] is None:
+                self.problem(where, f"time step {k}: not one Time with a Value")
+            out.append((times[0] if times else None, g))
+        return out
 
     def data_item(self, item, where, step_files):
         """Checks one DataItem, adding the file it names to step_files. Returns (h5 file path,
@@ -514,55 +578,115 @@ class XdmfCheck:
                 found[r[1]] = r[2]
         return found
 
-    def structure(self, g, where, kind, found):
-        """Topology, geometry and attributes of the grid `particles` or `contacts`."""
+    def structure(self, g, where, found):
+        """Topology (with its connectivity), geometry and attributes of one grid."""
+        kind = self.kind
+        want, nodes, conn, geometry = TOPOLOGY[kind]
         topo = children(g, "Topology")
         geo = children(g, "Geometry")
         ttype = topo[0].get("TopologyType", topo[0].get("Type", "")) if topo else ""
-        want = "polyvertex" if kind == "particles" else "polyline"
-        if not topo or ttype.lower() != want:
-            self.problem(where, f"grid {kind}: Topology is {ttype or 'missing'}, not {want.capitalize()}")
-        # A geometry shared through XInclude or a DataItem Reference is accepted unresolved.
-        included = any(local(c.tag) == "include" for c in g)
+        if not topo or ttype.lower() != want.lower():
+            self.problem(where, f"grid {kind}: Topology is {ttype or 'missing'}, not {want}")
         if not geo:
-            if not included:
-                self.problem(where, f"grid {kind}: no Geometry")
+            self.problem(where, f"grid {kind}: no Geometry")
         elif geo[0].get("GeometryType", geo[0].get("Type", "")).upper() != "XY":
             self.problem(where, f"grid {kind}: Geometry is not GeometryType XY")
-        elif not any(local(d.tag) == "DataItem" and ((d.text or "").strip().endswith(":/particles/position")
-                                                     or d.get("Reference") is not None)
+        elif not any(local(d.tag) == "DataItem" and (d.text or "").strip().endswith(":" + geometry)
                      for d in geo[0].iter()):
-            self.problem(where, f"grid {kind}: Geometry is not /particles/position")
-        rows_of = {"particles": found.get("/particles/position", (None,))[0],
-                   "contacts": found.get("/contacts/index", (None,))[0]}
+            self.problem(where, f"grid {kind}: Geometry is not {geometry}")
+        rows = found.get(conn, (None,))[0]
         if topo:
             t = topo[0]
             ne = t.get("NumberOfElements", t.get("Dimensions"))
-            rows = rows_of[kind]
             if ne is not None and rows is not None and (not re.fullmatch(r"\s*\d+\s*", ne) or int(ne) != rows):
-                self.problem(where, f"grid {kind}: Topology NumberOfElements {ne!r} but the table has {rows} rows")
-            if kind == "contacts":
-                if t.get("NodesPerElement") != "2":
-                    self.problem(where, f"grid contacts: NodesPerElement is {t.get('NodesPerElement')!r}, not 2")
-                if not any(local(d.tag) == "DataItem" and (d.text or "").strip().endswith(":/contacts/index")
-                           for d in t.iter()):
-                    self.problem(where, "grid contacts: Polyline connectivity is not /contacts/index")
+                self.problem(where, f"grid {kind}: Topology NumberOfElements {ne!r} but {conn} has {rows} rows")
+            if t.get("NodesPerElement") != str(nodes):
+                self.problem(where, f"grid {kind}: NodesPerElement is {t.get('NodesPerElement')!r}, not {nodes}")
+            # Without its connectivity ParaView gives a Polyvertex grid no cells.
+            if not any(local(d.tag) == "DataItem" and (d.text or "").strip().endswith(":" + conn) for d in t.iter()):
+                self.problem(where, f"grid {kind}: the {want} connectivity is not {conn}")
         attrs = {a.get("Name"): a for a in children(g, "Attribute")}
         center = "Node" if kind == "particles" else "Cell"
-        if kind == "contacts":
-            for name in CONTACT_CELL_ATTRS:
-                if name not in attrs:
-                    self.problem(where, f"grid contacts: no cell attribute {name}")
+        for name in CELL_ATTRS.get(kind, ()):
+            if name not in attrs:
+                self.problem(where, f"grid {kind}: no cell attribute {name}")
+        table = "/" + conn.split("/")[1] + "/"
         for name, a in attrs.items():
             if a.get("Center", "Node") != center:
                 self.problem(where, f"grid {kind}: attribute {name} has Center {a.get('Center', 'Node')}, not {center}")
             paths = [(d.text or "").strip().partition(":")[2] for d in a.iter() if local(d.tag) == "DataItem"]
-            rows = rows_of[kind]
             for ds in paths:
-                if not ds.startswith(f"/{kind}/"):
-                    self.problem(where, f"grid {kind}: attribute {name} reads {ds}, not a /{kind} dataset")
+                if not ds.startswith(table):
+                    self.problem(where, f"grid {kind}: attribute {name} reads {ds}, not a {table} dataset")
                 elif ds in found and rows is not None and found[ds][0] != rows:
                     self.problem(where, f"grid {kind}: attribute {name} has {found[ds][0]} rows, not {rows}")
+
+
+def read_history(outdir, problem):
+    """history.csv of OUTDIR as dict step -> row (dict column -> string), or {} without one."""
+    path = os.path.join(outdir, "history.csv")
+    if not os.path.isfile(path):
+        return {}
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    try:
+        return {int(r["step"]): r for r in rows}
+    except (KeyError, ValueError):
+        problem(path, "no integer step column")
+        return {}
+
+
+def instant_stage_ends(outdir):
+    """Steps at which a stage of no steps (a bonding stage) ended, from stages.csv's cumulative
+    `steps` column: there the state changed after history.csv's row of the step was written."""
+    path = os.path.join(outdir, "stages.csv")
+    if not os.path.isfile(path):
+        return set()
+    with open(path, newline="") as f:
+        try:
+            ends = [int(r["steps"]) for r in csv.DictReader(f)]
+        except (KeyError, ValueError):
+            return set()
+    return {e for k, e in enumerate(ends) if e == (ends[k - 1] if k else 0)}
+
+
+def check_outputs(outdir, checked, problem):
+    """Each snapshot against history.csv's row of its step and summary.json's particle count.
+    Returns the number of snapshots compared with a history.csv row."""
+    history = read_history(outdir, problem)
+    instant = instant_stage_ends(outdir)
+    total = None
+    summary = os.path.join(outdir, "summary.json")
+    if os.path.isfile(summary):
+        try:
+            with open(summary) as f:
+                total = int(json.load(f)["particles"])
+        except (OSError, ValueError, KeyError, TypeError):
+            problem(summary, "no particles count")
+    compared = 0
+    for path, s in checked.items():
+        if total is not None and s.n is not None and s.n != total:
+            problem(path, f"{s.n} particles, but summary.json says the run has {total}")
+        row = history.get(s.step)
+        if row is None:
+            continue
+        compared += 1
+        where = f"{path} against history.csv (step {s.step})"
+        for name, mine in (("contacts", s.forced), ("bonds_intact", s.bonded)):
+            if name == "bonds_intact" and s.step in instant:
+                continue  # bonds formed at this step after its history.csv row
+            if mine is not None and name in row and int(row[name]) != mine:
+                what = "contacts carrying a force" if name == "contacts" else "bonded contacts"
+                problem(where, f"{mine} {what}, but history.csv's {name} is {row[name]}")
+        for name in ("time", "eps_a", "eps_v", "e", "p", "q"):
+            mine = s.attrs.get(name)
+            if name == "time":
+                mine = s.time
+            if mine is None or row.get(name) in (None, ""):
+                continue
+            if not math.isclose(float(row[name]), mine, rel_tol=1e-12, abs_tol=1e-300):
+                problem(where, f"attribute {name} = {mine!r}, but history.csv has {row[name]}")
+    return compared
 
 
 def main(argv):
@@ -574,53 +698,61 @@ def main(argv):
         print(f"check_snapshots.py: {outdir}: not a folder", file=sys.stderr)
         return 2
     problem = Problems()
-    xdmf = os.path.join(outdir, "snapshots.xdmf")
-    listed = []  # (time, h5 path) in XDMF order
-    xc = XdmfCheck(xdmf, problem)
-    if not os.path.isfile(xdmf):
-        problem(xdmf, "missing")
-        steps = []
-    else:
-        steps = xc.snapshots() or []
+    sdir = os.path.join(outdir, "snapshots")
+    open_files = {}
+    listings = {}  # grid -> [(time, h5 path)] in XDMF order
+    items = 0
     try:
-        for k, (t, grids) in enumerate(steps):
-            where = f"{xdmf}: time step {k} (Time {t})"
-            names = [g.get("Name") for g in grids]
-            for want in ("particles", "contacts"):
-                if names.count(want) != 1:
-                    problem(where, f"expected one grid named {want!r}, found {names.count(want)}")
-            files = set()
-            for g in grids:
-                found = xc.grid(g, where, files)
-                if g.get("Name") in ("particles", "contacts"):
-                    xc.structure(g, where, g.get("Name"), found)
-            if len(files) != 1:
-                problem(where, f"data items name {len(files)} HDF5 files, not one")
-            try:
-                tv = float(t) if t is not None else None
-            except ValueError:
-                problem(where, f"Time Value {t!r} is not a number")
-                tv = None
-            for path in sorted(files):
-                listed.append((tv, path))
+        for kind in GRIDS:
+            xdmf = os.path.join(sdir, kind + ".xdmf")
+            listings[kind] = []
+            if not os.path.isfile(xdmf):
+                problem(xdmf, "missing")
+                continue
+            xc = XdmfCheck(xdmf, kind, problem, open_files)
+            for k, (t, g) in enumerate(xc.steps() or []):
+                where = f"{xdmf}: time step {k} (Time {t})"
+                files = set()
+                xc.structure(g, where, xc.grid(g, where, files))
+                if len(files) != 1:
+                    problem(where, f"data items name {len(files)} HDF5 files, not one")
+                try:
+                    tv = float(t) if t is not None else None
+                except ValueError:
+                    problem(where, f"Time Value {t!r} is not a number")
+                    tv = None
+                for path in sorted(files):
+                    listings[kind].append((tv, path))
+            items += xc.items
     finally:
-        xc.close()
+        for f in open_files.values():
+            if f is not None:
+                f.close()
 
-    # Times strictly increasing; each file named once.
-    times = [t for t, _ in listed]
-    for k in range(1, len(times)):
-        if times[k] is not None and times[k - 1] is not None and not times[k] > times[k - 1]:
-            problem(xdmf, f"Time values not increasing: {times[k]!r} after {times[k - 1]!r}")
+    # Times strictly increasing; each file named once; the three indexes alike.
+    listed = listings["particles"]
+    for kind in GRIDS:
+        xdmf = os.path.join(sdir, kind + ".xdmf")
+        times = [t for t, _ in listings[kind]]
+        for k in range(1, len(times)):
+            if times[k] is not None and times[k - 1] is not None and not times[k] > times[k - 1]:
+                problem(xdmf, f"Time values not increasing: {times[k]!r} after {times[k - 1]!r}")
+        paths = [p for _, p in listings[kind]]
+        for p in sorted(set(paths)):
+            if paths.count(p) > 1:
+                problem(xdmf, f"{p} is named by {paths.count(p)} time steps")
+        if kind != "particles" and os.path.isfile(xdmf) and listings[kind] != listed:
+            mine = ", ".join(os.path.basename(p) for _, p in listings[kind])
+            theirs = ", ".join(os.path.basename(p) for _, p in listed)
+            problem(xdmf, f"names {len(listings[kind])} time steps ({mine}) unlike particles.xdmf's {len(listed)} "
+                          f"({theirs}), or at other times")
     paths = [p for _, p in listed]
-    for p in sorted(set(paths)):
-        if paths.count(p) > 1:
-            problem(xdmf, f"{p} is named by {paths.count(p)} time steps")
 
     # Every snapshot file against the specification.
-    on_disk = sorted(os.path.normpath(os.path.abspath(p)) for p in glob.glob(os.path.join(outdir, "snapshots", "*.h5")))
+    on_disk = sorted(os.path.normpath(os.path.abspath(p)) for p in glob.glob(os.path.join(sdir, "*.h5")))
     for p in on_disk:
         if p not in paths:
-            problem(p, "not named in snapshots.xdmf")
+            problem(p, "not named in particles.xdmf")
     datasets = 0
     checked = {}
     for p in list(dict.fromkeys(paths + on_disk)):
@@ -631,22 +763,23 @@ def main(argv):
         s = checked.get(p)
         if s is not None and s.time is not None and t is not None and not math.isclose(t, s.time, rel_tol=1e-6,
                                                                                           abs_tol=1e-300):
-            problem(xdmf, f"Time {t!r} of {p} differs from its time attribute {s.time!r}")
+            problem(os.path.join(sdir, "particles.xdmf"), f"Time {t!r} of {p} differs from its time attribute {s.time!r}")
     steps_in_order = [checked[p].step for _, p in listed if p in checked and checked[p].step is not None]
     for k in range(1, len(steps_in_order)):
         if not steps_in_order[k] > steps_in_order[k - 1]:
-            problem(xdmf, f"snapshot steps not increasing: {steps_in_order[k]} after {steps_in_order[k - 1]}")
+            problem(sdir, f"snapshot steps not increasing: {steps_in_order[k]} after {steps_in_order[k - 1]}")
+    compared = check_outputs(outdir, checked, problem)
 
-    if not listed and os.path.isfile(xdmf):
-        problem(xdmf, "names no snapshot")
+    if not listed and os.path.isfile(os.path.join(sdir, "particles.xdmf")):
+        problem(os.path.join(sdir, "particles.xdmf"), "names no snapshot")
     if problem.count:
         print(f"check_snapshots.py: {problem.count} problem{'s' if problem.count > 1 else ''} in {outdir}")
         return 1
     span = ""
     if steps_in_order:
         span = f" (steps {steps_in_order[0]}..{steps_in_order[-1]})"
-    print(f"{len(listed)} snapshots{span}, {len(checked)} files, {xc.items} XDMF data items and {datasets} datasets "
-          f"checked: no problems")
+    print(f"{len(listed)} snapshots{span}, {len(checked)} files, {items} XDMF data items and {datasets} datasets "
+          f"checked, {compared} against history.csv: no problems")
     return 0
 
 
