@@ -101,6 +101,10 @@ endforeach()
 add_test(NAME snapshots_py COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_snapshots_py.sh ${CMAKE_CURRENT_BINARY_DIR}/tmp/snapshots_py)
 set_tests_properties(snapshots_py PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 
+# Snapshots in ParaView: its own XDMF readers (pvpython under xvfb-run) and tools/paraview_view.py.
+add_test(NAME paraview COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_paraview.sh $<TARGET_FILE:bdem> ${CMAKE_CURRENT_BINARY_DIR}/tmp/paraview)
+set_tests_properties(paraview PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+
 # tools/bands.py (band void ratios inside and along the walls) on a square lattice.
 add_test(NAME bands_py COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_bands.py)
 set_tests_properties(bands_py PROPERTIES TIMEOUT 60)
