@@ -137,11 +137,47 @@ std::string trim(const std::string& s) {
 /// A user string shown in a message: quoted, shortened.
 std::string show_str(const std::string& s) { return "\"" + (s.size() > 40 ? s.substr(0, 37) + "..." : s) + "\""; }
 
+/// The literal of an integer value that lies outside the 64-bit integers, [-2^63, 2^63 - 1]
+/// (toml11 reads such a literal as the nearest 64-bit integer, or a binary one wrapped), or
+/// nullopt for any other value.
+std::optional<std::string> integer_out_of_range(const toml::value& x) {
+  if (!x.is_integer()) return std::nullopt;
+  const auto loc = x.location();
+  const std::string& line = loc.line_str();
+  const std::size_t at = loc.column() > 0 ? loc.column() - 1 : 0;
+  if (at + loc.region() > line.size()) return std::nullopt;
+  const std::string text = line.substr(at, loc.region());
+  std::string digits;
+  for (const char c : text)
+    if (c != '_') digits += c;
+  bool negative = false;
+  std::size_t k = 0;
+  if (k < digits.size() && (digits[k] == '+' || digits[k] == '-')) negative = digits[k++] == '-';
+  unsigned base = 10;
+  if (digits.size() > k + 1 && digits[k] == '0' && std::isalpha(static_cast<unsigned char>(digits[k + 1]))) {
+    base = digits[k + 1] == 'x' ? 16 : digits[k + 1] == 'o' ? 8 : 2;
+    k += 2;
+  }
+  // The magnitude, saturated just past 2^63 (the most a negative literal may reach).
+  constexpr std::uint64_t kLimit = std::uint64_t{1} << 63;
+  std::uint64_t v = 0;
+  for (; k < digits.size(); ++k) {
+    const char c = static_cast<char>(std::tolower(static_cast<unsigned char>(digits[k])));
+    const unsigned d = std::isdigit(static_cast<unsigned char>(c)) ? static_cast<unsigned>(c - '0')
+                                                                   : static_cast<unsigned>(c - 'a') + 10;
+    if (d >= base) return std::nullopt;  // not a literal this function knows: leave it to toml11
+    v = v > (kLimit + 1 - d) / base ? kLimit + 1 : v * base + d;
+  }
+  if (v > (negative ? kLimit : kLimit - 1)) return text;
+  return std::nullopt;
+}
+
 std::string type_name(const toml::value& x) {
   switch (x.type()) {
     case toml::value_t::boolean:
       return fmt::format("a boolean ({})", x.as_boolean());
     case toml::value_t::integer:
+      if (const auto big = integer_out_of_range(x)) return fmt::format("an integer ({})", *big);
       return fmt::format("an integer ({})", x.as_integer());
     case toml::value_t::floating:
       return fmt::format("a float ({})", x.as_floating());
@@ -222,6 +258,11 @@ class Tab {
 
   double number(const toml::value& x, const std::string& k) const {
     double d = 0;
+    if (const auto big = integer_out_of_range(x))
+      fail(x, k,
+           fmt::format("expected a number, got the integer {}, outside the 64-bit integers [{}, {}] TOML allows; "
+                       "write it as a float (with a decimal point or an exponent)",
+                       *big, std::numeric_limits<std::int64_t>::min(), std::numeric_limits<std::int64_t>::max()));
     if (x.is_integer())
       d = static_cast<double>(x.as_integer());
     else if (x.is_floating())
@@ -269,6 +310,8 @@ class Tab {
                        "e.g. {}",
                        x->as_floating(), static_cast<std::int64_t>(x->as_floating())));
     if (!x->is_integer()) fail(*x, k, fmt::format("expected an integer, got {}", type_name(*x)));
+    if (const auto big = integer_out_of_range(*x))
+      fail(*x, k, fmt::format("expected an integer in [{}, {}], got {}", min, max, *big));
     const auto i = x->as_integer();
     if (i < min || i > max) fail(*x, k, fmt::format("expected an integer in [{}, {}], got {}", min, max, i));
     return i;
@@ -294,6 +337,9 @@ class Tab {
   }
   Gid gid(const toml::value& x, const std::string& k) const {
     if (!x.is_integer()) fail(x, k, fmt::format("expected an integer particle id, got {}", type_name(x)));
+    if (const auto big = integer_out_of_range(x))
+      fail(x, k,
+           fmt::format("expected a particle id in [0, {}], got {}", std::numeric_limits<std::int64_t>::max(), *big));
     if (x.as_integer() < 0) fail(x, k, fmt::format("expected a particle id >= 0, got {}", x.as_integer()));
     return static_cast<Gid>(x.as_integer());
   }
@@ -1271,7 +1317,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
       for (const auto& e : *arr) {
         const std::string name = fmt::format("snapshot_strains[{}]", k++);
         if (!(e.is_floating() || e.is_integer())) t->fail(e, name, "expected a number (axial strain)");
-        const double v = e.is_floating() ? e.as_floating() : static_cast<double>(e.as_integer());
+        const double v = t->number(e, name);
         if (!(v > 0 && v < 1)) t->fail(e, name, fmt::format("expected 0 < strain < 1, got {}", v));
         if (!s.snapshot_strains.empty() && v <= s.snapshot_strains.back()) t->fail(e, name, "strains must increase");
         s.snapshot_strains.push_back(v);

@@ -406,6 +406,38 @@ TEST_CASE("scene: duplicate particle ids, inline and in a packing", "[scene]") {
   });
 }
 
+TEST_CASE("scene: integers outside the 64-bit range are refused with the key's range", "[scene]") {
+  const std::string big = edit(kBase, "steps = 10", "steps = 99999999999999999999");
+  const std::string hex = edit(kBase, "steps = 10", "steps = 0xffff_ffff_ffff_ffff");
+  const std::string max = edit(kBase, "steps = 10", "steps = 9223372036854775807");
+  const std::string id = edit(kBase, "{id = 2,", "{id = 99999999999999999999,");
+  const std::string number = edit(kBase, "density = 2650.0", "density = 99999999999999999999");
+  expect_refused({
+      {"integer_beyond_64_bits",
+       big,
+       {at(big, "steps", "run.steps"), "expected an integer in [0, 9007199254740992], got 99999999999999999999"}},
+      in_process({"integer_beyond_64_bits_by_set",
+                  kBase,
+                  {"--set run.steps=-99999999999999999999: run.steps: expected an integer in [0, 9007199254740992], "
+                   "got -99999999999999999999"},
+                  {"--set", "run.steps=-99999999999999999999"}}),
+      in_process({"integer_beyond_64_bits_hex",
+                  hex,
+                  {at(hex, "steps", "run.steps"), "[0, 9007199254740992], got 0xffff_ffff_ffff_ffff"}}),
+      in_process({"integer_largest_64_bits",
+                  max,
+                  {at(max, "steps", "run.steps"), "[0, 9007199254740992], got 9223372036854775807"}}),
+      in_process({"integer_beyond_64_bits_id",
+                  id,
+                  {at(id, "{id = 9999", "particles[1].id"),
+                   "expected a particle id in [0, 9223372036854775807], got 99999999999999999999"}}),
+      in_process(
+          {"integer_beyond_64_bits_number",
+           number,
+           {at(number, "density", "material.density"), "got the integer 99999999999999999999", "write it as a float"}}),
+  });
+}
+
 TEST_CASE("scene: time step, steps and duration", "[scene]") {
   // The critical step of the base scene, as bdem check prints it.
   const fs::path dir = fresh_dir("critical");
