@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace bdem {
@@ -54,11 +55,15 @@ inline double counter_uniform(std::uint64_t seed, std::uint64_t k, std::uint64_t
   return static_cast<double>(z >> 11) * 0x1.0p-53;
 }
 
+/// Radius of the specimen's disk of grading index k (id k+1).
+inline double specimen_radius(const SpecimenSpec& s, std::uint64_t k) {
+  return 0.5 * (s.d_min + (s.d_max - s.d_min) * counter_uniform(s.seed, k, 0));
+}
+
 /// Radii of the specimen's disks, id k+1 for index k.
 inline std::vector<double> specimen_radii(const SpecimenSpec& s) {
   std::vector<double> r(static_cast<std::size_t>(s.count));
-  for (std::size_t k = 0; k < r.size(); ++k)
-    r[k] = 0.5 * (s.d_min + (s.d_max - s.d_min) * counter_uniform(s.seed, k, 0));
+  for (std::size_t k = 0; k < r.size(); ++k) r[k] = specimen_radius(s, k);
   return r;
 }
 
@@ -66,6 +71,22 @@ inline std::vector<double> specimen_radii(const SpecimenSpec& s) {
 inline void specimen_box(const SpecimenSpec& s, const std::vector<double>& r, double& width, double& height) {
   double area = 0;
   for (double x : r) area += M_PI * x * x;
+  const double total = (1.0 + s.void_ratio) * area;
+  width = s.width > 0 ? s.width : std::sqrt(total);
+  height = total / width;
+}
+
+/// The box of specimen_box(s, specimen_radii(s), ...), to the bit, and the smallest radius,
+/// computed disk by disk without holding the radii (a scene is checked before any memory for
+/// its disks is taken).
+inline void specimen_box(const SpecimenSpec& s, double& width, double& height, double& r_min) {
+  double area = 0;
+  r_min = std::numeric_limits<double>::infinity();
+  for (std::uint64_t k = 0; k < static_cast<std::uint64_t>(s.count); ++k) {
+    const double x = specimen_radius(s, k);
+    area += M_PI * x * x;
+    r_min = std::min(r_min, x);
+  }
   const double total = (1.0 + s.void_ratio) * area;
   width = s.width > 0 ? s.width : std::sqrt(total);
   height = total / width;

@@ -1,11 +1,11 @@
 /// \file main.cpp
 /// bdem command line: `bdem run SCENE`, `bdem check SCENE`, `bdem info FILE`, `bdem --version`.
 ///
-/// Exit codes: 0 success; 2 bad input (scene, options, output folder, checkpoint), one line on
-/// stderr; 3 the run stopped on a numerical check; 4 a load stage did not converge (state
-/// saved); 75 stopped by SIGTERM or SIGINT after writing a checkpoint (continue with --resume),
-/// or during the specimen generation, before there is anything to save (run the scene again);
-/// 1 any other failure.
+/// Exit codes: 0 success; 2 bad input (scene, options, output folder, checkpoint, a run larger
+/// than the memory available), one line on stderr; 3 the run stopped on a numerical check; 4 a
+/// load stage did not converge (state saved); 75 stopped by SIGTERM or SIGINT after writing a
+/// checkpoint (continue with --resume), or during the specimen generation, before there is
+/// anything to save (run the scene again); 1 any other failure.
 #include <fmt/format.h>
 #include <malloc.h>
 
@@ -15,6 +15,7 @@
 #include <iostream>
 
 #include "bdem/version.hpp"
+#include "drivers/memory.hpp"
 #include "drivers/simulation.hpp"
 #include "io/checkpoint.hpp"
 #include "io/h5.hpp"
@@ -159,11 +160,29 @@ int main(int argc, char** argv) {
     if (unstable_dt && scene.model.dt > scene.critical.dt && comm.root())
       std::fprintf(stderr, "bdem: warning: dt = %.6g s is %.4g times the critical time step %.6g s (%s)\n",
                    scene.model.dt, scene.model.dt / scene.critical.dt, scene.critical.dt, scene.critical.mode.c_str());
+    const bdem::MemoryEstimate memory = bdem::estimate_memory(scene, comm.size());
     if (*check) {
-      if (comm.root()) std::cout << bdem::describe(scene);
+      if (comm.root()) {
+        std::cout << bdem::describe(scene);
+        std::string available = "not checked (BDEM_MEMORY_LIMIT=none)";
+        try {
+          if (const auto limit = bdem::available_memory())
+            available = fmt::format("{} ({})", bdem::format_bytes(limit->bytes), limit->source_name());
+        } catch (const bdem::SceneError&) {
+          available = "unknown (BDEM_MEMORY_LIMIT is not a figure)";  // check_memory refuses it on every rank
+        }
+        std::cout << fmt::format(
+            "memory           an estimated {} on {} rank(s) ({} a rank, at its peak in {}); "
+            "available here {}\n",
+            bdem::format_bytes(memory.total), memory.ranks, bdem::format_bytes(memory.per_rank), memory.phase,
+            available);
+        std::cout.flush();
+      }
+      bdem::check_memory(scene, memory, comm);
       return 0;
     }
     std::string from;
+    bdem::check_memory(scene, memory, comm);
     if (resume) from = find_checkpoint(out_dir, "--out");
     if (!restart.empty()) {
       from = find_checkpoint(restart, "--restart");

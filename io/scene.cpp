@@ -630,20 +630,13 @@ struct Origin {
 };
 
 /// Where every particle was defined, in particle order: the entries of particles = [...] first,
-/// then the rows of the packing file (a line number each, the text only made for a message), or
-/// one origin for all (a generated specimen).
+/// then the rows of the packing file (a line number each, the text only made for a message).
 class Origins {
  public:
   void add_listed(Origin o) { listed_.push_back(std::move(o)); }
   void set_csv_file(const std::string& file) { csv_file_ = file; }
   void add_csv_line(std::size_t line) { csv_line_.push_back(line); }
-  void set_all(Origin o) {
-    listed_.clear();
-    csv_line_.clear();
-    all_ = std::move(o);
-  }
   [[nodiscard]] Origin operator[](std::size_t k) const {
-    if (all_) return *all_;
     if (k < listed_.size()) return listed_[k];
     return {fmt::format("{}:{}", csv_file_, csv_line_.at(k - listed_.size())), "column id"};
   }
@@ -652,7 +645,6 @@ class Origins {
   std::vector<Origin> listed_;
   std::string csv_file_;
   std::vector<std::size_t> csv_line_;
-  std::optional<Origin> all_;
 };
 
 /// Refuses a radius whose disk has no usable mass or moment of inertia.
@@ -883,6 +875,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
 
   // particles = [...] and [packing]
   Origins origin;
+  double specimen_rmin = 0;  // a generated specimen's smallest radius
   if (const auto* arr = top.array("particles")) {
     std::size_t k = 0;
     for (const auto& e : *arr) {
@@ -912,6 +905,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
       s.particles.push_back(p);
       origin.add_listed({src.at(*t.get("id")), t.key("id")});
     }
+    s.count_at = fmt::format("{}: particles", src.at(*top.get("particles")));
   }
   if (auto t = top.table("packing")) {
     const auto* fv = t->get("file");
@@ -925,6 +919,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
     if (!std::filesystem::is_regular_file(full, ec)) t->fail(*fv, "file", fmt::format("'{}' is not a file", full));
     if (!std::ifstream(full)) t->fail(*fv, "file", fmt::format("cannot open '{}': {}", full, std::strerror(errno)));
     read_particle_csv(full, mat, s.particles, origin);
+    s.count_at = fmt::format("{}: {}", t->at(*fv), t->key("file"));
   }
   if (auto t = top.table("specimen")) {
     for (const char* other : {"particles", "packing", "box", "walls"})
@@ -963,19 +958,16 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
     sp.rotation = t->boolean("rotation", true);
     if (auto bad = mass_problem(mat, 0.5 * sp.d_min)) t->fail(*t->get("d_min"), "d_min", *bad);
     const double kw = t->positive("kn", mat.kn);
-    const auto radii = specimen_radii(sp);
     double w = 0, h = 0;
-    specimen_box(sp, radii, w, h);
-    for (std::size_t k = 0; k < radii.size(); ++k)
-      s.particles.push_back({static_cast<Gid>(k + 1), 0.5 * w, 0.5 * h, radii[k], 0, 0, 0, Motion::Free});
-    origin.set_all({t->at(), t->key("count")});
+    specimen_box(sp, w, h, specimen_rmin);
+    s.count_at = fmt::format("{}: {}", t->at(*t->get("count")), t->key("count"));
     s.walls.push_back({"bottom", 0, 0, 0, 1, 0, 0, kw, true});
     s.walls.push_back({"top", 0, h, 0, -1, 0, 0, kw, true});
     s.walls.push_back({"left", 0, 0, 1, 0, 0, 0, kw, true});
     s.walls.push_back({"right", w, 0, -1, 0, 0, 0, kw, true});
     s.specimen = sp;
   }
-  if (s.particles.empty())
+  if (s.particles.empty() && !s.specimen)
     throw SceneError(
         fmt::format("{}: particles: the scene has no particles; give particles = [...] above the first [table] header, "
                     "or a [packing] file",
@@ -991,7 +983,12 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
       throw SceneError(fmt::format("{}: {}: duplicate particle id {} (also at {})", origin[b].at, origin[b].key,
                                    s.particles[b].id, origin[a].at));
   }
+  // A generated specimen's disks are ids 1 to count (found here as "index" id - 1).
   auto index_of = [&](Gid g) -> std::optional<std::size_t> {
+    if (s.specimen) {
+      if (g < 1 || g > static_cast<Gid>(s.specimen->count)) return std::nullopt;
+      return static_cast<std::size_t>(g - 1);
+    }
     const auto it =
         std::lower_bound(by_id.begin(), by_id.end(), g, [&](std::size_t k, Gid v) { return s.particles[k].id < v; });
     if (it == by_id.end() || s.particles[*it].id != g) return std::nullopt;
@@ -1068,6 +1065,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
     const std::string name = fmt::format("pairs[{}]", q);
     for (Gid g : {k.lo, k.hi})
       if (!index_of(g)) bond_tab->fail(*pair_at[q], name, fmt::format("no particle with id {}", g));
+    if (s.specimen) continue;  // where the generated disks will be is not known yet
     const auto& a = s.particles[*index_of(k.lo)];
     const auto& b = s.particles[*index_of(k.hi)];
     const double gap = std::hypot(b.x - a.x, b.y - a.y) - a.r - b.r;
@@ -1086,7 +1084,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
   {
     const auto& t = *run;
     std::tie(s.model.gx, s.model.gy) = t.vec2("gravity", {0, 0});
-    double rmin = s.particles[0].r, mmin = 0;
+    double rmin = s.specimen ? specimen_rmin : s.particles[0].r, mmin = 0;
     for (const auto& p : s.particles) rmin = std::min(rmin, p.r);
     for (const auto& p : s.particles) {
       if (p.motion != Motion::Free) continue;
@@ -1428,7 +1426,7 @@ std::string describe(const Scene& s) {
   std::string o;
   auto line = [&](const std::string& t) { o += t + "\n"; };
   line(fmt::format("scene            {}", s.path));
-  line(fmt::format("particles        {}", s.particles.size()));
+  line(fmt::format("particles        {}", s.particle_count()));
   if (s.specimen) {
     const auto& g = *s.specimen;
     const double w = s.walls[3].px, h = s.walls[1].py;

@@ -132,9 +132,17 @@ struct Scene {
 
   std::vector<StageSpec> stages;  ///< load stages; when given, [run] has no steps or duration
 
-  /// A specimen to generate (multi-layer undercompaction) instead of listed particles. The
-  /// particles above then hold its disks at the centre of the box, for validation only.
+  /// A specimen to generate (multi-layer undercompaction or radius expansion) instead of listed
+  /// particles; `particles` is then empty (the run generates the disks).
   std::optional<SpecimenSpec> specimen;
+  /// "FILE:LINE: KEY" of what sets the number of disks (specimen.count, packing.file or
+  /// particles), for messages about the run's size.
+  std::string count_at;
+
+  /// Disks of the run: the listed ones, or the specimen's count.
+  [[nodiscard]] std::size_t particle_count() const {
+    return specimen ? static_cast<std::size_t>(specimen->count) : particles.size();
+  }
 };
 
 /// Parses and validates a scene file. `overrides` are "dotted.key=value" assignments applied

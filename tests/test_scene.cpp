@@ -73,9 +73,10 @@ struct Outcome {
   std::vector<std::string> err_lines;
 };
 
-/// Runs bdem with `args` in `dir`, stdout and stderr to files there.
-Outcome run_bdem(const fs::path& dir, const std::vector<std::string>& args) {
-  std::string cmd = fmt::format("cd {} && OMPI_MCA_orte_tmpdir_base={} {} {}", shell_quote(dir.string()),
+/// Runs bdem with `args` in `dir`, stdout and stderr to files there; `env` is prefixed to the
+/// command (VAR=value ..., or a shell command ending in ';').
+Outcome run_bdem_env(const fs::path& dir, const std::vector<std::string>& args, const std::string& env) {
+  std::string cmd = fmt::format("cd {} && {} OMPI_MCA_orte_tmpdir_base={} {} {}", shell_quote(dir.string()), env,
                                 shell_quote((dir / "mpi").string()), kFastMpi, shell_quote(BDEM_EXE));
   for (const auto& a : args) cmd += fmt::format(" {}", shell_quote(a));
   cmd += " >stdout.txt 2>stderr.txt";
@@ -87,6 +88,9 @@ Outcome run_bdem(const fs::path& dir, const std::vector<std::string>& args) {
   o.err_lines = lines_of(o.err);
   return o;
 }
+
+/// Runs bdem with `args` in `dir`, stdout and stderr to files there.
+Outcome run_bdem(const fs::path& dir, const std::vector<std::string>& args) { return run_bdem_env(dir, args, ""); }
 
 /// 1-based number of the first line of `text` that contains `needle`.
 int line_of(const std::string& text, const std::string& needle) {
@@ -150,7 +154,8 @@ struct Case {
   std::vector<std::string> extra = {};                          ///< more arguments (--set ...)
   std::vector<std::pair<std::string, std::string>> files = {};  ///< more files next to the scene
   std::string scene_arg = "scene.toml";
-  bool cli = true;  ///< through the bdem command line; else load_scene in this process
+  bool cli = true;       ///< through the bdem command line; else load_scene in this process
+  std::string env = "";  ///< environment of the command line (VAR=value ...)
 };
 
 /// A case checked in this process (load_scene), for the variants of a case the CLI already
@@ -180,7 +185,7 @@ void expect_refused(const std::vector<Case>& cases) {
     if (!c.cli) continue;
     std::vector<std::string> args = {"run", c.scene_arg, "--out", "out", "--overwrite"};
     args.insert(args.end(), c.extra.begin(), c.extra.end());
-    runs[k] = std::async(std::launch::async, run_bdem, prepare(c), args);
+    runs[k] = std::async(std::launch::async, run_bdem_env, prepare(c), args, c.env);
   }
   for (const Case& c : cases) {
     if (c.cli) continue;
@@ -438,6 +443,46 @@ TEST_CASE("scene: integers outside the 64-bit range are refused with the key's r
   });
 }
 
+TEST_CASE("scene: a run larger than the memory available is refused before it allocates anything", "[scene]") {
+  const std::string huge =
+      "[specimen]\ncount = 100000000\n\n[run]\ndt_factor = 0.2\n\n[[stages]]\nkind = \"run\"\nsteps = 5\n";
+  const std::string line = at(huge, "count", "specimen.count");
+  expect_refused({
+      {"memory_beyond_the_limit",
+       huge,
+       {line + " the run needs an estimated", "100000000 disks",
+        "more than the 16.0 GiB available (BDEM_MEMORY_LIMIT)"},
+       {},
+       {},
+       "scene.toml",
+       true,
+       "BDEM_MEMORY_LIMIT=16G"},
+      {"memory_limit_not_a_figure",
+       kBase,
+       {"BDEM_MEMORY_LIMIT=lots: expected a number of bytes"},
+       {},
+       {},
+       "scene.toml",
+       true,
+       "BDEM_MEMORY_LIMIT=lots"},
+  });
+  // bdem check prints the estimate, then refuses; without the limit it holds 10^8 disks'
+  // estimate within a 2 GB address space (it allocates no disk).
+  const fs::path dir = fresh_dir("memory_check");
+  spit(dir / "scene.toml", huge);
+  const Outcome refused = run_bdem_env(dir, {"check", "scene.toml"}, "BDEM_MEMORY_LIMIT=16G");
+  INFO(refused.out << refused.err);
+  CHECK(refused.code == 2);
+  REQUIRE(refused.err_lines.size() == 1);
+  CHECK(refused.err_lines[0].find(line + " the run needs an estimated") != std::string::npos);
+  CHECK(refused.out.find("particles        100000000\n") != std::string::npos);
+  CHECK(refused.out.find("memory           an estimated ") != std::string::npos);
+  const Outcome unlimited = run_bdem_env(dir, {"check", "scene.toml"}, "ulimit -v 2000000; BDEM_MEMORY_LIMIT=none");
+  INFO(unlimited.err);
+  CHECK(unlimited.code == 0);
+  CHECK(unlimited.out.find("not checked (BDEM_MEMORY_LIMIT=none)") != std::string::npos);
+}
+
 TEST_CASE("scene: time step, steps and duration", "[scene]") {
   // The critical step of the base scene, as bdem check prints it.
   const fs::path dir = fresh_dir("critical");
@@ -645,6 +690,7 @@ TEST_CASE("scene: bdem check prints the resolved parameters and --set overrides 
     return false;
   };
   INFO(a.out);
+  CHECK(has_line(a, "memory           an estimated "));
   CHECK(has_line(a, "critical dt      "));
   CHECK(has_line(a, "dt               "));
   CHECK(has_line(a, "steps            10 ("));
