@@ -647,6 +647,79 @@ class Origins {
   std::vector<std::size_t> csv_line_;
 };
 
+/// Refuses two disks with the same centre, and two disks overlapping by more than half the
+/// smaller radius unless both are prescribed (a rough wall of fixed disks may overlap as it
+/// likes): the contact law is for small overlaps, and a disk pushed out of a deep one leaves at
+/// any speed. The disks go into square cells of side 2 r_max (so that two disks that touch are in
+/// the same or adjacent cells), sorted by cell: O(n log n). Of all such pairs the one whose later
+/// disk comes first in the scene is reported, at that disk's place.
+void check_overlaps(const std::vector<ParticleSpec>& p, const Origins& origin) {
+  const std::size_t n = p.size();
+  if (n < 2) return;
+  double r_max = 0, extent = 0;
+  for (const auto& q : p) {
+    r_max = std::max(r_max, q.r);
+    extent = std::max({extent, std::fabs(q.x), std::fabs(q.y)});
+  }
+  // Cells no smaller than extent / 2^50, so that every cell index is an exact 64-bit integer.
+  const double h = std::max(2.0 * r_max, extent * 0x1p-50);
+  struct Entry {
+    std::int64_t cy, cx;
+    std::size_t k;
+  };
+  std::vector<Entry> cells(n);
+  for (std::size_t k = 0; k < n; ++k)
+    cells[k] = {static_cast<std::int64_t>(std::floor(p[k].y / h)), static_cast<std::int64_t>(std::floor(p[k].x / h)),
+                k};
+  const auto before = [](const Entry& a, const Entry& b) {
+    return std::tie(a.cy, a.cx, a.k) < std::tie(b.cy, b.cx, b.k);
+  };
+  std::sort(cells.begin(), cells.end(), before);
+  std::size_t best_a = n, best_b = n;  // the pair to report: later disk b first in scene order, then a
+  const auto test = [&](std::size_t a, std::size_t b) {
+    if (a > b) std::swap(a, b);
+    if (b > best_b || (b == best_b && a >= best_a)) return;
+    const auto &u = p[a], &v = p[b];
+    const double dx = v.x - u.x, dy = v.y - u.y;
+    const bool same = dx == 0.0 && dy == 0.0;
+    const bool both_prescribed = u.motion != Motion::Free && v.motion != Motion::Free;
+    if (same || (!both_prescribed && std::sqrt(dx * dx + dy * dy) < u.r + v.r - 0.5 * std::min(u.r, v.r))) {
+      best_a = a;
+      best_b = b;
+    }
+  };
+  for (std::size_t c = 0; c < n;) {
+    std::size_t end = c;
+    while (end < n && cells[end].cy == cells[c].cy && cells[end].cx == cells[c].cx) ++end;
+    for (std::size_t i = c; i < end; ++i)
+      for (std::size_t j = i + 1; j < end; ++j) test(cells[i].k, cells[j].k);
+    // The neighbour cells after this one in (cy, cx) order: (+1, 0) and the row above.
+    const std::int64_t cy = cells[c].cy, cx = cells[c].cx;
+    for (const auto& [oy, ox] : {std::pair{0, 1}, std::pair{1, -1}, std::pair{1, 0}, std::pair{1, 1}}) {
+      const Entry lo{cy + oy, cx + ox, 0};
+      for (auto it = std::lower_bound(cells.begin(), cells.end(), lo, before);
+           it != cells.end() && it->cy == lo.cy && it->cx == lo.cx; ++it)
+        for (std::size_t i = c; i < end; ++i) test(cells[i].k, it->k);
+    }
+    c = end;
+  }
+  if (best_b == n) return;
+  const auto &a = p[best_a], &b = p[best_b];
+  const Origin at = origin[best_b];
+  // The entry's position key: particles[K].x, or the column x of a CSV row.
+  const std::string key = at.key == "column id" ? "column x" : at.key.substr(0, at.key.size() - 2) + "x";
+  if (a.x == b.x && a.y == b.y)
+    throw SceneError(fmt::format(
+        "{}: {}: particle {} has the same centre ({}, {}) as particle {} ({}); two disks cannot share a centre", at.at,
+        key, b.id, b.x, b.y, a.id, origin[best_a].at));
+  const double overlap = a.r + b.r - std::hypot(b.x - a.x, b.y - a.y);
+  throw SceneError(fmt::format(
+      "{}: {}: particles {} and {} ({}) overlap by {:.6g} m, more than half the smaller radius ({:.6g} m); the "
+      "contact law is for small overlaps (a disk pushed out of a deep one leaves at any speed): move the disks "
+      "apart, or make both prescribed",
+      at.at, key, b.id, a.id, origin[best_a].at, overlap, std::min(a.r, b.r)));
+}
+
 /// Refuses a radius whose disk has no usable mass or moment of inertia.
 std::optional<std::string> mass_problem(const MaterialParams& mat, double r) {
   const double m = mat.density * M_PI * r * r * mat.thickness;
@@ -983,6 +1056,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
       throw SceneError(fmt::format("{}: {}: duplicate particle id {} (also at {})", origin[b].at, origin[b].key,
                                    s.particles[b].id, origin[a].at));
   }
+  check_overlaps(s.particles, origin);
   // A generated specimen's disks are ids 1 to count (found here as "index" id - 1).
   auto index_of = [&](Gid g) -> std::optional<std::size_t> {
     if (s.specimen) {

@@ -411,6 +411,91 @@ TEST_CASE("scene: duplicate particle ids, inline and in a packing", "[scene]") {
   });
 }
 
+TEST_CASE("scene: two disks on one centre, or overlapping by more than half the smaller radius, are refused",
+          "[scene]") {
+  const std::string third = "  {id = 2, x = 0.01, y = 0.01, r = 0.005},\n";
+  const auto with = [&](const std::string& disk) { return edit(kBase, third, third + "  " + disk + ",\n"); };
+  const std::string same = with("{id = 3, x = 0.0, y = 0.01, r = 0.004}");
+  const std::string deep = with("{id = 3, x = 0.004, y = 0.01, r = 0.004}");
+  const std::string two_fixed = with(
+      "{id = 3, x = 0.05, y = 0.01, r = 0.004, motion = \"fixed\"},\n"
+      "  {id = 4, x = 0.05, y = 0.01, r = 0.004, motion = \"fixed\"}");
+  const std::string csv = "id,x,y,r\n1,0.0,0.01,0.005\n2,0.01,0.01,0.005\n3,0.0,0.01,0.005\n";
+  const std::string both =
+      edit(kPacked, "[packing]", "particles = [{id = 7, x = 0.01, y = 0.01, r = 0.004}]\n\n[packing]");
+  // Deep overlaps across the boundaries of the check's cells (side 2 r_max = 0.01 m): along x,
+  // along y, and along both diagonals; no other disk is near.
+  std::vector<Case> cross;
+  const std::vector<std::pair<std::string, std::string>> pairs = {{"x", "0.0995,0.05,0.005\n4,0.1005,0.05"},
+                                                                  {"y", "0.05,0.0995,0.005\n4,0.05,0.1005"},
+                                                                  {"xy", "0.0995,0.0995,0.005\n4,0.1005,0.1005"},
+                                                                  {"anti", "0.1005,0.0995,0.005\n4,0.0995,0.1005"}};
+  for (const auto& [name, rows] : pairs)
+    cross.push_back(
+        in_process({"overlap_across_cells_" + name,
+                    kPacked,
+                    {"pack.csv:5: column x: particles 4 and 3 (pack.csv:4) overlap by 0.00"},
+                    {},
+                    {{"pack.csv", "id,x,y,r\n1,0.0,0.01,0.005\n2,0.01,0.01,0.005\n3," + rows + ",0.005\n"}}}));
+  std::vector<Case> cases = {
+      {"same_centre_inline",
+       same,
+       {at(same, "{id = 3", "particles[2].x"), "particle 3 has the same centre (0, 0.01) as particle 1",
+        fmt::format("(scene.toml:{})", line_of(same, "{id = 1"))}},
+      {"same_centre_csv",
+       kPacked,
+       {"pack.csv:4: column x: particle 3 has the same centre (0, 0.01) as particle 1 (pack.csv:2)"},
+       {},
+       {{"pack.csv", csv}}},
+      in_process({"same_centre_inline_and_csv",
+                  both,
+                  {"pack.csv:3: column x: particle 2 has the same centre (0.01, 0.01) as particle 7",
+                   fmt::format("(scene.toml:{})", line_of(both, "{id = 7"))},
+                  {},
+                  {{"pack.csv", "id,x,y,r\n1,0.0,0.01,0.005\n2,0.01,0.01,0.005\n"}}}),
+      {"overlap_deep",
+       deep,
+       {at(deep, "{id = 3", "particles[2].x"), "particles 3 and 1", "overlap by 0.005 m",
+        "more than half the smaller radius (0.004 m)"}},
+      in_process(
+          {"same_centre_two_fixed",
+           two_fixed,
+           {at(two_fixed, "{id = 4", "particles[3].x"), "particle 4 has the same centre (0.05, 0.01) as particle 3"}}),
+  };
+  cases.insert(cases.end(), cross.begin(), cross.end());
+  expect_refused(cases);
+
+  // Accepted: an overlap just under half the smaller radius, and two fixed disks overlapping
+  // deeply (a rough wall of fixed disks may overlap as it likes).
+  const std::string shallow = with("{id = 3, x = 0.0, y = 0.0171, r = 0.004}");  // overlap 1.9 mm
+  const std::string fixed = with(
+      "{id = 3, x = 0.05, y = 0.01, r = 0.004, motion = \"fixed\"},\n"
+      "  {id = 4, x = 0.052, y = 0.01, r = 0.004, motion = \"fixed\"}");
+  for (const auto& [name, text] : {std::pair{"overlap_shallow", shallow}, std::pair{"overlap_fixed", fixed}}) {
+    const fs::path dir = fresh_dir(name);
+    spit(dir / "scene.toml", text);
+    const Outcome o = run_bdem(dir, {"check", "scene.toml"});
+    INFO(name << ": " << o.err);
+    CHECK(o.code == 0);
+  }
+}
+
+TEST_CASE("scene: a packing of 90,000 disks with one disk on another's centre names both", "[scene]") {
+  // The check sorts the disks into cells: it finds the one pair among 90,000 disks at once.
+  std::string csv = "id,x,y,r\n";
+  int id = 1;
+  for (int j = 0; j < 300; ++j)
+    for (int i = 0; i < 300; ++i) csv += fmt::format("{},{},{},0.004\n", id++, 0.01 + 0.0081 * i, 0.01 + 0.0081 * j);
+  // Disk 45151 (row 150, column 150) is at line 45152; its twin comes last.
+  csv += fmt::format("{},{},{},0.003\n", id, 0.01 + 0.0081 * 150, 0.01 + 0.0081 * 150);
+  const std::string twin_line = fmt::format("pack.csv:{}", id + 1);
+  expect_refused({{"same_centre_large_packing",
+                   kPacked,
+                   {twin_line + ": column x: particle 90001 has the same centre", "as particle 45151 (pack.csv:45152)"},
+                   {},
+                   {{"pack.csv", csv}}}});
+}
+
 TEST_CASE("scene: integers outside the 64-bit range are refused with the key's range", "[scene]") {
   const std::string big = edit(kBase, "steps = 10", "steps = 99999999999999999999");
   const std::string hex = edit(kBase, "steps = 10", "steps = 0xffff_ffff_ffff_ffff");
