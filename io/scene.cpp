@@ -854,14 +854,27 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
       if (e.is_table() && e.as_table().count("kind") && e.as_table().at("kind").is_string() &&
           e.as_table().at("kind").as_string().str == "bond")
         bond_stage = true;
+  // The strongest bond a stage forms, and where it is given (checked with the stage, later).
   double stage_rt_max = 0;
-  if (bond_stage)
+  const toml::value* stage_rt_at = nullptr;
+  std::size_t stage_rt_index = 0;
+  if (bond_stage) {
+    std::size_t index = 0;
     for (const auto& e : root.as_table().at("stages").as_array()) {
-      if (e.is_table() && e.as_table().count("Rt") && e.as_table().at("Rt").is_floating())
-        stage_rt_max = std::max(stage_rt_max, e.as_table().at("Rt").as_floating());
-      else if (e.is_table() && e.as_table().count("Rt") && e.as_table().at("Rt").is_integer())
-        stage_rt_max = std::max(stage_rt_max, static_cast<double>(e.as_table().at("Rt").as_integer()));
+      const toml::value* rt = e.is_table() && e.as_table().count("Rt") ? &e.as_table().at("Rt") : nullptr;
+      double v = 0;
+      if (rt && rt->is_floating())
+        v = rt->as_floating();
+      else if (rt && rt->is_integer() && !integer_out_of_range(*rt))
+        v = static_cast<double>(rt->as_integer());
+      if (v > stage_rt_max) {
+        stage_rt_max = v;
+        stage_rt_at = rt;
+        stage_rt_index = index;
+      }
+      ++index;
     }
+  }
 
   // [material]
   auto& mat = s.model.material;
@@ -1215,9 +1228,23 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
     if (top.has("stages") && (t.has("steps") || t.has("duration")))
       t.fail(*t.get(t.has("steps") ? "steps" : "duration"), t.has("steps") ? "steps" : "duration",
              "a scene with [[stages]] runs its stages; each stage sets its own length");
+    // The skin does not follow the bonds' strength: a bond that can open wider than the default
+    // skin (with a tenth to spare) is refused, unless the scene gives the skin itself.
     const double gap_max = s.bonds_possible ? std::max(bond.Rt, stage_rt_max) / bond.knt : 0.0;
-    const double skin_def = std::max(0.2 * rmin, 1.1 * gap_max);
-    s.model.skin = t.positive("skin", skin_def);
+    s.model.skin = t.positive("skin", 0.2 * rmin);
+    if (!t.has("skin") && 1.1 * gap_max > s.model.skin) {
+      const bool in_stage = stage_rt_max > bond.Rt && stage_rt_at;
+      const std::string key = in_stage ? fmt::format("stages[{}].Rt", stage_rt_index) : "bond.Rt";
+      const std::string where = in_stage                          ? src.at(*stage_rt_at)
+                                : bond_tab && bond_tab->get("Rt") ? src.at(*bond_tab->get("Rt"))
+                                                                  : path;
+      throw SceneError(fmt::format(
+          "{}: {}: a bond of Rt = {:.6g} N opens Rt/knt = {:.6g} m before it breaks, and the neighbour list's "
+          "default skin, 0.2 r_min = {:.6g} m, is shorter than 1.1 Rt/knt = {:.6g} m, so an intact bond could "
+          "leave the list; lower Rt, raise bond.knt, or give run.skin >= {:.6g} m (every pair closer than the "
+          "skin is tracked: a longer skin costs time and memory)",
+          where, key, gap_max * bond.knt, gap_max, s.model.skin, 1.1 * gap_max, 1.1 * gap_max));
+    }
     if (s.model.skin < gap_max)
       t.fail(*t.get("skin"), "skin",
              fmt::format("the skin {:.6g} m is shorter than the longest a bond can stretch, Rt/knt = {:.6g} m",

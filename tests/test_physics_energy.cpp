@@ -71,6 +71,10 @@ struct Cluster {
   std::vector<std::pair<int, int>> bonds;
   std::string scene;
 
+  /// The neighbour list's skin: 0.2 r, or (soft tension, knt = 8e7) 1.1 Rt/knt, so that a bond
+  /// may open as far as Rt/knt = 1.25 mm inside the list.
+  [[nodiscard]] double skin() const { return std::max(0.2 * kR, 1.1 * (1e5 / knt)); }
+
   Cluster(double dt_factor, int every, double knt_) : knt(knt_) {
     const double a = 2 * kR * (1 - 1e-4);
     std::vector<Disk> disks;
@@ -87,10 +91,10 @@ struct Cluster {
     scene = fmt::format(
         "{}{}"
         "[bond]\nknc = {}\nknt = {}\nks = {}\nRt = 1e5\nRs = 1.75e5\npairs = {}\n"
-        "[run]\nduration = 5e-3\ndt_factor = {}\n"
+        "[run]\nduration = 5e-3\ndt_factor = {}\nskin = {}\n"
         "[output]\nevery = {}\ntrace_pairs = {}\n",
         particle_list(disks, kR), bdem::testing::material_table(kDensity, kThickness, kKnc, kKsb, 0.2), num(kKnc),
-        num(knt), num(kKsb), pair_list(bonds), num(dt_factor), every, pair_list(bonds));
+        num(knt), num(kKsb), pair_list(bonds), num(dt_factor), num(skin()), every, pair_list(bonds));
   }
 
   /// Total energy at every output step: kinetic plus 0.5 Fn^2/k (k = knc or knt by the sign of

@@ -528,6 +528,28 @@ TEST_CASE("scene: integers outside the 64-bit range are refused with the key's r
   });
 }
 
+TEST_CASE("scene: the skin does not follow the bonds' strength", "[scene]") {
+  // Rt/knt = 12,500 m: the old default skin, 1.1 Rt/knt, put every pair in the neighbour list.
+  const std::string strong = edit(kBase, "Rt = 1e3", "Rt = 1e12");
+  const std::string staged =
+      edit(edit(kBase, "[run]\nsteps = 10\ndt_factor = 0.2\n", "[run]\ndt_factor = 0.2\n"), "pairs = [[1, 2]]\n", "") +
+      "\n[[stages]]\nkind = \"bond\"\nRt = 1e12\n";
+  expect_refused({
+      {"skin_strong_bond",
+       strong,
+       {at(strong, "Rt = 1e12", "bond.Rt"), "opens Rt/knt = 12500 m", "0.2 r_min = 0.001 m", "give run.skin >= 13750 m",
+        "raise bond.knt"}},
+      in_process({"skin_strong_bond_stage", staged, {at(staged, "Rt = 1e12", "stages[0].Rt"), "run.skin >= 13750 m"}}),
+  });
+  // The scene may give the skin itself.
+  const fs::path dir = fresh_dir("skin_given");
+  spit(dir / "scene.toml", edit(strong, "steps = 10", "steps = 10\nskin = 13750.0"));
+  const Outcome o = run_bdem(dir, {"check", "scene.toml"});
+  INFO(o.err);
+  CHECK(o.code == 0);
+  CHECK(o.out.find("skin             13750 m") != std::string::npos);
+}
+
 TEST_CASE("scene: a run larger than the memory available is refused before it allocates anything", "[scene]") {
   const std::string huge =
       "[specimen]\ncount = 100000000\n\n[run]\ndt_factor = 0.2\n\n[[stages]]\nkind = \"run\"\nsteps = 5\n";
@@ -775,6 +797,7 @@ TEST_CASE("scene: bdem check prints the resolved parameters and --set overrides 
     return false;
   };
   INFO(a.out);
+  CHECK(has_line(a, "skin             0.001 m"));  // 0.2 r_min: the bonds (Rt/knt = 12.5 um) do not set it
   CHECK(has_line(a, "memory           an estimated "));
   CHECK(has_line(a, "critical dt      "));
   CHECK(has_line(a, "dt               "));

@@ -320,13 +320,14 @@ shear = 0.0
 
 [run]
 steps = {}
+skin = {}  # 1.1 Rt/knt: the bonds may open 0.24 m, so every pair is in the neighbour list
 
 [output]
 every = {}
 trace_particles = {}]
 trace_pairs = {}]
 )",
-                                        steps, every, ids, pairs);
+                                        steps, num(1.1 * (1e9 / 4.2e9)), every, ids, pairs);
   const auto run = run_scene("stability/undamped_bonded", scene);
   INFO(run.err);
   REQUIRE(run.exit_code == 0);
