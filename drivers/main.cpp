@@ -90,6 +90,16 @@ int info(const bdem::Comm& comm, const std::string& path) {
   }
 }
 
+/// The commands, for messages.
+constexpr const char* kCommands = "commands: run, check, info";
+
+/// The first word of the command line that is not an option (what CLI11 took as a command), or "".
+std::string first_word(int argc, char** argv) {
+  for (int k = 1; k < argc; ++k)
+    if (argv[k][0] != '-') return argv[k];
+  return "";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -150,6 +160,15 @@ int main(int argc, char** argv) {
     if (comm.root()) app.exit(e);
     return 0;
   } catch (const CLI::ParseError& e) {
+    if (app.get_subcommands().empty()) {
+      // No command was recognised: name the word that was taken for one.
+      const std::string word = first_word(argc, argv);
+      if (!word.empty())
+        return fail(
+            comm, 2,
+            fmt::format("unknown command '{}' ({}; see bdem --help)", bdem::SceneError::one_line(word), kCommands));
+      return fail(comm, 2, fmt::format("no command given ({}; see bdem --help)", kCommands));
+    }
     return fail(comm, 2, e.what() + std::string(" (see bdem --help)"));
   }
 

@@ -550,6 +550,16 @@ TEST_CASE("scene: the skin does not follow the bonds' strength", "[scene]") {
   CHECK(o.out.find("skin             13750 m") != std::string::npos);
 }
 
+TEST_CASE("scene: the command line names an unknown command", "[scene]") {
+  const fs::path dir = fresh_dir("unknown_command");
+  const Outcome a = run_bdem(dir, {"frobnicate"}), b = run_bdem(dir, {});
+  INFO(a.err << b.err);
+  CHECK(a.code == 2);
+  CHECK(a.err == "bdem: unknown command 'frobnicate' (commands: run, check, info; see bdem --help)\n");
+  CHECK(b.code == 2);
+  CHECK(b.err == "bdem: no command given (commands: run, check, info; see bdem --help)\n");
+}
+
 TEST_CASE("scene: a run larger than the memory available is refused before it allocates anything", "[scene]") {
   const std::string huge =
       "[specimen]\ncount = 100000000\n\n[run]\ndt_factor = 0.2\n\n[[stages]]\nkind = \"run\"\nsteps = 5\n";
