@@ -59,16 +59,20 @@ std::string find_checkpoint(const std::string& path, const std::string& option) 
   return all.back().second.string();
 }
 
-/// `bdem info FILE`: what a checkpoint or snapshot holds.
-int info(const bdem::Comm& comm, const std::string& path) {
+/// `bdem info FILE`: what a checkpoint or snapshot holds. A checkpoint is read whole and checked
+/// as a restart checks it (every table's checksum and shape), unless `verify` is false.
+int info(const bdem::Comm& comm, const std::string& path, bool verify) {
   try {
     const auto i = bdem::read_checkpoint_info(path, comm);
+    if (verify) (void)bdem::read_checkpoint(path, comm);
     if (comm.root())
       fmt::print(
           "{}: bdem checkpoint, schema version {}, written by bdem {} on {} rank(s)\n"
-          "  step {}, time {:.9g} s, stage {}\n  particles {}, contacts {}, bonds {}, walls {}\n  scene {}\n",
+          "  step {}, time {:.9g} s, stage {}\n  particles {}, contacts {}, bonds {}, walls {}\n  scene {}\n  {}\n",
           path, i.schema_version, i.bdem_version, i.ranks, i.step, i.time, i.stage.empty() ? "-" : i.stage, i.particles,
-          i.contacts, i.bonds, i.walls, i.scene_path);
+          i.contacts, i.bonds, i.walls, i.scene_path,
+          verify ? "verified: every table reads whole and passes its checksum, as --restart reads it"
+                 : "not verified (--no-verify): only the attributes were read");
     return 0;
   } catch (const bdem::CheckpointError& e) {
     const std::string why = e.what();
@@ -119,6 +123,7 @@ int main(int argc, char** argv) {
   std::string scene_path, out_dir = "out";
   std::vector<std::string> sets;
   bool overwrite = false, quiet = false, unstable_dt = false, force = false, resume = false, progress = false;
+  bool no_verify = false;
   std::string restart, info_path;
 
   auto* run = app.add_subcommand("run", "run a scene");
@@ -150,6 +155,8 @@ int main(int argc, char** argv) {
 
   auto* info_cmd = app.add_subcommand("info", "print what a checkpoint or snapshot file holds");
   info_cmd->add_option("file", info_path, "checkpoint or snapshot (HDF5)")->required();
+  info_cmd->add_flag("--no-verify", no_verify,
+                     "read a checkpoint's attributes only, without reading its tables and checking their checksums");
 
   try {
     app.parse(argc, argv);
@@ -172,7 +179,7 @@ int main(int argc, char** argv) {
     return fail(comm, 2, e.what() + std::string(" (see bdem --help)"));
   }
 
-  if (*info_cmd) return info(comm, info_path);
+  if (*info_cmd) return info(comm, info_path, !no_verify);
 
   try {
     bdem::Scene scene = bdem::load_scene(scene_path, sets, unstable_dt);

@@ -212,6 +212,16 @@ with h5py.File("version.h5", "r+") as f:
     f.attrs.modify("schema_version", 2)
 EOF
   expect "fails its checksum" "$scene" --restart flip.h5 --out ref --set checkpoint.every=2000
+  # bdem info reads a checkpoint as --restart does: the flipped byte and the truncation are found.
+  for bad in "flip.h5:fails its checksum: the file is damaged" "trunc.h5:truncated or damaged"; do
+    code=0
+    "$bdem" info "${bad%%:*}" >info.txt 2>err.txt || code=$?
+    [ "$code" = 2 ] || fail "bdem info ${bad%%:*}: exit code $code, expected 2 ($(cat err.txt))"
+    [ "$(wc -l <err.txt)" = 1 ] && grep -q -- "${bad#*:}" err.txt || fail "bdem info ${bad%%:*}: $(cat err.txt)"
+    [ ! -s info.txt ] || fail "bdem info ${bad%%:*} printed a damaged file as sound: $(cat info.txt)"
+    echo "bdem info refused: $(cat err.txt)"
+  done
+  "$bdem" info --no-verify flip.h5 | grep -q "not verified (--no-verify)" || fail "bdem info --no-verify"
   expect "schema version 2" "$scene" --restart version.h5 --out ref --set checkpoint.every=2000
   # A folder whose history.csv has another version's columns: refused before anything is cut.
   cp -r ref oldcols
@@ -225,7 +235,9 @@ EOF
   expect "give --force" "$scene" --restart "$last" --out ref --set checkpoint.every=1000
   "$bdem" run "$scene" -q --restart "$last" --out ref --set checkpoint.every=1000 --force ||
     fail "--force refused a change of [checkpoint]"
-  "$bdem" info "$last" | grep -q "bdem checkpoint, schema version 1" || fail "bdem info"
+  "$bdem" info "$last" >info.txt || fail "bdem info on a sound checkpoint"
+  grep -q "bdem checkpoint, schema version 1" info.txt && grep -q "verified: every table" info.txt ||
+    fail "bdem info: $(cat info.txt)"
   # Not the folder of the checkpoint's run: refused on every rank (no rank left waiting).
   mkdir -p empty
   code=0
