@@ -1,18 +1,22 @@
 /// \file main.cpp
 /// bdem command line: `bdem run SCENE`, `bdem check SCENE`, `bdem info FILE`, `bdem --version`.
 ///
-/// Exit codes: 0 success; 2 bad input (scene, options, output folder, checkpoint, a run larger
-/// than the memory available), one line on stderr; 3 the run stopped on a numerical check; 4 a
-/// load stage did not converge (state saved); 75 stopped by SIGTERM or SIGINT after writing a
-/// checkpoint (continue with --resume), or during the specimen generation, before there is
-/// anything to save (run the scene again); 1 any other failure.
+/// Exit codes: 0 success (also `--resume-or-start` on a finished run: nothing to do); 2 bad input
+/// (scene, options, output folder, checkpoint, a run larger than the memory available), one line
+/// on stderr; 3 the run stopped on a numerical check; 4 a load stage did not converge (state
+/// saved); 75 stopped by SIGTERM or SIGINT after writing a checkpoint (continue with --resume),
+/// or during the specimen generation, before there is anything to save (run the scene again);
+/// 1 any other failure.
 #include <fmt/format.h>
 #include <malloc.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <iterator>
+#include <optional>
 
 #include "bdem/version.hpp"
 #include "drivers/memory.hpp"
@@ -94,6 +98,81 @@ int info(const bdem::Comm& comm, const std::string& path, bool verify) {
   }
 }
 
+/// What `bdem run --resume-or-start` does with its --out folder.
+enum class Batch { Start, StartOver, Resume, Finished };
+
+/// The resolved scene of the run in a folder (its scene.resolved.toml), or nullopt.
+std::optional<std::string> folder_scene(const std::filesystem::path& dir) {
+  std::ifstream in(dir / "scene.resolved.toml", std::ios::binary);
+  if (!in) return std::nullopt;
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+/// Refuses (OutputError) a folder whose run, `what` ("a finished run", ...), is not of `scene`:
+/// its scene.resolved.toml is missing, unreadable, or differs outside [output], [checkpoint] and
+/// [parallel].
+void require_run_of(const std::string& out, const std::optional<std::string>& here, const bdem::Scene& scene,
+                    const std::string& what) {
+  const auto refuse = [&](const std::string& why) {
+    throw bdem::OutputError(fmt::format(
+        "--out {}: holds {} {}; choose another folder, or replace it with --overwrite instead of --resume-or-start",
+        out, what, why));
+  };
+  if (!here) refuse("but not its scene.resolved.toml");
+  std::string key;
+  try {
+    key = bdem::compare_scenes(*here, scene.resolved).unsafe;
+  } catch (const std::exception&) {
+    refuse("whose scene.resolved.toml cannot be read");
+  }
+  if (!key.empty()) refuse(fmt::format("of another scene ('{}' differs from {})", key, scene.path));
+}
+
+/// `--resume-or-start`: a folder holding a finished run of the scene is left alone (summary.json
+/// is written last, and removed when a run starts or continues in the folder); one with a
+/// checkpoint is continued from its newest (which the restart checks against the scene); one
+/// with the outputs of this scene's run but no checkpoint (stopped before its first one) is
+/// started over; an empty or absent folder gets a new run. A folder holding another scene's run
+/// is refused. Rank 0 decides; the checkpoint's path is set in `checkpoint`.
+Batch resume_or_start(const std::string& out, const bdem::Scene& scene, std::string& checkpoint) {
+  namespace fs = std::filesystem;
+  const fs::path d(out);
+  std::error_code ec;
+  if (!fs::is_directory(d, ec)) return Batch::Start;  // a new folder (or not a folder: refused later)
+  const auto here = folder_scene(d);
+  if (fs::exists(d / "summary.json", ec)) {
+    require_run_of(out, here, scene, "a finished run");
+    return Batch::Finished;
+  }
+  if (const auto all = bdem::numbered_files(d / "checkpoints", "ckpt_"); !all.empty()) {
+    checkpoint = all.back().second.string();
+    return Batch::Resume;
+  }
+  if (!fs::exists(d / "history.csv", ec)) return Batch::Start;
+  require_run_of(out, here, scene, "an unfinished run, without a checkpoint,");
+  return Batch::StartOver;
+}
+
+/// resume_or_start on rank 0, its answer (or its error) on every rank. Collective.
+Batch resume_or_start(const bdem::Comm& comm, const std::string& out, const bdem::Scene& scene,
+                      std::string& checkpoint) {
+  std::vector<char> text;
+  std::vector<int> code = {0};
+  if (comm.root()) try {
+      code[0] = static_cast<int>(resume_or_start(out, scene, checkpoint));
+      text.assign(checkpoint.begin(), checkpoint.end());
+    } catch (const bdem::OutputError& e) {
+      code[0] = -1;
+      const std::string w = e.what();
+      text.assign(w.begin(), w.end());
+    }
+  comm.broadcast(code);
+  comm.broadcast(text);
+  if (code[0] < 0) throw bdem::OutputError(std::string(text.begin(), text.end()));
+  checkpoint.assign(text.begin(), text.end());
+  return static_cast<Batch>(code[0]);
+}
+
 /// The commands, for messages.
 constexpr const char* kCommands = "commands: run, check, info";
 
@@ -123,14 +202,15 @@ int main(int argc, char** argv) {
   std::string scene_path, out_dir = "out";
   std::vector<std::string> sets;
   bool overwrite = false, quiet = false, unstable_dt = false, force = false, resume = false, progress = false;
-  bool no_verify = false;
+  bool resume_or_start_flag = false, no_verify = false;
   std::string restart, info_path;
 
   auto* run = app.add_subcommand("run", "run a scene");
   run->add_option("scene", scene_path, "scene file (TOML)")->required();
   run->add_option("--out,-o", out_dir, "output folder (created if needed)")->capture_default_str();
   run->add_option("--set", sets, "override a scene key, e.g. --set run.steps=1000 (repeatable)");
-  run->add_flag("--overwrite", overwrite, "replace the outputs of an earlier run in the output folder");
+  auto* overwrite_opt =
+      run->add_flag("--overwrite", overwrite, "replace the outputs of an earlier run in the output folder");
   run->add_flag("--quiet,-q", quiet, "no summary line and no progress line");
   run->add_flag("--progress", progress,
                 "show the progress line on rank 0 although stdout is not a terminal of known width (under "
@@ -142,8 +222,16 @@ int main(int argc, char** argv) {
       "--restart", restart,
       "continue from a checkpoint: a file, or a run folder (its newest checkpoint); outputs go to that run's "
       "folder unless --out is given");
-  run->add_flag("--resume", resume, "continue the run in the --out folder from its newest checkpoint")
-      ->excludes(restart_opt);
+  auto* resume_opt =
+      run->add_flag("--resume", resume, "continue the run in the --out folder from its newest checkpoint")
+          ->excludes(restart_opt);
+  run->add_flag("--resume-or-start", resume_or_start_flag,
+                "for batch jobs: continue the run in --out from its newest checkpoint if it has one, leave a finished "
+                "run alone (exit 0), start over a run of this scene stopped before its first checkpoint, start a new "
+                "run in an empty folder; a folder holding another scene's run is refused")
+      ->excludes(restart_opt)
+      ->excludes(resume_opt)
+      ->excludes(overwrite_opt);
   run->add_flag("--force", force,
                 "continue although the scene changed since the checkpoint, where the change leaves the results alone "
                 "([output], [checkpoint], [parallel])");
@@ -208,6 +296,23 @@ int main(int argc, char** argv) {
       return 0;
     }
     std::string from;
+    if (resume_or_start_flag) {
+      switch (resume_or_start(comm, out_dir, scene, from)) {
+        case Batch::Finished:
+          if (comm.root() && !quiet)
+            fmt::print("bdem: --out {} holds the finished run of this scene (summary.json): nothing to do\n", out_dir);
+          return 0;
+        case Batch::StartOver:
+          if (comm.root() && !quiet)
+            fmt::print("bdem: --out {} holds a run of this scene stopped before its first checkpoint: starting over\n",
+                       out_dir);
+          overwrite = true;
+          break;
+        case Batch::Resume:
+        case Batch::Start:
+          break;
+      }
+    }
     bdem::check_memory(scene, memory, comm);
     if (resume) from = find_checkpoint(out_dir, "--out");
     if (!restart.empty()) {

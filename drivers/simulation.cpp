@@ -874,6 +874,8 @@ void Simulation::run(const RunOptions& opt) {
   }
   on_root([&] {
     const fs::path d(opt.out_dir);
+    // The folder's run is unfinished again until this one ends (summary.json marks a finished run).
+    if (resume) fs::remove(d / "summary.json");
     std::vector<std::string> cols = {"step",
                                      "time",
                                      "ke",

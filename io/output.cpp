@@ -92,9 +92,10 @@ void prepare_output_dir(const std::string& dir, bool overwrite) {
   fs::create_directories(dir, ec);
   if (ec) throw OutputError(fmt::format("--out {}: cannot create the folder: {}", dir, ec.message()));
   // The checkpoints and snapshots of an earlier run in the folder belong to that run: a new run
-  // must neither resume from them nor prune its own in their favour.
+  // must neither resume from them nor prune its own in their favour; and its summary.json, the
+  // mark of a finished run, must not stand for this one before it ends.
   if (overwrite)
-    for (const char* sub : {"checkpoints", "snapshots", "snapshots.xdmf"}) {
+    for (const char* sub : {"checkpoints", "snapshots", "snapshots.xdmf", "summary.json"}) {
       fs::remove_all(fs::path(dir) / sub, ec);
       if (ec)
         throw OutputError(fmt::format("--out {}: cannot remove the earlier run's {}: {}", dir, sub, ec.message()));

@@ -52,8 +52,8 @@ class CsvFile {
 };
 
 /// Prepares an output folder: creates it if needed and refuses one that already holds a run's
-/// outputs unless `overwrite` is set, in which case the earlier run's checkpoints and snapshots
-/// are removed (its other files are replaced as the new run writes them).
+/// outputs unless `overwrite` is set, in which case the earlier run's checkpoints, snapshots and
+/// summary.json are removed (its other files are replaced as the new run writes them).
 void prepare_output_dir(const std::string& dir, bool overwrite);
 
 /// Writes text to path atomically (write to path.tmp, then rename).

@@ -91,7 +91,7 @@ add_test(NAME figures COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_figures.sh $<TARG
 set_tests_properties(figures PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 
 # Checkpoints and exact restart (tests/test_restart.sh): rank counts, signals, refusals, snapshots.
-foreach(mode ranks signals refusals snapshots)
+foreach(mode ranks signals refusals snapshots batch)
   add_test(NAME restart_${mode} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_restart.sh $<TARGET_FILE:bdem>
     ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_BINARY_DIR}/tmp/restart_${mode} ${mode})
   set_tests_properties(restart_${mode} PROPERTIES ENVIRONMENT "${BDEM_MPI_ENV}" TIMEOUT 600 PROCESSORS 2)

@@ -13,6 +13,8 @@
 #              changed output setting without --force: each refused with its message
 #   snapshots  HDF5 snapshots and XDMF on 1 and 2 ranks: tools/check_snapshots.py passes, the two
 #              runs' snapshots hold the same bytes, and a continued run rewrites the index
+#   batch      --resume-or-start: a run stopped by SIGTERM is continued, a finished one left alone,
+#              one stopped before its first checkpoint started over, another scene's refused
 set -euo pipefail
 bdem=$1
 mpiexec=$2
@@ -272,6 +274,76 @@ snapshots)
     "$py" "$root/tools/compare_h5.py" "$f" "s3/snapshots/$(basename "$f")" --ignore-attr ranks || fail "snapshot $f"
   done
   "$bdem" info "$(ls s1/snapshots/*.h5 | head -1)" | grep -q "bdem snapshot" || fail "bdem info on a snapshot"
+  ;;
+batch)
+  run1 --out ref
+  # stop_run DIR COMMAND...: starts COMMAND, waits until DIR/history.csv has more than 10 rows,
+  # sends SIGTERM and leaves the exit code in $code (the signals mode's way of stopping a run).
+  stop_run() {
+    local dir=$1 rows
+    shift
+    "$@" &
+    local pid=$!
+    for _ in $(seq 400); do
+      rows=$(wc -l <"$dir/history.csv" 2>/dev/null || echo 0)
+      [ "$rows" -gt 10 ] && break
+      sleep 0.05
+    done
+    kill -TERM "$pid"
+    code=0
+    wait "$pid" || code=$?
+  }
+  expect() {  # expect PATTERN ARGS...: bdem run must exit 2 with one line matching PATTERN
+    local pattern=$1
+    shift
+    local code=0
+    "$bdem" run "$@" -q >out.txt 2>err.txt || code=$?
+    [ "$code" = 2 ] || fail "$*: exit code $code, expected 2 ($(cat err.txt))"
+    [ "$(wc -l <err.txt)" = 1 ] || fail "$*: expected one line on stderr, got: $(cat err.txt)"
+    grep -q -- "$pattern" err.txt || fail "$*: message '$(cat err.txt)' lacks '$pattern'"
+    echo "refused: $(cat err.txt)"
+  }
+  # A new folder: the run starts; stopped by SIGTERM it leaves a checkpoint (exit 75).
+  stop_run b "$bdem" run "$scene" -q --out b --resume-or-start
+  [ "$code" = 75 ] || fail "--resume-or-start stopped by SIGTERM: exit code $code, expected 75"
+  ls b/checkpoints/ckpt_*.h5 >/dev/null || fail "--resume-or-start stopped by SIGTERM: no checkpoint"
+  [ ! -e b/summary.json ] || fail "a stopped run left a summary.json"
+  cp -r b stopped
+  # The same run stopped before its first checkpoint (killed outright): outputs, no checkpoint.
+  cp -r b early
+  rm -r early/checkpoints
+  cp -r early early_other
+  # Continued from its checkpoint, to the uninterrupted run's outputs.
+  "$bdem" run "$scene" --out b --resume-or-start >b.txt || fail "--resume-or-start did not continue the run"
+  grep -q "continuing from b/checkpoints/ckpt_" b.txt || fail "--resume-or-start: $(cat b.txt)"
+  same ref b
+  [ -e b/summary.json ] || fail "the continued run wrote no summary.json"
+  # Finished: left alone, exit 0.
+  cp b/summary.json summary_before.json
+  "$bdem" run "$scene" --out b --resume-or-start >again.txt || fail "--resume-or-start on a finished run failed"
+  grep -q "holds the finished run of this scene (summary.json): nothing to do" again.txt ||
+    fail "--resume-or-start on a finished run: $(cat again.txt)"
+  cmp -s b/summary.json summary_before.json || fail "--resume-or-start rewrote a finished run's summary.json"
+  same ref b
+  # Outputs without a checkpoint: started over, to the same outputs.
+  "$bdem" run "$scene" --out early --resume-or-start >early.txt || fail "--resume-or-start did not start over"
+  grep -q "stopped before its first checkpoint: starting over" early.txt || fail "start over: $(cat early.txt)"
+  same ref early
+  echo "--resume-or-start: started, stopped (75), continued, left alone when finished, started over"
+  # Another scene's run, finished, stopped with a checkpoint, or stopped before one: refused,
+  # the folders left as they were.
+  cp stopped/history.csv stopped_history.csv
+  other=(--set specimen.seed=12)
+  expect "holds a finished run of another scene ('specimen.seed'" "$scene" --out b --resume-or-start "${other[@]}"
+  expect "written for another scene: 'specimen.seed'" "$scene" --out stopped --resume-or-start "${other[@]}"
+  expect "holds an unfinished run, without a checkpoint, of another scene ('specimen.seed'" "$scene" --out early_other --resume-or-start \
+    "${other[@]}"
+  rm early_other/scene.resolved.toml
+  expect "not its scene.resolved.toml" "$scene" --out early_other --resume-or-start
+  expect "excludes --resume-or-start" "$scene" --out b --resume-or-start --overwrite
+  same ref b
+  cmp -s stopped/history.csv stopped_history.csv || fail "a refused --resume-or-start changed history.csv"
+
   ;;
 *)
   fail "unknown mode $mode"
