@@ -14,7 +14,8 @@
 #   snapshots  HDF5 snapshots and XDMF on 1 and 2 ranks: tools/check_snapshots.py passes, the two
 #              runs' snapshots hold the same bytes, and a continued run rewrites the index
 #   batch      --resume-or-start: a run stopped by SIGTERM is continued, a finished one left alone,
-#              one stopped before its first checkpoint started over, another scene's refused
+#              one stopped before its first checkpoint started over, another scene's refused; and
+#              tools/slurm_bdem.sh with stand-ins for srun and scontrol: stopped, requeued, resumed
 set -euo pipefail
 bdem=$1
 mpiexec=$2
@@ -344,6 +345,32 @@ batch)
   same ref b
   cmp -s stopped/history.csv stopped_history.csv || fail "a refused --resume-or-start changed history.csv"
 
+  # tools/slurm_bdem.sh, srun and scontrol replaced by stand-ins that log their arguments.
+  mkdir -p bin
+  printf '#!/bin/sh\necho "srun $*" >>"%s/stub.log"\nexec "$@"\n' "$work" >bin/srun
+  printf '#!/bin/sh\necho "scontrol $*" >>"%s/stub.log"\n' "$work" >bin/scontrol
+  chmod +x bin/srun bin/scontrol
+  slurm=(env BDEM="$bdem" PATH="$work/bin:$PATH" SLURM_JOB_ID=4242 "$root/tools/slurm_bdem.sh")
+  stop_run s "${slurm[@]}" "$scene" s -q
+  [ "$code" = 75 ] || fail "slurm_bdem.sh stopped by SIGTERM: exit code $code, expected 75"
+  grep -q "^srun $bdem run $scene --out s --resume-or-start -q$" stub.log || fail "slurm_bdem.sh: $(cat stub.log)"
+  grep -q "^scontrol requeue 4242$" stub.log || fail "slurm_bdem.sh did not requeue the stopped job: $(cat stub.log)"
+  : >stub.log
+  "${slurm[@]}" "$scene" s -q || fail "slurm_bdem.sh, requeued: the run did not continue to its end"
+  same ref s
+  grep -q "requeue" stub.log && fail "slurm_bdem.sh requeued a finished run"
+  "${slurm[@]}" "$scene" s >s.txt || fail "slurm_bdem.sh on a finished run"
+  grep -q "nothing to do" s.txt || fail "slurm_bdem.sh on a finished run: $(cat s.txt)"
+  echo "slurm_bdem.sh: stopped by SIGTERM (75, requeued), continued to identical outputs, then nothing to do"
+  # A job array over a list of scenes: task 1 runs the second, into OUT_ROOT/<its name>.
+  for n in a b; do cp "$here/scenes/bonded_chain.toml" "chain_$n.toml"; done
+  printf '# scenes\n%s\n%s\n' "$work/chain_a.toml" "$work/chain_b.toml" >list.txt
+  SLURM_ARRAY_TASK_ID=1 BDEM_LAUNCH="" "${slurm[@]}" --scenes list.txt arr -q || fail "slurm_bdem.sh array task 1"
+  [ -e arr/chain_b/summary.json ] && [ ! -e arr/chain_a ] || fail "array task 1 did not run chain_b alone"
+  code=0
+  SLURM_ARRAY_TASK_ID=2 BDEM_LAUNCH="" "${slurm[@]}" --scenes list.txt arr -q 2>arr.err || code=$?
+  [ "$code" = 2 ] && grep -q "holds 2 scene(s)" arr.err || fail "array task 2 of 2 scenes: exit $code, $(cat arr.err)"
+  echo "slurm_bdem.sh: array task 1 ran the second scene; task 2 of 2 refused"
   ;;
 *)
   fail "unknown mode $mode"

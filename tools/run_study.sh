@@ -13,18 +13,14 @@ bdem="$root/build/release/drivers/bdem"
 mkdir -p "$out"
 # Checkpoints every 10 minutes of wall time: a run stopped midway (SIGTERM, a crash, the end of a
 # batch job) continues from its newest checkpoint when this script is called again.
+# (bdem run --resume-or-start: continued from the newest checkpoint, or started; a finished run
+# is skipped here, so that times.txt records only the runs that ran.)
 run_one() {
-  local scene="$1" name start
+  local scene="$1" name
   name="$(basename "${scene%.toml}")"
   if [ -f "$out/$name/summary.json" ]; then echo "done already: $name"; return; fi
-  start=(--overwrite)
-  if ls "$out/$name"/checkpoints/ckpt_*.h5 >/dev/null 2>&1; then
-    echo "continuing $name"
-    start=(--resume)
-  else
-    echo "running $name"
-  fi
-  local args=(run "$scene" --out "$out/$name" -q --set checkpoint.seconds=600 "${start[@]}")
+  if ls "$out/$name"/checkpoints/ckpt_*.h5 >/dev/null 2>&1; then echo "continuing $name"; else echo "running $name"; fi
+  local args=(run "$scene" --out "$out/$name" -q --set checkpoint.seconds=600 --resume-or-start)
   if [ "$np" = 1 ]; then /usr/bin/time -f "$name %e s" -a -o "$out/times.txt" "$bdem" "${args[@]}"
   else /usr/bin/time -f "$name %e s" -a -o "$out/times.txt" mpirun -n "$np" "$bdem" "${args[@]}"; fi
 }
