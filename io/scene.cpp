@@ -137,11 +137,47 @@ std::string trim(const std::string& s) {
 /// A user string shown in a message: quoted, shortened.
 std::string show_str(const std::string& s) { return "\"" + (s.size() > 40 ? s.substr(0, 37) + "..." : s) + "\""; }
 
+/// The literal of an integer value that lies outside the 64-bit integers, [-2^63, 2^63 - 1]
+/// (toml11 reads such a literal as the nearest 64-bit integer, or a binary one wrapped), or
+/// nullopt for any other value.
+std::optional<std::string> integer_out_of_range(const toml::value& x) {
+  if (!x.is_integer()) return std::nullopt;
+  const auto loc = x.location();
+  const std::string& line = loc.line_str();
+  const std::size_t at = loc.column() > 0 ? loc.column() - 1 : 0;
+  if (at + loc.region() > line.size()) return std::nullopt;
+  const std::string text = line.substr(at, loc.region());
+  std::string digits;
+  for (const char c : text)
+    if (c != '_') digits += c;
+  bool negative = false;
+  std::size_t k = 0;
+  if (k < digits.size() && (digits[k] == '+' || digits[k] == '-')) negative = digits[k++] == '-';
+  unsigned base = 10;
+  if (digits.size() > k + 1 && digits[k] == '0' && std::isalpha(static_cast<unsigned char>(digits[k + 1]))) {
+    base = digits[k + 1] == 'x' ? 16 : digits[k + 1] == 'o' ? 8 : 2;
+    k += 2;
+  }
+  // The magnitude, saturated just past 2^63 (the most a negative literal may reach).
+  constexpr std::uint64_t kLimit = std::uint64_t{1} << 63;
+  std::uint64_t v = 0;
+  for (; k < digits.size(); ++k) {
+    const char c = static_cast<char>(std::tolower(static_cast<unsigned char>(digits[k])));
+    const unsigned d = std::isdigit(static_cast<unsigned char>(c)) ? static_cast<unsigned>(c - '0')
+                                                                   : static_cast<unsigned>(c - 'a') + 10;
+    if (d >= base) return std::nullopt;  // not a literal this function knows: leave it to toml11
+    v = v > (kLimit + 1 - d) / base ? kLimit + 1 : v * base + d;
+  }
+  if (v > (negative ? kLimit : kLimit - 1)) return text;
+  return std::nullopt;
+}
+
 std::string type_name(const toml::value& x) {
   switch (x.type()) {
     case toml::value_t::boolean:
       return fmt::format("a boolean ({})", x.as_boolean());
     case toml::value_t::integer:
+      if (const auto big = integer_out_of_range(x)) return fmt::format("an integer ({})", *big);
       return fmt::format("an integer ({})", x.as_integer());
     case toml::value_t::floating:
       return fmt::format("a float ({})", x.as_floating());
@@ -222,6 +258,11 @@ class Tab {
 
   double number(const toml::value& x, const std::string& k) const {
     double d = 0;
+    if (const auto big = integer_out_of_range(x))
+      fail(x, k,
+           fmt::format("expected a number, got the integer {}, outside the 64-bit integers [{}, {}] TOML allows; "
+                       "write it as a float (with a decimal point or an exponent)",
+                       *big, std::numeric_limits<std::int64_t>::min(), std::numeric_limits<std::int64_t>::max()));
     if (x.is_integer())
       d = static_cast<double>(x.as_integer());
     else if (x.is_floating())
@@ -269,6 +310,8 @@ class Tab {
                        "e.g. {}",
                        x->as_floating(), static_cast<std::int64_t>(x->as_floating())));
     if (!x->is_integer()) fail(*x, k, fmt::format("expected an integer, got {}", type_name(*x)));
+    if (const auto big = integer_out_of_range(*x))
+      fail(*x, k, fmt::format("expected an integer in [{}, {}], got {}", min, max, *big));
     const auto i = x->as_integer();
     if (i < min || i > max) fail(*x, k, fmt::format("expected an integer in [{}, {}], got {}", min, max, i));
     return i;
@@ -294,6 +337,9 @@ class Tab {
   }
   Gid gid(const toml::value& x, const std::string& k) const {
     if (!x.is_integer()) fail(x, k, fmt::format("expected an integer particle id, got {}", type_name(x)));
+    if (const auto big = integer_out_of_range(x))
+      fail(x, k,
+           fmt::format("expected a particle id in [0, {}], got {}", std::numeric_limits<std::int64_t>::max(), *big));
     if (x.as_integer() < 0) fail(x, k, fmt::format("expected a particle id >= 0, got {}", x.as_integer()));
     return static_cast<Gid>(x.as_integer());
   }
@@ -584,20 +630,13 @@ struct Origin {
 };
 
 /// Where every particle was defined, in particle order: the entries of particles = [...] first,
-/// then the rows of the packing file (a line number each, the text only made for a message), or
-/// one origin for all (a generated specimen).
+/// then the rows of the packing file (a line number each, the text only made for a message).
 class Origins {
  public:
   void add_listed(Origin o) { listed_.push_back(std::move(o)); }
   void set_csv_file(const std::string& file) { csv_file_ = file; }
   void add_csv_line(std::size_t line) { csv_line_.push_back(line); }
-  void set_all(Origin o) {
-    listed_.clear();
-    csv_line_.clear();
-    all_ = std::move(o);
-  }
   [[nodiscard]] Origin operator[](std::size_t k) const {
-    if (all_) return *all_;
     if (k < listed_.size()) return listed_[k];
     return {fmt::format("{}:{}", csv_file_, csv_line_.at(k - listed_.size())), "column id"};
   }
@@ -606,8 +645,80 @@ class Origins {
   std::vector<Origin> listed_;
   std::string csv_file_;
   std::vector<std::size_t> csv_line_;
-  std::optional<Origin> all_;
 };
+
+/// Refuses two disks with the same centre, and two disks overlapping by more than half the
+/// smaller radius unless both are prescribed (a rough wall of fixed disks may overlap as it
+/// likes): the contact law is for small overlaps, and a disk pushed out of a deep one leaves at
+/// any speed. The disks go into square cells of side 2 r_max (so that two disks that touch are in
+/// the same or adjacent cells), sorted by cell: O(n log n). Of all such pairs the one whose later
+/// disk comes first in the scene is reported, at that disk's place.
+void check_overlaps(const std::vector<ParticleSpec>& p, const Origins& origin) {
+  const std::size_t n = p.size();
+  if (n < 2) return;
+  double r_max = 0, extent = 0;
+  for (const auto& q : p) {
+    r_max = std::max(r_max, q.r);
+    extent = std::max({extent, std::fabs(q.x), std::fabs(q.y)});
+  }
+  // Cells no smaller than extent / 2^50, so that every cell index is an exact 64-bit integer.
+  const double h = std::max(2.0 * r_max, extent * 0x1p-50);
+  struct Entry {
+    std::int64_t cy, cx;
+    std::size_t k;
+  };
+  std::vector<Entry> cells(n);
+  for (std::size_t k = 0; k < n; ++k)
+    cells[k] = {static_cast<std::int64_t>(std::floor(p[k].y / h)), static_cast<std::int64_t>(std::floor(p[k].x / h)),
+                k};
+  const auto before = [](const Entry& a, const Entry& b) {
+    return std::tie(a.cy, a.cx, a.k) < std::tie(b.cy, b.cx, b.k);
+  };
+  std::sort(cells.begin(), cells.end(), before);
+  std::size_t best_a = n, best_b = n;  // the pair to report: later disk b first in scene order, then a
+  const auto test = [&](std::size_t a, std::size_t b) {
+    if (a > b) std::swap(a, b);
+    if (b > best_b || (b == best_b && a >= best_a)) return;
+    const auto &u = p[a], &v = p[b];
+    const double dx = v.x - u.x, dy = v.y - u.y;
+    const bool same = dx == 0.0 && dy == 0.0;
+    const bool both_prescribed = u.motion != Motion::Free && v.motion != Motion::Free;
+    if (same || (!both_prescribed && std::sqrt(dx * dx + dy * dy) < u.r + v.r - 0.5 * std::min(u.r, v.r))) {
+      best_a = a;
+      best_b = b;
+    }
+  };
+  for (std::size_t c = 0; c < n;) {
+    std::size_t end = c;
+    while (end < n && cells[end].cy == cells[c].cy && cells[end].cx == cells[c].cx) ++end;
+    for (std::size_t i = c; i < end; ++i)
+      for (std::size_t j = i + 1; j < end; ++j) test(cells[i].k, cells[j].k);
+    // The neighbour cells after this one in (cy, cx) order: (+1, 0) and the row above.
+    const std::int64_t cy = cells[c].cy, cx = cells[c].cx;
+    for (const auto& [oy, ox] : {std::pair{0, 1}, std::pair{1, -1}, std::pair{1, 0}, std::pair{1, 1}}) {
+      const Entry lo{cy + oy, cx + ox, 0};
+      for (auto it = std::lower_bound(cells.begin(), cells.end(), lo, before);
+           it != cells.end() && it->cy == lo.cy && it->cx == lo.cx; ++it)
+        for (std::size_t i = c; i < end; ++i) test(cells[i].k, it->k);
+    }
+    c = end;
+  }
+  if (best_b == n) return;
+  const auto &a = p[best_a], &b = p[best_b];
+  const Origin at = origin[best_b];
+  // The entry's position key: particles[K].x, or the column x of a CSV row.
+  const std::string key = at.key == "column id" ? "column x" : at.key.substr(0, at.key.size() - 2) + "x";
+  if (a.x == b.x && a.y == b.y)
+    throw SceneError(fmt::format(
+        "{}: {}: particle {} has the same centre ({}, {}) as particle {} ({}); two disks cannot share a centre", at.at,
+        key, b.id, b.x, b.y, a.id, origin[best_a].at));
+  const double overlap = a.r + b.r - std::hypot(b.x - a.x, b.y - a.y);
+  throw SceneError(fmt::format(
+      "{}: {}: particles {} and {} ({}) overlap by {:.6g} m, more than half the smaller radius ({:.6g} m); the "
+      "contact law is for small overlaps (a disk pushed out of a deep one leaves at any speed): move the disks "
+      "apart, or make both prescribed",
+      at.at, key, b.id, a.id, origin[best_a].at, overlap, std::min(a.r, b.r)));
+}
 
 /// Refuses a radius whose disk has no usable mass or moment of inertia.
 std::optional<std::string> mass_problem(const MaterialParams& mat, double r) {
@@ -743,14 +854,27 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
       if (e.is_table() && e.as_table().count("kind") && e.as_table().at("kind").is_string() &&
           e.as_table().at("kind").as_string().str == "bond")
         bond_stage = true;
+  // The strongest bond a stage forms, and where it is given (checked with the stage, later).
   double stage_rt_max = 0;
-  if (bond_stage)
+  const toml::value* stage_rt_at = nullptr;
+  std::size_t stage_rt_index = 0;
+  if (bond_stage) {
+    std::size_t index = 0;
     for (const auto& e : root.as_table().at("stages").as_array()) {
-      if (e.is_table() && e.as_table().count("Rt") && e.as_table().at("Rt").is_floating())
-        stage_rt_max = std::max(stage_rt_max, e.as_table().at("Rt").as_floating());
-      else if (e.is_table() && e.as_table().count("Rt") && e.as_table().at("Rt").is_integer())
-        stage_rt_max = std::max(stage_rt_max, static_cast<double>(e.as_table().at("Rt").as_integer()));
+      const toml::value* rt = e.is_table() && e.as_table().count("Rt") ? &e.as_table().at("Rt") : nullptr;
+      double v = 0;
+      if (rt && rt->is_floating())
+        v = rt->as_floating();
+      else if (rt && rt->is_integer() && !integer_out_of_range(*rt))
+        v = static_cast<double>(rt->as_integer());
+      if (v > stage_rt_max) {
+        stage_rt_max = v;
+        stage_rt_at = rt;
+        stage_rt_index = index;
+      }
+      ++index;
     }
+  }
 
   // [material]
   auto& mat = s.model.material;
@@ -837,6 +961,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
 
   // particles = [...] and [packing]
   Origins origin;
+  double specimen_rmin = 0;  // a generated specimen's smallest radius
   if (const auto* arr = top.array("particles")) {
     std::size_t k = 0;
     for (const auto& e : *arr) {
@@ -866,6 +991,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
       s.particles.push_back(p);
       origin.add_listed({src.at(*t.get("id")), t.key("id")});
     }
+    s.count_at = fmt::format("{}: particles", src.at(*top.get("particles")));
   }
   if (auto t = top.table("packing")) {
     const auto* fv = t->get("file");
@@ -879,6 +1005,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
     if (!std::filesystem::is_regular_file(full, ec)) t->fail(*fv, "file", fmt::format("'{}' is not a file", full));
     if (!std::ifstream(full)) t->fail(*fv, "file", fmt::format("cannot open '{}': {}", full, std::strerror(errno)));
     read_particle_csv(full, mat, s.particles, origin);
+    s.count_at = fmt::format("{}: {}", t->at(*fv), t->key("file"));
   }
   if (auto t = top.table("specimen")) {
     for (const char* other : {"particles", "packing", "box", "walls"})
@@ -917,19 +1044,16 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
     sp.rotation = t->boolean("rotation", true);
     if (auto bad = mass_problem(mat, 0.5 * sp.d_min)) t->fail(*t->get("d_min"), "d_min", *bad);
     const double kw = t->positive("kn", mat.kn);
-    const auto radii = specimen_radii(sp);
     double w = 0, h = 0;
-    specimen_box(sp, radii, w, h);
-    for (std::size_t k = 0; k < radii.size(); ++k)
-      s.particles.push_back({static_cast<Gid>(k + 1), 0.5 * w, 0.5 * h, radii[k], 0, 0, 0, Motion::Free});
-    origin.set_all({t->at(), t->key("count")});
+    specimen_box(sp, w, h, specimen_rmin);
+    s.count_at = fmt::format("{}: {}", t->at(*t->get("count")), t->key("count"));
     s.walls.push_back({"bottom", 0, 0, 0, 1, 0, 0, kw, true});
     s.walls.push_back({"top", 0, h, 0, -1, 0, 0, kw, true});
     s.walls.push_back({"left", 0, 0, 1, 0, 0, 0, kw, true});
     s.walls.push_back({"right", w, 0, -1, 0, 0, 0, kw, true});
     s.specimen = sp;
   }
-  if (s.particles.empty())
+  if (s.particles.empty() && !s.specimen)
     throw SceneError(
         fmt::format("{}: particles: the scene has no particles; give particles = [...] above the first [table] header, "
                     "or a [packing] file",
@@ -945,7 +1069,13 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
       throw SceneError(fmt::format("{}: {}: duplicate particle id {} (also at {})", origin[b].at, origin[b].key,
                                    s.particles[b].id, origin[a].at));
   }
+  check_overlaps(s.particles, origin);
+  // A generated specimen's disks are ids 1 to count (found here as "index" id - 1).
   auto index_of = [&](Gid g) -> std::optional<std::size_t> {
+    if (s.specimen) {
+      if (g < 1 || g > static_cast<Gid>(s.specimen->count)) return std::nullopt;
+      return static_cast<std::size_t>(g - 1);
+    }
     const auto it =
         std::lower_bound(by_id.begin(), by_id.end(), g, [&](std::size_t k, Gid v) { return s.particles[k].id < v; });
     if (it == by_id.end() || s.particles[*it].id != g) return std::nullopt;
@@ -1022,6 +1152,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
     const std::string name = fmt::format("pairs[{}]", q);
     for (Gid g : {k.lo, k.hi})
       if (!index_of(g)) bond_tab->fail(*pair_at[q], name, fmt::format("no particle with id {}", g));
+    if (s.specimen) continue;  // where the generated disks will be is not known yet
     const auto& a = s.particles[*index_of(k.lo)];
     const auto& b = s.particles[*index_of(k.hi)];
     const double gap = std::hypot(b.x - a.x, b.y - a.y) - a.r - b.r;
@@ -1040,7 +1171,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
   {
     const auto& t = *run;
     std::tie(s.model.gx, s.model.gy) = t.vec2("gravity", {0, 0});
-    double rmin = s.particles[0].r, mmin = 0;
+    double rmin = s.specimen ? specimen_rmin : s.particles[0].r, mmin = 0;
     for (const auto& p : s.particles) rmin = std::min(rmin, p.r);
     for (const auto& p : s.particles) {
       if (p.motion != Motion::Free) continue;
@@ -1097,9 +1228,23 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
     if (top.has("stages") && (t.has("steps") || t.has("duration")))
       t.fail(*t.get(t.has("steps") ? "steps" : "duration"), t.has("steps") ? "steps" : "duration",
              "a scene with [[stages]] runs its stages; each stage sets its own length");
+    // The skin does not follow the bonds' strength: a bond that can open wider than the default
+    // skin (with a tenth to spare) is refused, unless the scene gives the skin itself.
     const double gap_max = s.bonds_possible ? std::max(bond.Rt, stage_rt_max) / bond.knt : 0.0;
-    const double skin_def = std::max(0.2 * rmin, 1.1 * gap_max);
-    s.model.skin = t.positive("skin", skin_def);
+    s.model.skin = t.positive("skin", 0.2 * rmin);
+    if (!t.has("skin") && 1.1 * gap_max > s.model.skin) {
+      const bool in_stage = stage_rt_max > bond.Rt && stage_rt_at;
+      const std::string key = in_stage ? fmt::format("stages[{}].Rt", stage_rt_index) : "bond.Rt";
+      const std::string where = in_stage                          ? src.at(*stage_rt_at)
+                                : bond_tab && bond_tab->get("Rt") ? src.at(*bond_tab->get("Rt"))
+                                                                  : path;
+      throw SceneError(fmt::format(
+          "{}: {}: a bond of Rt = {:.6g} N opens Rt/knt = {:.6g} m before it breaks, and the neighbour list's "
+          "default skin, 0.2 r_min = {:.6g} m, is shorter than 1.1 Rt/knt = {:.6g} m, so an intact bond could "
+          "leave the list; lower Rt, raise bond.knt, or give run.skin >= {:.6g} m (every pair closer than the "
+          "skin is tracked: a longer skin costs time and memory)",
+          where, key, gap_max * bond.knt, gap_max, s.model.skin, 1.1 * gap_max, 1.1 * gap_max));
+    }
     if (s.model.skin < gap_max)
       t.fail(*t.get("skin"), "skin",
              fmt::format("the skin {:.6g} m is shorter than the longest a bond can stretch, Rt/knt = {:.6g} m",
@@ -1271,7 +1416,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
       for (const auto& e : *arr) {
         const std::string name = fmt::format("snapshot_strains[{}]", k++);
         if (!(e.is_floating() || e.is_integer())) t->fail(e, name, "expected a number (axial strain)");
-        const double v = e.is_floating() ? e.as_floating() : static_cast<double>(e.as_integer());
+        const double v = t->number(e, name);
         if (!(v > 0 && v < 1)) t->fail(e, name, fmt::format("expected 0 < strain < 1, got {}", v));
         if (!s.snapshot_strains.empty() && v <= s.snapshot_strains.back()) t->fail(e, name, "strains must increase");
         s.snapshot_strains.push_back(v);
@@ -1382,7 +1527,7 @@ std::string describe(const Scene& s) {
   std::string o;
   auto line = [&](const std::string& t) { o += t + "\n"; };
   line(fmt::format("scene            {}", s.path));
-  line(fmt::format("particles        {}", s.particles.size()));
+  line(fmt::format("particles        {}", s.particle_count()));
   if (s.specimen) {
     const auto& g = *s.specimen;
     const double w = s.walls[3].px, h = s.walls[1].py;

@@ -13,6 +13,9 @@
 #              changed output setting without --force: each refused with its message
 #   snapshots  HDF5 snapshots and XDMF on 1 and 2 ranks: tools/check_snapshots.py passes, the two
 #              runs' snapshots hold the same bytes, and a continued run rewrites the index
+#   batch      --resume-or-start: a run stopped by SIGTERM is continued, a finished one left alone,
+#              one stopped before its first checkpoint started over, another scene's refused; and
+#              tools/slurm_bdem.sh with stand-ins for srun and scontrol: stopped, requeued, resumed
 set -euo pipefail
 bdem=$1
 mpiexec=$2
@@ -212,6 +215,16 @@ with h5py.File("version.h5", "r+") as f:
     f.attrs.modify("schema_version", 2)
 EOF
   expect "fails its checksum" "$scene" --restart flip.h5 --out ref --set checkpoint.every=2000
+  # bdem info reads a checkpoint as --restart does: the flipped byte and the truncation are found.
+  for bad in "flip.h5:fails its checksum: the file is damaged" "trunc.h5:truncated or damaged"; do
+    code=0
+    "$bdem" info "${bad%%:*}" >info.txt 2>err.txt || code=$?
+    [ "$code" = 2 ] || fail "bdem info ${bad%%:*}: exit code $code, expected 2 ($(cat err.txt))"
+    [ "$(wc -l <err.txt)" = 1 ] && grep -q -- "${bad#*:}" err.txt || fail "bdem info ${bad%%:*}: $(cat err.txt)"
+    [ ! -s info.txt ] || fail "bdem info ${bad%%:*} printed a damaged file as sound: $(cat info.txt)"
+    echo "bdem info refused: $(cat err.txt)"
+  done
+  "$bdem" info --no-verify flip.h5 | grep -q "not verified (--no-verify)" || fail "bdem info --no-verify"
   expect "schema version 2" "$scene" --restart version.h5 --out ref --set checkpoint.every=2000
   # A folder whose history.csv has another version's columns: refused before anything is cut.
   cp -r ref oldcols
@@ -225,7 +238,9 @@ EOF
   expect "give --force" "$scene" --restart "$last" --out ref --set checkpoint.every=1000
   "$bdem" run "$scene" -q --restart "$last" --out ref --set checkpoint.every=1000 --force ||
     fail "--force refused a change of [checkpoint]"
-  "$bdem" info "$last" | grep -q "bdem checkpoint, schema version 1" || fail "bdem info"
+  "$bdem" info "$last" >info.txt || fail "bdem info on a sound checkpoint"
+  grep -q "bdem checkpoint, schema version 1" info.txt && grep -q "verified: every table" info.txt ||
+    fail "bdem info: $(cat info.txt)"
   # Not the folder of the checkpoint's run: refused on every rank (no rank left waiting).
   mkdir -p empty
   code=0
@@ -262,6 +277,102 @@ snapshots)
     "$py" "$root/tools/compare_h5.py" "$f" "s3/snapshots/$(basename "$f")" --ignore-attr ranks || fail "snapshot $f"
   done
   "$bdem" info "$(ls s1/snapshots/*.h5 | head -1)" | grep -q "bdem snapshot" || fail "bdem info on a snapshot"
+  ;;
+batch)
+  run1 --out ref
+  # stop_run DIR COMMAND...: starts COMMAND, waits until DIR/history.csv has more than 10 rows,
+  # sends SIGTERM and leaves the exit code in $code (the signals mode's way of stopping a run).
+  stop_run() {
+    local dir=$1 rows
+    shift
+    "$@" &
+    local pid=$!
+    for _ in $(seq 400); do
+      rows=$(wc -l <"$dir/history.csv" 2>/dev/null || echo 0)
+      [ "$rows" -gt 10 ] && break
+      sleep 0.05
+    done
+    kill -TERM "$pid"
+    code=0
+    wait "$pid" || code=$?
+  }
+  expect() {  # expect PATTERN ARGS...: bdem run must exit 2 with one line matching PATTERN
+    local pattern=$1
+    shift
+    local code=0
+    "$bdem" run "$@" -q >out.txt 2>err.txt || code=$?
+    [ "$code" = 2 ] || fail "$*: exit code $code, expected 2 ($(cat err.txt))"
+    [ "$(wc -l <err.txt)" = 1 ] || fail "$*: expected one line on stderr, got: $(cat err.txt)"
+    grep -q -- "$pattern" err.txt || fail "$*: message '$(cat err.txt)' lacks '$pattern'"
+    echo "refused: $(cat err.txt)"
+  }
+  # A new folder: the run starts; stopped by SIGTERM it leaves a checkpoint (exit 75).
+  stop_run b "$bdem" run "$scene" -q --out b --resume-or-start
+  [ "$code" = 75 ] || fail "--resume-or-start stopped by SIGTERM: exit code $code, expected 75"
+  ls b/checkpoints/ckpt_*.h5 >/dev/null || fail "--resume-or-start stopped by SIGTERM: no checkpoint"
+  [ ! -e b/summary.json ] || fail "a stopped run left a summary.json"
+  cp -r b stopped
+  # The same run stopped before its first checkpoint (killed outright): outputs, no checkpoint.
+  cp -r b early
+  rm -r early/checkpoints
+  cp -r early early_other
+  # Continued from its checkpoint, to the uninterrupted run's outputs.
+  "$bdem" run "$scene" --out b --resume-or-start >b.txt || fail "--resume-or-start did not continue the run"
+  grep -q "continuing from b/checkpoints/ckpt_" b.txt || fail "--resume-or-start: $(cat b.txt)"
+  same ref b
+  [ -e b/summary.json ] || fail "the continued run wrote no summary.json"
+  # Finished: left alone, exit 0.
+  cp b/summary.json summary_before.json
+  "$bdem" run "$scene" --out b --resume-or-start >again.txt || fail "--resume-or-start on a finished run failed"
+  grep -q "holds the finished run of this scene (summary.json): nothing to do" again.txt ||
+    fail "--resume-or-start on a finished run: $(cat again.txt)"
+  cmp -s b/summary.json summary_before.json || fail "--resume-or-start rewrote a finished run's summary.json"
+  same ref b
+  # Outputs without a checkpoint: started over, to the same outputs.
+  "$bdem" run "$scene" --out early --resume-or-start >early.txt || fail "--resume-or-start did not start over"
+  grep -q "stopped before its first checkpoint: starting over" early.txt || fail "start over: $(cat early.txt)"
+  same ref early
+  echo "--resume-or-start: started, stopped (75), continued, left alone when finished, started over"
+  # Another scene's run, finished, stopped with a checkpoint, or stopped before one: refused,
+  # the folders left as they were.
+  cp stopped/history.csv stopped_history.csv
+  other=(--set specimen.seed=12)
+  expect "holds a finished run of another scene ('specimen.seed'" "$scene" --out b --resume-or-start "${other[@]}"
+  expect "written for another scene: 'specimen.seed'" "$scene" --out stopped --resume-or-start "${other[@]}"
+  expect "holds an unfinished run, without a checkpoint, of another scene ('specimen.seed'" "$scene" --out early_other --resume-or-start \
+    "${other[@]}"
+  rm early_other/scene.resolved.toml
+  expect "not its scene.resolved.toml" "$scene" --out early_other --resume-or-start
+  expect "excludes --resume-or-start" "$scene" --out b --resume-or-start --overwrite
+  same ref b
+  cmp -s stopped/history.csv stopped_history.csv || fail "a refused --resume-or-start changed history.csv"
+
+  # tools/slurm_bdem.sh, srun and scontrol replaced by stand-ins that log their arguments.
+  mkdir -p bin
+  printf '#!/bin/sh\necho "srun $*" >>"%s/stub.log"\nexec "$@"\n' "$work" >bin/srun
+  printf '#!/bin/sh\necho "scontrol $*" >>"%s/stub.log"\n' "$work" >bin/scontrol
+  chmod +x bin/srun bin/scontrol
+  slurm=(env BDEM="$bdem" PATH="$work/bin:$PATH" SLURM_JOB_ID=4242 "$root/tools/slurm_bdem.sh")
+  stop_run s "${slurm[@]}" "$scene" s -q
+  [ "$code" = 75 ] || fail "slurm_bdem.sh stopped by SIGTERM: exit code $code, expected 75"
+  grep -q "^srun $bdem run $scene --out s --resume-or-start -q$" stub.log || fail "slurm_bdem.sh: $(cat stub.log)"
+  grep -q "^scontrol requeue 4242$" stub.log || fail "slurm_bdem.sh did not requeue the stopped job: $(cat stub.log)"
+  : >stub.log
+  "${slurm[@]}" "$scene" s -q || fail "slurm_bdem.sh, requeued: the run did not continue to its end"
+  same ref s
+  grep -q "requeue" stub.log && fail "slurm_bdem.sh requeued a finished run"
+  "${slurm[@]}" "$scene" s >s.txt || fail "slurm_bdem.sh on a finished run"
+  grep -q "nothing to do" s.txt || fail "slurm_bdem.sh on a finished run: $(cat s.txt)"
+  echo "slurm_bdem.sh: stopped by SIGTERM (75, requeued), continued to identical outputs, then nothing to do"
+  # A job array over a list of scenes: task 1 runs the second, into OUT_ROOT/<its name>.
+  for n in a b; do cp "$here/scenes/bonded_chain.toml" "chain_$n.toml"; done
+  printf '# scenes\n%s\n%s\n' "$work/chain_a.toml" "$work/chain_b.toml" >list.txt
+  SLURM_ARRAY_TASK_ID=1 BDEM_LAUNCH="" "${slurm[@]}" --scenes list.txt arr -q || fail "slurm_bdem.sh array task 1"
+  [ -e arr/chain_b/summary.json ] && [ ! -e arr/chain_a ] || fail "array task 1 did not run chain_b alone"
+  code=0
+  SLURM_ARRAY_TASK_ID=2 BDEM_LAUNCH="" "${slurm[@]}" --scenes list.txt arr -q 2>arr.err || code=$?
+  [ "$code" = 2 ] && grep -q "holds 2 scene(s)" arr.err || fail "array task 2 of 2 scenes: exit $code, $(cat arr.err)"
+  echo "slurm_bdem.sh: array task 1 ran the second scene; task 2 of 2 refused"
   ;;
 *)
   fail "unknown mode $mode"

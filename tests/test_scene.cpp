@@ -73,9 +73,10 @@ struct Outcome {
   std::vector<std::string> err_lines;
 };
 
-/// Runs bdem with `args` in `dir`, stdout and stderr to files there.
-Outcome run_bdem(const fs::path& dir, const std::vector<std::string>& args) {
-  std::string cmd = fmt::format("cd {} && OMPI_MCA_orte_tmpdir_base={} {} {}", shell_quote(dir.string()),
+/// Runs bdem with `args` in `dir`, stdout and stderr to files there; `env` is prefixed to the
+/// command (VAR=value ..., or a shell command ending in ';').
+Outcome run_bdem_env(const fs::path& dir, const std::vector<std::string>& args, const std::string& env) {
+  std::string cmd = fmt::format("cd {} && {} OMPI_MCA_orte_tmpdir_base={} {} {}", shell_quote(dir.string()), env,
                                 shell_quote((dir / "mpi").string()), kFastMpi, shell_quote(BDEM_EXE));
   for (const auto& a : args) cmd += fmt::format(" {}", shell_quote(a));
   cmd += " >stdout.txt 2>stderr.txt";
@@ -87,6 +88,9 @@ Outcome run_bdem(const fs::path& dir, const std::vector<std::string>& args) {
   o.err_lines = lines_of(o.err);
   return o;
 }
+
+/// Runs bdem with `args` in `dir`, stdout and stderr to files there.
+Outcome run_bdem(const fs::path& dir, const std::vector<std::string>& args) { return run_bdem_env(dir, args, ""); }
 
 /// 1-based number of the first line of `text` that contains `needle`.
 int line_of(const std::string& text, const std::string& needle) {
@@ -150,7 +154,8 @@ struct Case {
   std::vector<std::string> extra = {};                          ///< more arguments (--set ...)
   std::vector<std::pair<std::string, std::string>> files = {};  ///< more files next to the scene
   std::string scene_arg = "scene.toml";
-  bool cli = true;  ///< through the bdem command line; else load_scene in this process
+  bool cli = true;       ///< through the bdem command line; else load_scene in this process
+  std::string env = "";  ///< environment of the command line (VAR=value ...)
 };
 
 /// A case checked in this process (load_scene), for the variants of a case the CLI already
@@ -180,7 +185,7 @@ void expect_refused(const std::vector<Case>& cases) {
     if (!c.cli) continue;
     std::vector<std::string> args = {"run", c.scene_arg, "--out", "out", "--overwrite"};
     args.insert(args.end(), c.extra.begin(), c.extra.end());
-    runs[k] = std::async(std::launch::async, run_bdem, prepare(c), args);
+    runs[k] = std::async(std::launch::async, run_bdem_env, prepare(c), args, c.env);
   }
   for (const Case& c : cases) {
     if (c.cli) continue;
@@ -406,6 +411,195 @@ TEST_CASE("scene: duplicate particle ids, inline and in a packing", "[scene]") {
   });
 }
 
+TEST_CASE("scene: two disks on one centre, or overlapping by more than half the smaller radius, are refused",
+          "[scene]") {
+  const std::string third = "  {id = 2, x = 0.01, y = 0.01, r = 0.005},\n";
+  const auto with = [&](const std::string& disk) { return edit(kBase, third, third + "  " + disk + ",\n"); };
+  const std::string same = with("{id = 3, x = 0.0, y = 0.01, r = 0.004}");
+  const std::string deep = with("{id = 3, x = 0.004, y = 0.01, r = 0.004}");
+  const std::string two_fixed = with(
+      "{id = 3, x = 0.05, y = 0.01, r = 0.004, motion = \"fixed\"},\n"
+      "  {id = 4, x = 0.05, y = 0.01, r = 0.004, motion = \"fixed\"}");
+  const std::string csv = "id,x,y,r\n1,0.0,0.01,0.005\n2,0.01,0.01,0.005\n3,0.0,0.01,0.005\n";
+  const std::string both =
+      edit(kPacked, "[packing]", "particles = [{id = 7, x = 0.01, y = 0.01, r = 0.004}]\n\n[packing]");
+  // Deep overlaps across the boundaries of the check's cells (side 2 r_max = 0.01 m): along x,
+  // along y, and along both diagonals; no other disk is near.
+  std::vector<Case> cross;
+  const std::vector<std::pair<std::string, std::string>> pairs = {{"x", "0.0995,0.05,0.005\n4,0.1005,0.05"},
+                                                                  {"y", "0.05,0.0995,0.005\n4,0.05,0.1005"},
+                                                                  {"xy", "0.0995,0.0995,0.005\n4,0.1005,0.1005"},
+                                                                  {"anti", "0.1005,0.0995,0.005\n4,0.0995,0.1005"}};
+  for (const auto& [name, rows] : pairs)
+    cross.push_back(
+        in_process({"overlap_across_cells_" + name,
+                    kPacked,
+                    {"pack.csv:5: column x: particles 4 and 3 (pack.csv:4) overlap by 0.00"},
+                    {},
+                    {{"pack.csv", "id,x,y,r\n1,0.0,0.01,0.005\n2,0.01,0.01,0.005\n3," + rows + ",0.005\n"}}}));
+  std::vector<Case> cases = {
+      {"same_centre_inline",
+       same,
+       {at(same, "{id = 3", "particles[2].x"), "particle 3 has the same centre (0, 0.01) as particle 1",
+        fmt::format("(scene.toml:{})", line_of(same, "{id = 1"))}},
+      {"same_centre_csv",
+       kPacked,
+       {"pack.csv:4: column x: particle 3 has the same centre (0, 0.01) as particle 1 (pack.csv:2)"},
+       {},
+       {{"pack.csv", csv}}},
+      in_process({"same_centre_inline_and_csv",
+                  both,
+                  {"pack.csv:3: column x: particle 2 has the same centre (0.01, 0.01) as particle 7",
+                   fmt::format("(scene.toml:{})", line_of(both, "{id = 7"))},
+                  {},
+                  {{"pack.csv", "id,x,y,r\n1,0.0,0.01,0.005\n2,0.01,0.01,0.005\n"}}}),
+      {"overlap_deep",
+       deep,
+       {at(deep, "{id = 3", "particles[2].x"), "particles 3 and 1", "overlap by 0.005 m",
+        "more than half the smaller radius (0.004 m)"}},
+      in_process(
+          {"same_centre_two_fixed",
+           two_fixed,
+           {at(two_fixed, "{id = 4", "particles[3].x"), "particle 4 has the same centre (0.05, 0.01) as particle 3"}}),
+  };
+  cases.insert(cases.end(), cross.begin(), cross.end());
+  expect_refused(cases);
+
+  // Accepted: an overlap just under half the smaller radius, and two fixed disks overlapping
+  // deeply (a rough wall of fixed disks may overlap as it likes).
+  const std::string shallow = with("{id = 3, x = 0.0, y = 0.0171, r = 0.004}");  // overlap 1.9 mm
+  const std::string fixed = with(
+      "{id = 3, x = 0.05, y = 0.01, r = 0.004, motion = \"fixed\"},\n"
+      "  {id = 4, x = 0.052, y = 0.01, r = 0.004, motion = \"fixed\"}");
+  for (const auto& [name, text] : {std::pair{"overlap_shallow", shallow}, std::pair{"overlap_fixed", fixed}}) {
+    const fs::path dir = fresh_dir(name);
+    spit(dir / "scene.toml", text);
+    const Outcome o = run_bdem(dir, {"check", "scene.toml"});
+    INFO(name << ": " << o.err);
+    CHECK(o.code == 0);
+  }
+}
+
+TEST_CASE("scene: a packing of 90,000 disks with one disk on another's centre names both", "[scene]") {
+  // The check sorts the disks into cells: it finds the one pair among 90,000 disks at once.
+  std::string csv = "id,x,y,r\n";
+  int id = 1;
+  for (int j = 0; j < 300; ++j)
+    for (int i = 0; i < 300; ++i) csv += fmt::format("{},{},{},0.004\n", id++, 0.01 + 0.0081 * i, 0.01 + 0.0081 * j);
+  // Disk 45151 (row 150, column 150) is at line 45152; its twin comes last.
+  csv += fmt::format("{},{},{},0.003\n", id, 0.01 + 0.0081 * 150, 0.01 + 0.0081 * 150);
+  const std::string twin_line = fmt::format("pack.csv:{}", id + 1);
+  expect_refused({{"same_centre_large_packing",
+                   kPacked,
+                   {twin_line + ": column x: particle 90001 has the same centre", "as particle 45151 (pack.csv:45152)"},
+                   {},
+                   {{"pack.csv", csv}}}});
+}
+
+TEST_CASE("scene: integers outside the 64-bit range are refused with the key's range", "[scene]") {
+  const std::string big = edit(kBase, "steps = 10", "steps = 99999999999999999999");
+  const std::string hex = edit(kBase, "steps = 10", "steps = 0xffff_ffff_ffff_ffff");
+  const std::string max = edit(kBase, "steps = 10", "steps = 9223372036854775807");
+  const std::string id = edit(kBase, "{id = 2,", "{id = 99999999999999999999,");
+  const std::string number = edit(kBase, "density = 2650.0", "density = 99999999999999999999");
+  expect_refused({
+      {"integer_beyond_64_bits",
+       big,
+       {at(big, "steps", "run.steps"), "expected an integer in [0, 9007199254740992], got 99999999999999999999"}},
+      in_process({"integer_beyond_64_bits_by_set",
+                  kBase,
+                  {"--set run.steps=-99999999999999999999: run.steps: expected an integer in [0, 9007199254740992], "
+                   "got -99999999999999999999"},
+                  {"--set", "run.steps=-99999999999999999999"}}),
+      in_process({"integer_beyond_64_bits_hex",
+                  hex,
+                  {at(hex, "steps", "run.steps"), "[0, 9007199254740992], got 0xffff_ffff_ffff_ffff"}}),
+      in_process({"integer_largest_64_bits",
+                  max,
+                  {at(max, "steps", "run.steps"), "[0, 9007199254740992], got 9223372036854775807"}}),
+      in_process({"integer_beyond_64_bits_id",
+                  id,
+                  {at(id, "{id = 9999", "particles[1].id"),
+                   "expected a particle id in [0, 9223372036854775807], got 99999999999999999999"}}),
+      in_process(
+          {"integer_beyond_64_bits_number",
+           number,
+           {at(number, "density", "material.density"), "got the integer 99999999999999999999", "write it as a float"}}),
+  });
+}
+
+TEST_CASE("scene: the skin does not follow the bonds' strength", "[scene]") {
+  // Rt/knt = 12,500 m: the old default skin, 1.1 Rt/knt, put every pair in the neighbour list.
+  const std::string strong = edit(kBase, "Rt = 1e3", "Rt = 1e12");
+  const std::string staged =
+      edit(edit(kBase, "[run]\nsteps = 10\ndt_factor = 0.2\n", "[run]\ndt_factor = 0.2\n"), "pairs = [[1, 2]]\n", "") +
+      "\n[[stages]]\nkind = \"bond\"\nRt = 1e12\n";
+  expect_refused({
+      {"skin_strong_bond",
+       strong,
+       {at(strong, "Rt = 1e12", "bond.Rt"), "opens Rt/knt = 12500 m", "0.2 r_min = 0.001 m", "give run.skin >= 13750 m",
+        "raise bond.knt"}},
+      in_process({"skin_strong_bond_stage", staged, {at(staged, "Rt = 1e12", "stages[0].Rt"), "run.skin >= 13750 m"}}),
+  });
+  // The scene may give the skin itself.
+  const fs::path dir = fresh_dir("skin_given");
+  spit(dir / "scene.toml", edit(strong, "steps = 10", "steps = 10\nskin = 13750.0"));
+  const Outcome o = run_bdem(dir, {"check", "scene.toml"});
+  INFO(o.err);
+  CHECK(o.code == 0);
+  CHECK(o.out.find("skin             13750 m") != std::string::npos);
+}
+
+TEST_CASE("scene: the command line names an unknown command", "[scene]") {
+  const fs::path dir = fresh_dir("unknown_command");
+  const Outcome a = run_bdem(dir, {"frobnicate"}), b = run_bdem(dir, {});
+  INFO(a.err << b.err);
+  CHECK(a.code == 2);
+  CHECK(a.err == "bdem: unknown command 'frobnicate' (commands: run, check, info; see bdem --help)\n");
+  CHECK(b.code == 2);
+  CHECK(b.err == "bdem: no command given (commands: run, check, info; see bdem --help)\n");
+}
+
+TEST_CASE("scene: a run larger than the memory available is refused before it allocates anything", "[scene]") {
+  const std::string huge =
+      "[specimen]\ncount = 100000000\n\n[run]\ndt_factor = 0.2\n\n[[stages]]\nkind = \"run\"\nsteps = 5\n";
+  const std::string line = at(huge, "count", "specimen.count");
+  expect_refused({
+      {"memory_beyond_the_limit",
+       huge,
+       {line + " the run needs an estimated", "100000000 disks",
+        "more than the 16.0 GiB available (BDEM_MEMORY_LIMIT)"},
+       {},
+       {},
+       "scene.toml",
+       true,
+       "BDEM_MEMORY_LIMIT=16G"},
+      {"memory_limit_not_a_figure",
+       kBase,
+       {"BDEM_MEMORY_LIMIT=lots: expected a number of bytes"},
+       {},
+       {},
+       "scene.toml",
+       true,
+       "BDEM_MEMORY_LIMIT=lots"},
+  });
+  // bdem check prints the estimate, then refuses; without the limit it holds 10^8 disks'
+  // estimate within a 2 GB address space (it allocates no disk).
+  const fs::path dir = fresh_dir("memory_check");
+  spit(dir / "scene.toml", huge);
+  const Outcome refused = run_bdem_env(dir, {"check", "scene.toml"}, "BDEM_MEMORY_LIMIT=16G");
+  INFO(refused.out << refused.err);
+  CHECK(refused.code == 2);
+  REQUIRE(refused.err_lines.size() == 1);
+  CHECK(refused.err_lines[0].find(line + " the run needs an estimated") != std::string::npos);
+  CHECK(refused.out.find("particles        100000000\n") != std::string::npos);
+  CHECK(refused.out.find("memory           an estimated ") != std::string::npos);
+  const Outcome unlimited = run_bdem_env(dir, {"check", "scene.toml"}, "ulimit -v 2000000; BDEM_MEMORY_LIMIT=none");
+  INFO(unlimited.err);
+  CHECK(unlimited.code == 0);
+  CHECK(unlimited.out.find("not checked (BDEM_MEMORY_LIMIT=none)") != std::string::npos);
+}
+
 TEST_CASE("scene: time step, steps and duration", "[scene]") {
   // The critical step of the base scene, as bdem check prints it.
   const fs::path dir = fresh_dir("critical");
@@ -613,6 +807,8 @@ TEST_CASE("scene: bdem check prints the resolved parameters and --set overrides 
     return false;
   };
   INFO(a.out);
+  CHECK(has_line(a, "skin             0.001 m"));  // 0.2 r_min: the bonds (Rt/knt = 12.5 um) do not set it
+  CHECK(has_line(a, "memory           an estimated "));
   CHECK(has_line(a, "critical dt      "));
   CHECK(has_line(a, "dt               "));
   CHECK(has_line(a, "steps            10 ("));
