@@ -679,6 +679,8 @@ void Engine::wall_forces() {
   for (auto& w : walls) {
     w.force_x = ExactSum{};
     w.force_y = ExactSum{};
+    w.dashpot = ExactSum{};
+    w.contact_speed = ExactSum{};
     w.contacts = 0;
     double max_ov = -std::numeric_limits<double>::infinity();
     const double sqk = std::sqrt(w.kn);
@@ -689,9 +691,12 @@ void Engine::wall_forces() {
       double f = w.kn * ov;
       if (beta2 > 0.0 && p.inv_m[k] > 0.0) {
         const double rate = -((p.vx[k] - w.vx) * w.nx + (p.vy[k] - w.vy) * w.ny);
-        f += beta2 * sqk * std::sqrt(p.m[k]) * rate;
+        const double c = beta2 * sqk * std::sqrt(p.m[k]);
+        f += c * rate;
+        w.dashpot.add(c);
         if (clip && f < 0.0) f = 0.0;
       }
+      w.contact_speed.add(p.vx[k] * w.nx + p.vy[k] * w.ny);
       const double fx = f * w.nx, fy = f * w.ny;
       p.fx[k] += fx;
       p.fy[k] += fy;

@@ -8,7 +8,9 @@
 /// force on the disk, l from the contact point on the wall to the disk centre). A is the area
 /// inside the walls and t the disk thickness. Each pair is summed by the owner of its lower id,
 /// each wall contact by the owner of the disk, so partial sums add up over ranks exactly.
+#include <algorithm>
 #include <array>
+#include <vector>
 
 #include "core/engine.hpp"
 #include "core/exact_sum.hpp"
@@ -42,6 +44,92 @@ inline std::array<ExactSum, 4> love_weber_sums(const Engine& e) {
       s[3].add(fy * ly);
     }
   return s;
+}
+
+}  // namespace bdem
+
+namespace bdem {
+
+/// The homogeneous deformation of a box of four walls as they move now: v_a(x) = v0 +
+/// diag(exx, eyy) (x - x0) about the box centre x0, with v0 the mean velocity of each pair of
+/// facing walls and exx = (v_right - v_left) / (x_right - x_left), eyy likewise (1/s, > 0:
+/// extension). With each pair servo-controlled about a fixed centre (drivers/servo.hpp) v0 is
+/// zero, so the field carries only the imposed strain rates.
+/// \pre box.complete()
+inline DampingFrame box_affine_field(const std::vector<Wall>& walls, const WallBox& box) {
+  const Wall& l = walls[static_cast<std::size_t>(box.left)];
+  const Wall& r = walls[static_cast<std::size_t>(box.right)];
+  const Wall& b = walls[static_cast<std::size_t>(box.bottom)];
+  const Wall& t = walls[static_cast<std::size_t>(box.top)];
+  DampingFrame f;
+  f.on = true;
+  f.x0 = 0.5 * (l.px + r.px);
+  f.y0 = 0.5 * (b.py + t.py);
+  f.vx0 = 0.5 * (l.vx + r.vx);
+  f.vy0 = 0.5 * (b.vy + t.vy);
+  f.exx = (r.vx - l.vx) / (r.px - l.px);
+  f.eyy = (t.vy - b.vy) / (t.py - b.py);
+  return f;
+}
+
+/// Partial sums, over this rank's owned disks, that split the kinetic energy about an affine
+/// field v_a (a DampingFrame): v = v_a(x) + V + dv with V the mass-weighted mean of v - v_a, so
+/// that sum m dv = 0 and
+///   (1/2) sum m |v - v_a|^2 = (1/2) M |V|^2 + (1/2) sum m |dv|^2.
+/// Rotation is not part of the affine field and counts with the fluctuations.
+struct AffineEnergySums {
+  ExactSum mass;      ///< M = sum m, kg
+  ExactSum mx, my;    ///< sum m x, sum m y, kg m
+  ExactSum px, py;    ///< sum m v, kg m/s
+  ExactSum relative;  ///< sum (1/2) m |v - v_a|^2 + (1/2) I omega^2, J
+  ExactSum affine;    ///< sum (1/2) m |v_a(x)|^2, J
+  /// Every sum, for a reduction over ranks.
+  [[nodiscard]] std::array<ExactSum*, 7> fields() { return {&mass, &mx, &my, &px, &py, &relative, &affine}; }
+};
+
+/// The kinetic energies of an affine field, of the mean motion about it and of the fluctuations,
+/// from sums reduced over every disk (J; the mean velocity V in m/s).
+struct AffineEnergy {
+  double affine = 0;      ///< (1/2) sum m |v_a(x)|^2: the imposed deformation's
+  double mean = 0;        ///< (1/2) M |V|^2: the specimen moving as a whole relative to v_a
+  double fluct = 0;       ///< (1/2) sum m |dv|^2 + (1/2) sum I omega^2: the fluctuations
+  double vx = 0, vy = 0;  ///< the mass centre's velocity (sum m v / M), m/s
+  double cx = 0, cy = 0;  ///< the mass centre, m
+};
+
+inline AffineEnergySums affine_energy_sums(const Engine& e, const DampingFrame& f) {
+  AffineEnergySums s;
+  const auto& p = e.particles;
+  for (std::size_t k = 0; k < p.n_owned(); ++k) {
+    const double m = p.m[k];
+    const double ax = f.vx0 + f.exx * (p.x[k] - f.x0), ay = f.vy0 + f.eyy * (p.y[k] - f.y0);
+    const double ux = p.vx[k] - ax, uy = p.vy[k] - ay;
+    s.mass.add(m);
+    s.mx.add(m * p.x[k]);
+    s.my.add(m * p.y[k]);
+    s.px.add(m * p.vx[k]);
+    s.py.add(m * p.vy[k]);
+    s.relative.add(0.5 * m * (ux * ux + uy * uy) + 0.25 * m * p.r[k] * p.r[k] * p.w[k] * p.w[k]);
+    s.affine.add(0.5 * m * (ax * ax + ay * ay));
+  }
+  return s;
+}
+
+/// \pre s holds the sums over every disk (reduced over ranks), about the field f
+inline AffineEnergy affine_energy(const AffineEnergySums& s, const DampingFrame& f) {
+  AffineEnergy a;
+  const double mass = s.mass.value();
+  if (!(mass > 0)) return a;
+  a.cx = s.mx.value() / mass;
+  a.cy = s.my.value() / mass;
+  a.vx = s.px.value() / mass;
+  a.vy = s.py.value() / mass;
+  // The field is linear, so sum m v_a(x) = M v_a(x_cm): V = v_cm - v_a(x_cm).
+  const double ux = a.vx - (f.vx0 + f.exx * (a.cx - f.x0)), uy = a.vy - (f.vy0 + f.eyy * (a.cy - f.y0));
+  a.affine = s.affine.value();
+  a.mean = 0.5 * mass * (ux * ux + uy * uy);
+  a.fluct = std::max(0.0, s.relative.value() - a.mean);
+  return a;
 }
 
 }  // namespace bdem

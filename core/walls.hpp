@@ -22,9 +22,16 @@ struct Wall {
   double moved = 0;       ///< distance travelled since the last neighbour rebuild, m
 
   // Results of the last force evaluation: exact sums of the forces the particles exert on the
-  // wall (N), the number of particles touching it and the sum of their contact stiffnesses.
+  // wall (N) and the number of particles touching it.
   ExactSum force_x, force_y;
   std::int64_t contacts = 0;
+  /// Sum of the normal dashpot coefficients c = 2 beta sqrt(kn m) of the disks touching the wall,
+  /// N s/m (zero without a normal dashpot): how much more the wall's force grows per m/s of its
+  /// own speed, which a stress servo must account for (drivers/servo.hpp).
+  ExactSum dashpot;
+  /// Sum over the disks touching the wall of their velocity along its inward normal, m/s (> 0:
+  /// moving away from the wall), at the half step the forces were evaluated with.
+  ExactSum contact_speed;
   /// Smallest gap between the wall and an owned candidate's surface, m (negative: overlap);
   /// +infinity when no particle is within reach.
   double min_gap = 0;

@@ -1,4 +1,4 @@
-add_library(bdem_drivers STATIC simulation.cpp specimen.cpp restart.cpp memory.cpp)
+add_library(bdem_drivers STATIC simulation.cpp specimen.cpp restart.cpp memory.cpp servo.cpp)
 target_link_libraries(bdem_drivers PUBLIC bdem_core bdem_io bdem_parallel PRIVATE fmt::fmt)
 
 add_executable(bdem main.cpp)

@@ -22,6 +22,12 @@ extern "C" void on_stop_signal(int sig) { g_stop_signal = sig; }
 
 namespace fs = std::filesystem;
 
+/// The controllers of a box servo by name, as a checkpoint keeps them.
+std::vector<std::pair<std::string, ServoPair*>> servo_fields(BoxServo& s) {
+  return {{"left", &s.left}, {"right", &s.right}, {"bottom", &s.bottom},
+          {"top", &s.top},   {"sides", &s.sides}, {"platens", &s.platens}};
+}
+
 }  // namespace
 
 std::vector<std::pair<std::int64_t, fs::path>> numbered_files(const fs::path& dir, const std::string& prefix) {
@@ -143,7 +149,14 @@ void Simulation::checkpoint() {
   d.reals["strain_reference"] = {lx0_, ly0_};
   d.reals["strain_rate"] = {strain_rate_};
   d.reals["dt_bound_min"] = {dt_bound_min_};
-  d.reals["servo_integral"] = {servo_integral_[0], servo_integral_[1], servo_integral_[2], servo_integral_[3]};
+  d.reals["box_dashpot"] = {b.dashpot[0], b.dashpot[1], b.dashpot[2], b.dashpot[3]};
+  d.reals["box_contact_speed"] = {b.contact_speed[0], b.contact_speed[1], b.contact_speed[2], b.contact_speed[3]};
+  for (const auto& [name, c] : servo_fields(servo_)) d.reals["servo_" + name] = {c->integral, c->proportional};
+  const ShearStats& sh = shear_;
+  d.ints["shear_counts"] = {sh.steps, sh.samples, sh.windows};
+  d.reals["shear_sums"] = {sh.servo_sq,  sh.servo_max,  sh.unbalanced, sh.ke_ratio, sh.drift_sq,
+                           sh.drift_max, sh.centre_max, sh.cm_max,     sh.x0,       sh.y0,
+                           sh.cm0,       sh.cm_last,    sh.eps_last};
   d.reals["cursor"] = {cursor_.h0, cursor_.vside};
   const auto& m = engine_.model;
   d.reals["model"] = {m.material.mu, m.damping.local_alpha, m.bond.Rt, m.bond.Rs, m.rotation ? 1.0 : 0.0};
@@ -242,6 +255,67 @@ void Simulation::snapshots_resume() {
   });
 }
 
+Checkpoint Simulation::start_from(const StartSpec& start, const RunOptions& opt) {
+  const StageSpec& after = scene_.stages[start.after];
+  const std::string next = scene_.stages[start.after + 1].name;
+  const std::string where = fmt::format("{}: [start]", scene_.path);
+  std::error_code ec;
+  if (!fs::is_directory(start.from, ec))
+    throw CheckpointError(fmt::format("{}: from = {}: no such run folder", where, start.from));
+  // The newest checkpoint written at the end of that stage: it resumes at the top of the next one.
+  const auto all = numbered_files(fs::path(start.from) / "checkpoints", "ckpt_");
+  std::vector<std::int64_t> steps;
+  for (auto it = all.rbegin(); it != all.rend(); ++it) {
+    steps.push_back(it->first);
+    // (A preparation that ends with that stage names the next stage "end".)
+    if (const std::string at = read_checkpoint_info(it->second.string(), comm_).stage; at != next && at != "end")
+      continue;
+    Checkpoint ck = read_checkpoint(it->second.string(), comm_);
+    const auto cur = ck.driver.ints.find("cursor");
+    if (cur == ck.driver.ints.end() || cur->second.size() != 4 ||
+        cur->second[0] != static_cast<std::int64_t>(start.after) + 1 || cur->second[1] != 0 || cur->second[2] != 0 ||
+        cur->second[3] != 0)
+      continue;
+    if (const std::string d = prefix_difference(ck.info.scene, scene_.resolved, start.after + 1); !d.empty())
+      throw CheckpointError(fmt::format(
+          "{}: from = {} is a run of another preparation: '{}' differs from {} (in the scene up to the end of stage "
+          "'{}', which the two runs must share)",
+          where, start.from, d, scene_.path, after.name));
+    // Its outputs up to the checkpoint, as this run would have written them.
+    on_root([&] {
+      const fs::path src(start.from), dst(opt.out_dir);
+      for (const auto& [key, v] : ck.driver.ints) {
+        if (key.rfind("len_", 0) != 0 || v.empty() || v[0] < 0) continue;
+        const std::string name = key.substr(4);
+        std::ifstream in(src / name, std::ios::binary);
+        std::string bytes(static_cast<std::size_t>(v[0]), '\0');
+        if (!in.read(bytes.data(), v[0]))
+          throw CheckpointError(fmt::format("{}: {} in {} is shorter than at its checkpoint {}", where, name,
+                                            start.from, it->second.string()));
+        write_file_atomic((dst / name).string(), bytes);
+      }
+      if (fs::exists(src / "specimen.csv", ec))
+        fs::copy_file(src / "specimen.csv", dst / "specimen.csv", fs::copy_options::overwrite_existing);
+      for (const auto& [step, path] : numbered_files(src / "snapshots", "snap_"))
+        if (step <= ck.info.step) {
+          fs::create_directories(dst / "snapshots");
+          fs::copy_file(path, dst / "snapshots" / path.filename(), fs::copy_options::overwrite_existing);
+        }
+    });
+    release_scene_disks();
+    restore(ck);
+    return ck;
+  }
+  std::string listed;
+  for (std::size_t k = 0; k < std::min<std::size_t>(steps.size(), 5); ++k) listed += fmt::format(" {}", steps[k]);
+  throw CheckpointError(fmt::format(
+      "{}: from = {} holds no checkpoint written at the end of stage '{}' ({}); run its preparation with "
+      "checkpoint.stage_end = true (the default) and keep that checkpoint (checkpoint.keep), for example with a "
+      "scene that ends with that stage",
+      where, start.from, after.name,
+      steps.empty() ? std::string("it has no checkpoints") : "its checkpoints are at steps" + listed));
+}
+
 void Simulation::check_restart_scene(const CheckpointInfo& info, const RunOptions& opt) const {
   if (info.scene == scene_.resolved) return;
   SceneChange c;
@@ -324,8 +398,35 @@ void Simulation::restore(const Checkpoint& ck) {
   // Checkpoints written before the network bound lack it.
   if (const auto it = d.reals.find("dt_bound_min"); it != d.reals.end() && it->second.size() == 1)
     dt_bound_min_ = it->second[0];
-  const auto& si = reals("servo_integral", 4);
-  for (int k = 0; k < 4; ++k) servo_integral_[k] = si[static_cast<std::size_t>(k)];
+  const auto& bd = reals("box_dashpot", 4);
+  const auto& bv = reals("box_contact_speed", 4);
+  for (int k = 0; k < 4; ++k) {
+    box_state_.dashpot[k] = bd[static_cast<std::size_t>(k)];
+    box_state_.contact_speed[k] = bv[static_cast<std::size_t>(k)];
+  }
+  for (const auto& [name, c] : servo_fields(servo_)) {
+    const auto& v = reals("servo_" + name, 2);
+    c->integral = v[0];
+    c->proportional = v[1];
+  }
+  const auto& shc = ints("shear_counts", 3);
+  const auto& shs = reals("shear_sums", 13);
+  shear_.steps = shc[0];
+  shear_.samples = shc[1];
+  shear_.windows = shc[2];
+  shear_.servo_sq = shs[0];
+  shear_.servo_max = shs[1];
+  shear_.unbalanced = shs[2];
+  shear_.ke_ratio = shs[3];
+  shear_.drift_sq = shs[4];
+  shear_.drift_max = shs[5];
+  shear_.centre_max = shs[6];
+  shear_.cm_max = shs[7];
+  shear_.x0 = shs[8];
+  shear_.y0 = shs[9];
+  shear_.cm0 = shs[10];
+  shear_.cm_last = shs[11];
+  shear_.eps_last = shs[12];
   if (const auto it = d.reals.find("snapshot_strains"); it == d.reals.end() || it->second != scene_.snapshot_strains) {
     // The list changed (--force): the strains the current stage has passed are done.
     const double eps_a = ly0_ > 0 ? (ly0_ - box_state_.ly) / ly0_ : 0.0;

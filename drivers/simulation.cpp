@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -296,6 +297,14 @@ Stats Simulation::gather_stats(bool network) {
     st.lw[0] = lw[0].value() / vol;
     st.lw[1] = lw[3].value() / vol;
     st.lw[2] = 0.5 * (lw[1].value() + lw[2].value()) / vol;
+    const DampingFrame field = box_affine_field(engine_.walls, box_);
+    AffineEnergySums es = affine_energy_sums(engine_, field);
+    std::array<ExactSum, 7> all;
+    auto fields = es.fields();
+    for (std::size_t k = 0; k < all.size(); ++k) all[k] = *fields[k];
+    comm_.sum(all.data(), static_cast<int>(all.size()));
+    for (std::size_t k = 0; k < all.size(); ++k) *fields[k] = all[k];
+    st.energy = affine_energy(es, field);
   }
   return st;
 }
@@ -320,6 +329,9 @@ std::string Simulation::history_row(std::int64_t step, const Stats& st) {
     row += fmt::format(",{},{},{},{},{},{},{},{},{},{},{},{},{},{}", eps_a, eps_v, e, st.lw[0], st.lw[1], st.lw[2],
                        b.sxx(), b.syy(), p, q, 2.0 * static_cast<double>(st.contacts) / n,
                        2.0 * static_cast<double>(st.bonds_intact) / n, m, inertial);
+    const double ratio = st.ke_ratio();
+    row += fmt::format(",{},{},{},{}", st.energy.affine, st.energy.mean, st.energy.fluct,
+                       std::isnan(ratio) ? std::string() : fmt::format("{}", ratio));
   }
   return row;
 }
@@ -414,17 +426,21 @@ BoxState Simulation::measure_box() {
   const int idx[4] = {box_.left, box_.right, box_.bottom, box_.top};
   // Exact sums of the forces the particles exert on each wall, reduced over ranks before they
   // are rounded, so that the result does not depend on the decomposition.
-  ExactSum f[8];
+  // With a normal dashpot the servo needs the walls' dashpot sums as well.
+  const bool viscous = scene_.model.damping.normal_ratio > 0.0;
+  ExactSum f[16];
   std::int64_t contacts[4];
   double neg_gap[4];
   for (int k = 0; k < 4; ++k) {
     const auto& w = engine_.walls[static_cast<std::size_t>(idx[k])];
     f[2 * k] = w.force_x;
     f[2 * k + 1] = w.force_y;
+    f[8 + k] = w.dashpot;
+    f[12 + k] = w.contact_speed;
     contacts[k] = w.contacts;
     neg_gap[k] = -w.min_gap;
   }
-  comm_.sum(f, 8);
+  comm_.sum(f, 16);
   comm_.sum(contacts, 4);
   // The gaps only steer a wall that touches nothing (Simulation::servo): reduced only then.
   if (contacts[0] == 0 || contacts[1] == 0 || contacts[2] == 0 || contacts[3] == 0) comm_.max(neg_gap, 4);
@@ -440,60 +456,51 @@ BoxState Simulation::measure_box() {
     b.sigma[k] = push / ((k < 2 ? b.ly : b.lx) * t);
     b.contacts[k] = contacts[k];
     b.gap[k] = -neg_gap[k];
+    b.dashpot[k] = viscous ? f[8 + k].value() : 0.0;
+    b.contact_speed[k] = contacts[k] > 0 ? f[12 + k].value() / static_cast<double>(contacts[k]) : 0.0;
   }
   return b;
 }
 
-void Simulation::servo(const BoxState& b, const double target[4], const bool active[4], double gain, double vmax) {
-  const int idx[4] = {box_.left, box_.right, box_.bottom, box_.top};
+void Simulation::servo(const BoxState& b, const double target[2], const bool active[2], bool paired, double gain,
+                       double vmax) {
   const double t = scene_.model.material.thickness, dt = scene_.model.dt;
-  for (int k = 0; k < 4; ++k) {
-    if (!active[k]) continue;
-    auto& w = engine_.walls[static_cast<std::size_t>(idx[k])];
-    // Velocity along the inward normal: the stress error shrinks by (1 - gain) a step for a wall
-    // whose contacts act as springs of stiffness kn each (docs/physics.md §7).
-    const double stiffness = static_cast<double>(b.contacts[k]) * w.kn;
-    const double len = k < 2 ? b.ly : b.lx;
-    double u;
-    if (stiffness > 0) {
-      // Proportional term plus a slow integral (time constant kServoIntegralSteps steps) that
-      // removes the steady lag of a wall that must keep moving, as in shearing with dilation.
-      const double pterm = gain * (target[k] - b.sigma[k]) * len * t / (stiffness * dt);
-      servo_integral_[k] = std::clamp(servo_integral_[k] + pterm / kServoIntegralSteps, -vmax, vmax);
-      u = pterm + servo_integral_[k];
-    } else {
-      // No contact: close half the gap a step, and arrive at the speed of a wall with one contact,
-      // so that the first touch of a stiff wall overshoots the target force by at most the gain
-      // (approaching at the cap made stiff walls bounce on and off the specimen). No integral
-      // builds up while the wall travels.
-      servo_integral_[k] = 0.0;
-      const double arrive = gain * target[k] * len * t / (w.kn * dt);
-      u = std::isfinite(b.gap[k]) ? 0.5 * std::max(b.gap[k], 0.0) / dt + arrive : vmax;
-    }
-    u = std::clamp(u, -vmax, vmax);
+  auto reading = [&](int k, int wall) {
+    return ServoWallReading{b.sigma[k],   b.contacts[k], engine_.walls[static_cast<std::size_t>(wall)].kn,
+                            b.dashpot[k], b.gap[k],      b.contact_speed[k]};
+  };
+  // Each wall moves at u along its inward normal; the two walls of a pair by opposite velocities,
+  // exactly, so that the pair's centre stays put.
+  auto move = [&](int wall, double u) {
+    auto& w = engine_.walls[static_cast<std::size_t>(wall)];
     w.vx = u * w.nx;
     w.vy = u * w.ny;
-  }
+  };
+  auto axis = [&](ServoPair& pair, ServoPair& one, ServoPair& two, int k1, int w1, int w2, double target, double len) {
+    const ServoWallReading a = reading(k1, w1), c = reading(k1 + 1, w2);
+    if (paired) {
+      const double u = pair.speed(a, c, target, len, t, gain, vmax, dt);
+      move(w1, u);
+      move(w2, u);
+    } else {
+      move(w1, one.speed(a, a, target, len, t, gain, vmax, dt));
+      move(w2, two.speed(c, c, target, len, t, gain, vmax, dt));
+    }
+  };
+  if (active[0]) axis(servo_.sides, servo_.left, servo_.right, 0, box_.left, box_.right, target[0], b.ly);
+  if (active[1]) axis(servo_.platens, servo_.bottom, servo_.top, 2, box_.bottom, box_.top, target[1], b.lx);
 }
 
 void Simulation::stop_walls() {
-  for (double& v : servo_integral_) v = 0.0;
+  servo_.reset();
   for (auto& w : engine_.walls) w.vx = w.vy = 0.0;
 }
 
 void Simulation::set_damping_frame() {
-  DampingFrame& f = engine_.frame;
-  f.on = affine_damping_ && has_box_;
-  if (!f.on) return;
-  const auto& W = engine_.walls;
-  const Wall &l = W[static_cast<std::size_t>(box_.left)], &r = W[static_cast<std::size_t>(box_.right)];
-  const Wall &b = W[static_cast<std::size_t>(box_.bottom)], &t = W[static_cast<std::size_t>(box_.top)];
-  f.x0 = 0.5 * (l.px + r.px);
-  f.y0 = 0.5 * (b.py + t.py);
-  f.vx0 = 0.5 * (l.vx + r.vx);
-  f.vy0 = 0.5 * (b.vy + t.vy);
-  f.exx = (r.vx - l.vx) / (r.px - l.px);
-  f.eyy = (t.vy - b.vy) / (t.py - b.py);
+  if (affine_damping_ && has_box_)
+    engine_.frame = box_affine_field(engine_.walls, box_);
+  else
+    engine_.frame.on = false;
 }
 
 void Simulation::advance() {
@@ -620,7 +627,7 @@ void Simulation::show_progress() {
   std::fflush(stdout);
 }
 
-void Simulation::record_stage(std::size_t index, const StageSpec& g, double target) {
+void Simulation::record_stage(std::size_t index, const StageSpec& g, double target, const ShearStats* shear) {
   flush_events();
   const Stats st = gather_stats();
   // The end of every stage is also a row of history.csv (unless it falls on the interval).
@@ -636,7 +643,11 @@ void Simulation::record_stage(std::size_t index, const StageSpec& g, double targ
                           target, 0.5 * (b.syy() + b.sxx()), 0.5 * (b.syy() - b.sxx()),
                           (area - solid_area_) / solid_area_, (area0 - area) / area0,
                           2.0 * static_cast<double>(st.contacts) / n, 2.0 * static_cast<double>(st.bonds_intact) / n, m,
-                          st.broken[1], st.broken[2], st.broken[3], step_));
+                          st.broken[1], st.broken[2], st.broken[3], step_) +
+              (shear ? fmt::format(",{},{},{},{},{},{},{},{}", shear->unbalanced_mean(), shear->ke_ratio_mean(),
+                                   shear->servo_rms(), shear->servo_max, shear->drift_rms(), shear->drift_max,
+                                   shear->centre_max, shear->cm_max)
+                     : std::string(",,,,,,,,")));
   stages_.flush();
 }
 
@@ -655,6 +666,25 @@ void Simulation::stage_failed(const StageSpec& g, double target, const BoxState&
                   "{:.3g} %, contact stress off the wall stress by {:.3g} %, unbalanced-force ratio {:.3g}); "
                   "state saved in {}; raise max_steps or relax stress_tol / unbalanced_tol / balance_tol",
                   g.where, g.name, target, g.max_steps, 100 * worst, 100 * mismatch, unbalanced, out_dir_));
+}
+
+void Simulation::report_shear(const StageSpec& g) const {
+  if (!comm_.root()) return;
+  const ShearStats& s = shear_;
+  const std::string figures = fmt::format(
+      "side walls' stress within {:.2f} % of the confining rms (at most {:.2f} % off), unbalanced-force "
+      "ratio {:.3g} on average, kinetic energy about the imposed deformation {:.3g} times its own, mass "
+      "centre's horizontal speed {:.2f} % of the platen speed rms (at most {:.1f} %), its largest shift "
+      "{:.3g} d_mean",
+      100 * s.servo_rms(), 100 * s.servo_max, s.unbalanced_mean(), s.ke_ratio_mean(), 100 * s.drift_rms(),
+      100 * s.drift_max, s.cm_max);
+  const bool off = s.servo_rms() > g.stress_tol || s.unbalanced_mean() > g.unbalanced_tol;
+  if (!quiet_ && !off) fmt::print("bdem: stage '{}': {}\n", g.name, figures);
+  if (off)
+    std::fprintf(stderr,
+                 "bdem: warning: %s: stage '%s' was not quasi-static as the stage asks (stress_tol %.3g, "
+                 "unbalanced_tol %.3g): %s; a lower inertial number (or strain_rate) brings it closer\n",
+                 g.where.c_str(), g.name.c_str(), g.stress_tol, g.unbalanced_tol, figures.c_str());
 }
 
 void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
@@ -689,21 +719,27 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
     if (scene_.snapshot_stage_end) snapshot();
     if (scene_.checkpoint.stage_end) checkpoint();
   };
-  auto equilibrate = [&](const double target[4], double report, std::int64_t next_stage, std::int64_t next_sub) {
-    const bool all[4] = {true, true, true, true};
+  // target: of the side walls (x) and of the bottom and top walls (y), Pa.
+  auto equilibrate = [&](const double target[2], double report, std::int64_t next_stage, std::int64_t next_sub) {
+    const bool both[2] = {true, true};
+    const double wall_target[4] = {target[0], target[0], target[1], target[1]};
     for (std::int64_t n = cursor_.n + 1;; ++n) {
-      servo(box_state_, target, all, g.servo_gain, vmax);
+      servo(box_state_, target, both, g.paired_walls, g.servo_gain, vmax);
       advance();
       cursor_.n = n;
       if (n % g.check_every == 0) {
         const Stats st = gather_stats(false);
         bool ok = st.unbalanced <= g.unbalanced_tol;
-        for (int k = 0; k < 4; ++k) ok = ok && std::fabs(box_state_.sigma[k] - target[k]) <= g.stress_tol * target[k];
+        for (int k = 0; k < 4; ++k)
+          ok = ok && std::fabs(box_state_.sigma[k] - wall_target[k]) <= g.stress_tol * wall_target[k];
         // The contacts' (Love-Weber) stress must agree with the walls' as well (docs/physics.md
         // §5: at equilibrium the two agree). The unbalanced-force ratio is a mean over all disks:
         // in a large specimen it is small while the inside, at rest, has not yet taken up the
         // walls' stress (docs/scene-format.md, "balance_tol").
         const double mismatch = stress_mismatch(st);
+        if (std::getenv("BDEM_DEBUG_EQ") && n % 5000 == 0 && comm_.root())
+          std::fprintf(stderr, "EQ %lld %.0f %.0f %.0f %.0f unb %.4f mis %.4f\n", (long long)n, box_state_.sigma[0],
+                       box_state_.sigma[1], box_state_.sigma[2], box_state_.sigma[3], st.unbalanced, mismatch);
         ok = ok && mismatch <= g.balance_tol;
         if (ok) break;
         if (n >= g.max_steps) {
@@ -720,14 +756,14 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
   const auto next = static_cast<std::int64_t>(index) + 1;
   switch (g.kind) {
     case K::Consolidate: {
-      const double target[4] = {g.stress_x, g.stress_x, g.stress_y, g.stress_y};
+      const double target[2] = {g.stress_x, g.stress_y};
       equilibrate(target, g.stress_y, next, 0);
       break;
     }
     case K::Isotropic:
       for (auto i = static_cast<std::size_t>(cursor_.sub); i < g.pressures.size(); ++i) {
         const double p = g.pressures[i];
-        const double target[4] = {p, p, p, p};
+        const double target[2] = {p, p};
         const bool last = i + 1 == g.pressures.size();
         equilibrate(target, p, last ? next : static_cast<std::int64_t>(index),
                     last ? 0 : static_cast<std::int64_t>(i + 1));
@@ -756,6 +792,10 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
         // The side walls must keep up with the dilation the shearing drives: cap at four times the
         // lateral speed of an isochoric deformation unless the stage sets its own cap.
         cursor_.vside = g.max_wall_speed > 0 ? g.max_wall_speed : std::max(vmax, 4.0 * strain_rate_ * box_state_.lx);
+        shear_ = ShearStats{};
+        const auto& W = engine_.walls;
+        shear_.x0 = 0.5 * (W[static_cast<std::size_t>(box_.left)].px + W[static_cast<std::size_t>(box_.right)].px);
+        shear_.y0 = 0.5 * (W[static_cast<std::size_t>(box_.bottom)].py + W[static_cast<std::size_t>(box_.top)].py);
       }
       // The inertial number I is the grains' measure of a quasi-static shear; at the specimen's
       // scale the same rate gives I L / d_mean. Beyond about 0.2 the specimen's own inertia
@@ -779,17 +819,51 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
       const double ramp_steps = 2.0 * g.ramp_strain / (strain_rate_ * scene_.model.dt);
       auto& top = engine_.walls[static_cast<std::size_t>(box_.top)];
       auto& bottom = engine_.walls[static_cast<std::size_t>(box_.bottom)];
-      const double target[4] = {g.confining, g.confining, 0, 0};
-      const bool sides[4] = {true, true, false, false};
+      const double target[2] = {g.confining, 0};
+      const bool sides[2] = {true, false};
       const double h_end = ly0_ * (1.0 - g.axial_strain);
       for (std::int64_t n = cursor_.n + 1;; ++n) {
         top.vx = bottom.vx = 0.0;
         const double vn = static_cast<double>(n) < ramp_steps ? v * (static_cast<double>(n) / ramp_steps) : v;
         top.vy = -vn;
         bottom.vy = vn;
-        servo(box_state_, target, sides, g.servo_gain, cursor_.vside);
+        servo(box_state_, target, sides, g.paired_walls, g.servo_gain, cursor_.vside);
         advance();
         cursor_.n = n;
+        // Quasi-static measures: the side walls' stress error every step, the rest at each check.
+        const double error = std::fabs(box_state_.sxx() - g.confining) / g.confining;
+        shear_.servo_max = std::max(shear_.servo_max, error);
+        if (static_cast<double>(n) >= ramp_steps) {
+          ++shear_.steps;
+          shear_.servo_sq += error * error;
+          if (n % g.check_every == 0) {
+            const Stats st = gather_stats(false);
+            ++shear_.samples;
+            shear_.unbalanced += st.unbalanced;
+            const double ratio = st.ke_ratio();
+            shear_.ke_ratio += std::isnan(ratio) ? 0.0 : ratio;
+            const double eps_a = (ly0_ - box_state_.ly) / ly0_;
+            if (shear_.samples == 1) {
+              shear_.cm0 = shear_.cm_last = st.energy.cx;
+              shear_.eps_last = eps_a;
+            } else if (eps_a - shear_.eps_last >= ShearStats::kDriftWindow) {
+              // The platens close at v each while the axial strain grows by eps_dot = 2 v / h0.
+              const double drift = std::fabs(st.energy.cx - shear_.cm_last) / (0.5 * (eps_a - shear_.eps_last) * ly0_);
+              ++shear_.windows;
+              shear_.drift_sq += drift * drift;
+              shear_.drift_max = std::max(shear_.drift_max, drift);
+              shear_.cm_last = st.energy.cx;
+              shear_.eps_last = eps_a;
+            }
+            shear_.cm_max = std::max(shear_.cm_max, std::fabs(st.energy.cx - shear_.cm0) / d_mean_);
+            const auto& W = engine_.walls;
+            const double cx =
+                0.5 * (W[static_cast<std::size_t>(box_.left)].px + W[static_cast<std::size_t>(box_.right)].px);
+            const double cy =
+                0.5 * (W[static_cast<std::size_t>(box_.bottom)].py + W[static_cast<std::size_t>(box_.top)].py);
+            shear_.centre_max = std::max(shear_.centre_max, std::hypot(cx - shear_.x0, cy - shear_.y0) / d_mean_);
+          }
+        }
         const double eps_a = (ly0_ - box_state_.ly) / ly0_;
         while (next_snapshot_strain_ < scene_.snapshot_strains.size() &&
                eps_a >= scene_.snapshot_strains[next_snapshot_strain_]) {
@@ -807,7 +881,8 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
         poll();
       }
       stop_walls();
-      record_stage(index, g, g.confining);
+      record_stage(index, g, g.confining, &shear_);
+      report_shear(g);
       strain_rate_ = 0;
       stage_point(next, 0);
       break;
@@ -840,6 +915,9 @@ void Simulation::run(const RunOptions& opt) {
   progress_last_ = std::chrono::steady_clock::now();
   last_checkpoint_time_ = progress_last_;
   const bool resume = !opt.restart.empty();
+  // [start]: a new run that continues another's at the end of a stage (its outputs copied).
+  const bool start = !resume && scene_.start.has_value();
+  const bool continuing = resume || start;
   // From here on SIGTERM and SIGINT stop the run at the next step with a checkpoint.
   install_stop_handlers();
   // The output folder is checked before any work, so a refused run leaves it untouched.
@@ -848,6 +926,10 @@ void Simulation::run(const RunOptions& opt) {
       if (!fs::is_directory(opt.out_dir))
         throw OutputError(fmt::format("--out {}: the folder of the run to continue does not exist", opt.out_dir));
     } else {
+      std::error_code ec;
+      if (start && fs::equivalent(scene_.start->from, opt.out_dir, ec))
+        throw OutputError(fmt::format("--out {}: is the folder [start] continues from (from = {}): choose another",
+                                      opt.out_dir, scene_.start->from));
       prepare_output_dir(opt.out_dir, opt.overwrite);
     }
   });
@@ -869,6 +951,17 @@ void Simulation::run(const RunOptions& opt) {
     if (comm_.root() && !opt.quiet)
       fmt::print("bdem: continuing from {} (step {}, written on {} rank(s))\n", opt.restart, ck.info.step,
                  ck.info.ranks);
+  } else if (start) {
+    const auto r0 = std::chrono::steady_clock::now();
+    const Checkpoint ck = start_from(*scene_.start, opt);
+    restart_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
+    for (const auto& name : kOutputFiles) {
+      const std::string key = std::string("len_") + name;
+      lengths[name] = ck.driver.ints.count(key) ? ck.driver.ints.at(key).at(0) : -1;
+    }
+    if (comm_.root() && !opt.quiet)
+      fmt::print("bdem: starting after stage '{}' of {} (step {})\n", scene_.stages[scene_.start->after].name,
+                 scene_.start->from, ck.info.step);
   } else {
     setup();
   }
@@ -889,15 +982,15 @@ void Simulation::run(const RunOptions& opt) {
                                      "overlap_max",
                                      "dt_bound"};
     if (has_box_)
-      for (const char* c :
-           {"eps_a", "eps_v", "e", "sxx", "syy", "sxy", "wall_sxx", "wall_syy", "p", "q", "C", "Cb", "m", "inertial"})
+      for (const char* c : {"eps_a", "eps_v", "e", "sxx", "syy", "sxy", "wall_sxx", "wall_syy", "p", "q", "C", "Cb",
+                            "m", "inertial", "ke_affine", "ke_mean", "ke_fluct", "ke_ratio"})
         cols.emplace_back(c);
     // A new run creates its files with their headers; a continued run cuts each back to its
     // length at the checkpoint (dropping what the interrupted run wrote after it) and appends.
     // A file the checkpoint does not record (an output that --force added) starts anew.
     auto open = [&](CsvFile& f, const std::string& name, const std::vector<std::string>& columns) {
       const std::string path = (d / name).string();
-      const auto len = resume ? lengths.at(name) : -1;
+      const auto len = continuing ? lengths.at(name) : -1;
       f = len < 0 ? CsvFile(path, columns) : CsvFile::resume(path, len, columns);
     };
     open(history_, "history.csv", cols);
@@ -909,13 +1002,36 @@ void Simulation::run(const RunOptions& opt) {
       open(breakage_, "breakage.csv", {"step", "eps_a", "p", "q", "id1", "id2", "x", "y", "mode", "fn", "fs"});
     if (!scene_.stages.empty())
       open(stages_, "stages.csv",
-           {"stage", "kind", "target", "p", "q", "e", "eps_v", "C", "Cb", "m", "broken_tension", "broken_tension_shear",
-            "broken_compression_shear", "steps"});
+           {"stage",
+            "kind",
+            "target",
+            "p",
+            "q",
+            "e",
+            "eps_v",
+            "C",
+            "Cb",
+            "m",
+            "broken_tension",
+            "broken_tension_shear",
+            "broken_compression_shear",
+            "steps",
+            "unbalanced_mean",
+            "ke_ratio_mean",
+            "servo_rms",
+            "servo_max",
+            "drift_rms",
+            "drift_max",
+            "centre_shift",
+            "cm_shift"});
     write_file_atomic((d / "scene.resolved.toml").string(), scene_.resolved);
   });
   traces_ = !scene_.trace_particles.empty() || !scene_.trace_pairs.empty();
-  if (resume) {
+  if (continuing) {
     snapshots_resume();
+    // A started run's own first checkpoint, so that --resume continues it even if it stops
+    // before the next one.
+    if (start) checkpoint();
   } else {
     write_history(0, gather_stats());
     if (traces_) write_traces(0);
@@ -943,7 +1059,8 @@ void Simulation::run(const RunOptions& opt) {
       }
     } else {
       for (auto k = static_cast<std::size_t>(cursor_.stage); k < scene_.stages.size(); ++k)
-        run_stage(k, scene_.stages[k], resume && static_cast<std::int64_t>(k) == resumed_stage_ && resumed_started_);
+        run_stage(k, scene_.stages[k],
+                  continuing && static_cast<std::int64_t>(k) == resumed_stage_ && resumed_started_);
     }
   } catch (const StageError&) {
     finish_outputs();

@@ -15,6 +15,7 @@
 
 #include "core/engine.hpp"
 #include "core/measures.hpp"
+#include "drivers/servo.hpp"
 #include "drivers/specimen.hpp"
 #include "io/checkpoint.hpp"
 #include "io/output.hpp"
@@ -75,6 +76,10 @@ struct BoxState {
   double sigma[4] = {0, 0, 0, 0};  ///< normal stress on left, right, bottom, top, Pa (> 0 compression)
   std::int64_t contacts[4] = {0, 0, 0, 0};
   double gap[4] = {0, 0, 0, 0};  ///< smallest gap between each wall and a disk, m (< 0: overlap)
+  /// Sum of the normal dashpot coefficients of each wall's contacts, N s/m (Wall::dashpot).
+  double dashpot[4] = {0, 0, 0, 0};
+  /// Mean velocity of each wall's contacts along its inward normal, m/s (Wall::contact_speed).
+  double contact_speed[4] = {0, 0, 0, 0};
   [[nodiscard]] double sxx() const { return 0.5 * (sigma[0] + sigma[1]); }
   [[nodiscard]] double syy() const { return 0.5 * (sigma[2] + sigma[3]); }
 };
@@ -93,6 +98,56 @@ struct Stats {
   /// dashpots as the two-disk estimate is), s; +infinity with no contact.
   double dt_bound = std::numeric_limits<double>::infinity();
   Gid bound_disk = 0;  ///< the disk of the highest frequency bound
+  /// With a box: the kinetic energy split about the box's affine field (box_affine_field).
+  AffineEnergy energy;
+  /// (energy.mean + energy.fluct) / energy.affine: how far the motion is from the imposed
+  /// deformation's; NaN where the box does not deform (energy.affine = 0).
+  [[nodiscard]] double ke_ratio() const {
+    return energy.affine > 0 ? (energy.mean + energy.fluct) / energy.affine : std::numeric_limits<double>::quiet_NaN();
+  }
+};
+
+/// Quasi-static measures of a biaxial stage (part of a checkpoint): the side walls' stress error at
+/// every step, the unbalanced-force ratio, the kinetic energy ratio and the mass centre's motion at
+/// every check, from the end of the ramp (the stress error's maximum from the start). The mass
+/// centre's horizontal speed is its displacement over windows of kDriftWindow axial strain, over
+/// the time they take: the specimen translating as a whole, not its vibration between the walls
+/// (whose period is of the order of the time a wave takes to cross the specimen, hundreds of
+/// steps).
+struct ShearStats {
+  std::int64_t steps = 0;  ///< steps past the ramp
+  double servo_sq = 0;     ///< sum over them of ((wall_sxx - confining) / confining)^2
+  double servo_max = 0;    ///< largest |wall_sxx - confining| / confining over the whole stage
+  /// Axial strain over which the mass centre's horizontal speed is averaged (the increment of the
+  /// breakage rate, docs/physics.md §5).
+  static constexpr double kDriftWindow = 0.002;
+  std::int64_t samples = 0;  ///< checks past the ramp
+  std::int64_t windows = 0;  ///< drift windows completed
+  double unbalanced = 0;     ///< sum over them of the unbalanced-force ratio
+  double ke_ratio = 0;       ///< sum over them of Stats::ke_ratio()
+  double drift_sq = 0;       ///< sum over them of (mass centre's horizontal speed / platen speed)^2
+  double drift_max = 0;      ///< largest |mass centre's horizontal speed| / platen speed
+  double centre_max = 0;     ///< largest distance of the box centre from its start / d_mean
+  double cm_max = 0;         ///< largest horizontal distance of the mass centre from its start / d_mean
+  double x0 = 0, y0 = 0;     ///< box centre at the start of the stage, m
+  double cm0 = 0;            ///< the mass centre's x at the first check past the ramp, m
+  double cm_last = 0;        ///< its x at the start of the current drift window, m
+  double eps_last = 0;       ///< the axial strain there
+  [[nodiscard]] double servo_rms() const { return steps > 0 ? std::sqrt(servo_sq / static_cast<double>(steps)) : 0.0; }
+  [[nodiscard]] double unbalanced_mean() const { return samples > 0 ? unbalanced / static_cast<double>(samples) : 0.0; }
+  [[nodiscard]] double ke_ratio_mean() const { return samples > 0 ? ke_ratio / static_cast<double>(samples) : 0.0; }
+  [[nodiscard]] double drift_rms() const {
+    return windows > 0 ? std::sqrt(drift_sq / static_cast<double>(windows)) : 0.0;
+  }
+};
+
+/// The stress controllers of a box: each wall's on its own (ServoWalls "each"), and each pair's.
+struct BoxServo {
+  ServoPair left, right, bottom, top;  ///< each wall on its own
+  ServoPair sides, platens;            ///< left and right together; bottom and top together
+  void reset() {
+    for (ServoPair* s : {&left, &right, &bottom, &top, &sides, &platens}) s->reset();
+  }
 };
 
 /// Sums over the radii of every disk of a run (exact: the same in any order, on any rank).
@@ -138,7 +193,10 @@ class Simulation {
   BoxState measure_box();
   /// Sets the engine's damping frame from the box walls' current positions and velocities.
   void set_damping_frame();
-  void servo(const BoxState& b, const double target[4], const bool active[4], double gain, double vmax);
+  /// Moves the walls of each active axis (x: left and right, y: bottom and top) so that their
+  /// stress meets the axis' target: as a pair about its centre (paired) or each wall on its own
+  /// (ServoPair); the other walls keep their velocity.
+  void servo(const BoxState& b, const double target[2], const bool active[2], bool paired, double gain, double vmax);
   void stop_walls();
   void run_stage(std::size_t index, const StageSpec& g, bool resume);
   /// End of a step loop's iteration: timed and periodic checkpoints, and a stop request. Collective (every rank reaches
@@ -154,6 +212,11 @@ class Simulation {
   void check_restart_scene(const CheckpointInfo& info, const RunOptions& opt) const;
   /// Sets up the engine, domain and driver state from a checkpoint instead of setup().
   void restore(const Checkpoint& ck);
+  /// [start]: finds the checkpoint of the run in start.from written at the end of stage
+  /// start.after, checks that the run is of this scene's preparation (prefix_difference), copies
+  /// its outputs up to that checkpoint into opt.out_dir and restores from it. Collective.
+  /// \throws CheckpointError naming what is missing or differs
+  Checkpoint start_from(const StartSpec& start, const RunOptions& opt);
   /// Lays the block grid and the partition over disks at (x, y), the largest radius r_max and the
   /// walls' anchor points. Collective; every rank passes the same values.
   void partition_over(std::vector<double> x, std::vector<double> y, double r_max, const std::vector<double>& wall_x,
@@ -194,7 +257,11 @@ class Simulation {
   void check_run_folder(const Checkpoint& ck, const RunOptions& opt) const;
   static void install_stop_handlers();
   static int stop_signal();
-  void record_stage(std::size_t index, const StageSpec& g, double target);
+  /// A row of stages.csv; `shear`, for a biaxial stage, its quasi-static measures.
+  void record_stage(std::size_t index, const StageSpec& g, double target, const ShearStats* shear = nullptr);
+  /// The end of a biaxial stage: its quasi-static measures on the terminal, and a warning when
+  /// they leave what the stage asks for (stress_tol, unbalanced_tol).
+  void report_shear(const StageSpec& g) const;
   /// The larger relative difference between the contacts' (Love-Weber) and the walls' normal
   /// stresses, xx and yy (needs a box of walls).
   [[nodiscard]] double stress_mismatch(const Stats& st) const;
@@ -239,12 +306,12 @@ class Simulation {
   double d_mean_ = 0, d_min_ = 0;  ///< mean and smallest diameter, m
   double lx0_ = 0, ly0_ = 0;       ///< box size at the strain reference, m
   double strain_rate_ = 0;         ///< current axial strain rate (biaxial), 1/s
-  static constexpr double kServoIntegralSteps = 500.0;
   /// Specimen-scale inertial number (strain rate x larger side x sqrt(rho / confining)) above
   /// which a biaxial stage warns that it is not quasi-static at the specimen's scale.
   static constexpr double kBoxInertialWarn = 0.2;
-  double servo_integral_[4] = {0, 0, 0, 0};  ///< integral term of each servo wall, m/s
-  std::int64_t bonds_formed_ = 0;            ///< N_0 over all ranks
+  BoxServo servo_;                 ///< the walls' stress controllers
+  ShearStats shear_;               ///< the current biaxial stage's quasi-static measures
+  std::int64_t bonds_formed_ = 0;  ///< N_0 over all ranks
 
   /// Position in the protocol: the stage, the pressure of an isotropic stage, the steps done in
   /// the current loop, whether the stage's set-up has run, and a biaxial stage's wall speeds.

@@ -46,6 +46,8 @@ namespace {
 
 /// Largest step count a scene may ask for: step * dt stays exact in a double.
 constexpr std::int64_t kMaxSteps = std::int64_t{1} << 53;
+/// Default ramp of a biaxial stage's axial speed, in axial strain (at most half the stage).
+constexpr double kRampStrain = 0.01;
 
 // ---------------------------------------------------------------------------------------------
 // The keys every table accepts. The pre-pass (check_keys) refuses anything else before a single
@@ -60,7 +62,8 @@ const std::vector<TableKeys>& schema() {
   static const std::vector<TableKeys> s = {
       {"",
        {"material", "bond", "damping", "particles", "packing", "box", "walls", "run", "output", "checkpoint",
-        "parallel", "stages", "specimen"}},
+        "parallel", "stages", "specimen", "start"}},
+      {"start", {"from", "after"}},
       {"material", {"stiffness_set", "density", "thickness", "kn", "ks", "mu"}},
       {"bond", {"knc", "knt", "ks", "Rt", "Rs", "n", "all_contacts", "pairs"}},
       {"damping", {"local", "global", "normal", "shear", "clip_normal"}},
@@ -81,7 +84,7 @@ const std::vector<TableKeys>& schema() {
                     "confining",   "strain_rate", "inertial",       "axial_strain", "steps",          "Rt",
                     "Rs",          "stress_tol",  "unbalanced_tol", "servo_gain",   "max_wall_speed", "check_every",
                     "max_steps",   "zero_strain", "local_damping",  "friction",     "rotation",       "damping_frame",
-                    "ramp_strain", "balance_tol", "global_damping"}},
+                    "ramp_strain", "balance_tol", "global_damping", "servo_walls"}},
   };
   return s;
 }
@@ -1311,13 +1314,18 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
         for (const char* key :
              {"stress_tol", "unbalanced_tol", "balance_tol", "servo_gain", "max_wall_speed", "check_every"})
           if (t.has(key)) t.fail(*t.get(key), key, fmt::format("not a key of a stage of kind {}", show_str(kind)));
-      // A biaxial stage ends at its strain, not at an equilibrium: the equilibrium keys would do nothing.
-      if (g.kind == K::Biaxial)
-        for (const char* key : {"stress_tol", "unbalanced_tol", "balance_tol", "check_every"})
-          if (t.has(key))
-            t.fail(*t.get(key), key,
-                   "not a key of a stage of kind \"biaxial\": it ends at its axial_strain, without an equilibrium "
-                   "check (the equilibrium keys belong to consolidate and isotropic stages)");
+      // A biaxial stage ends at its strain, not at an equilibrium: balance_tol would do nothing. Its
+      // stress_tol, unbalanced_tol and check_every say what quasi-static means for the stage.
+      if (g.kind == K::Biaxial && t.has("balance_tol"))
+        t.fail(*t.get("balance_tol"), "balance_tol",
+               "not a key of a stage of kind \"biaxial\": it ends at its axial_strain, without an equilibrium "
+               "check (balance_tol belongs to consolidate and isotropic stages)");
+      if (g.kind == K::Biaxial) {
+        // A shear's servo must follow the specimen as it dilates and as bonds fail: the full gain
+        // (docs/scene-format.md, "Stress control").
+        g.stress_tol = 0.02;
+        g.servo_gain = 1.0;
+      }
       if (servo && box_walls < 4)
         t.fail(e, "kind",
                fmt::format("a {} stage needs a box of four walls with normals +x, -x, +y and -y ([box] or [[walls]])",
@@ -1350,6 +1358,15 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
           t.fail(*t.get("damping_frame"), "damping_frame",
                  "\"affine\" measures velocities from the deformation of a box of four walls ([box] or [[walls]]), "
                  "which this scene lacks");
+      }
+      if (t.has("servo_walls") && !servo)
+        t.fail(*t.get("servo_walls"), "servo_walls", fmt::format("not a key of a stage of kind {}", show_str(kind)));
+      {
+        const std::string walls = t.string("servo_walls", g.kind == K::Biaxial ? "pair" : "each");
+        if (walls != "pair" && walls != "each")
+          t.fail(*t.get("servo_walls"), "servo_walls",
+                 fmt::format("expected \"pair\" or \"each\", got {}", show_str(walls)));
+        g.paired_walls = walls == "pair";
       }
       switch (g.kind) {
         case K::Consolidate: {
@@ -1389,7 +1406,8 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
           g.axial_strain = t.in_range("axial_strain", 0.0, 0.0, 0.9, true, false);
           g.strain_rate = t.positive("strain_rate", 0.0);
           g.inertial = t.in_range("inertial", 0.0, 0.0, 1.0, true, false);
-          g.ramp_strain = t.in_range("ramp_strain", 0.0, 0.0, 1.0, false, false);
+          g.ramp_strain =
+              t.in_range("ramp_strain", std::min(kRampStrain, 0.5 * g.axial_strain), 0.0, 1.0, false, false);
           if (g.ramp_strain >= g.axial_strain)
             t.fail(*t.get("ramp_strain"), "ramp_strain",
                    fmt::format("the ramp ({}) must end before the stage does (axial_strain = {})", g.ramp_strain,
@@ -1461,6 +1479,33 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
     s.checkpoint.keep = t->integer("keep", s.checkpoint.keep, 1, 1000000);
   }
 
+  // [start]: the run begins where another run of the same preparation ended a stage.
+  if (auto t = top.table("start")) {
+    if (s.stages.empty())
+      throw SceneError(
+          fmt::format("{}: [start]: continues a programme of [[stages]], which this scene lacks", t->at()));
+    if (!t->has("from"))
+      t->missing("from", "give from = \"RUN_FOLDER\": the output folder of a run of the same preparation");
+    if (!t->has("after")) t->missing("after", "give after = \"STAGE_NAME\": the stage whose end the run starts from");
+    const std::string from = t->string("from", "");
+    const std::string after = t->string("after", "");
+    if (from.empty()) t->fail(*t->get("from"), "from", "expected the path of a run folder, got an empty string");
+    std::vector<std::size_t> named;
+    for (std::size_t k = 0; k < s.stages.size(); ++k)
+      if (s.stages[k].name == after) named.push_back(k);
+    if (named.empty())
+      t->fail(*t->get("after"), "after", fmt::format("no stage of this scene is named {}", show_str(after)));
+    if (named.size() > 1)
+      t->fail(*t->get("after"), "after",
+              fmt::format("{} stages are named {}: give the stage to start after a name of its own", named.size(),
+                          show_str(after)));
+    if (named.front() + 1 == s.stages.size())
+      t->fail(*t->get("after"), "after",
+              fmt::format("{} is the last stage: nothing would be left to run", show_str(after)));
+    const std::filesystem::path p(from);
+    s.start = StartSpec{(p.is_absolute() ? p : dir / p).lexically_normal().string(), named.front()};
+  }
+
   // [parallel]
   if (auto t = top.table("parallel")) {
     s.parallel.repartition = t->boolean("repartition", s.parallel.repartition);
@@ -1504,21 +1549,50 @@ std::string first_difference(const toml::value& a, const toml::value& b, const s
 }
 }  // namespace
 
-SceneChange compare_scenes(const std::string& a, const std::string& b) {
-  std::istringstream sa(a), sb(b);
-  const toml::value ta = toml::parse(sa, "checkpoint scene"), tb = toml::parse(sb, "scene");
-  SceneChange c;
-  const std::set<std::string> safe = {"output", "checkpoint", "parallel"};
+namespace {
+/// Calls f(top-level key, first differing dotted key below it) for each top-level key of two
+/// scenes whose values differ (or that only one has), in key order.
+template <class F>
+void for_each_difference(const toml::value& ta, const toml::value& tb, F&& f) {
   std::set<std::string> keys;
   for (const auto& [k, v] : ta.as_table()) keys.insert(k);
   for (const auto& [k, v] : tb.as_table()) keys.insert(k);
   for (const auto& k : keys) {
     const bool ina = ta.as_table().count(k) != 0, inb = tb.as_table().count(k) != 0;
-    std::string d = ina != inb ? k : first_difference(ta.as_table().at(k), tb.as_table().at(k), k);
-    if (d.empty()) continue;
+    const std::string d = ina != inb ? k : first_difference(ta.as_table().at(k), tb.as_table().at(k), k);
+    if (!d.empty()) f(k, d);
+  }
+}
+}  // namespace
+
+std::string prefix_difference(const std::string& source, const std::string& target, std::size_t stages) {
+  std::istringstream sa(source), sb(target);
+  toml::value ta = toml::parse(sa, "source scene"), tb = toml::parse(sb, "scene");
+  for (toml::value* v : {&ta, &tb}) {
+    auto& t = v->as_table();
+    for (const char* k : {"start", "checkpoint", "parallel"}) t.erase(k);
+    if (t.count("output") && t.at("output").is_table()) t.at("output").as_table().erase("snapshot_strains");
+    if (t.count("stages") && t.at("stages").is_array()) {
+      auto& a = t.at("stages").as_array();
+      if (a.size() > stages) a.erase(a.begin() + static_cast<std::ptrdiff_t>(stages), a.end());
+    }
+  }
+  std::string first;
+  for_each_difference(ta, tb, [&](const std::string&, const std::string& d) {
+    if (first.empty()) first = d;
+  });
+  return first;
+}
+
+SceneChange compare_scenes(const std::string& a, const std::string& b) {
+  std::istringstream sa(a), sb(b);
+  const toml::value ta = toml::parse(sa, "checkpoint scene"), tb = toml::parse(sb, "scene");
+  SceneChange c;
+  const std::set<std::string> safe = {"output", "checkpoint", "parallel"};
+  for_each_difference(ta, tb, [&](const std::string& k, const std::string& d) {
     auto& slot = safe.count(k) ? c.safe : c.unsafe;
     if (slot.empty()) slot = d;
-  }
+  });
   return c;
 }
 

@@ -68,8 +68,12 @@ struct StageSpec {
   std::int64_t steps = 0;   ///< run: number of steps with the walls at rest
   double Rt = -1, Rs = -1;  ///< bond: strengths (N); < 0 keeps [bond]'s
   // Equilibrium and servo control (consolidate, isotropic; the servo also in biaxial).
-  double stress_tol = 0.01;       ///< |sigma_wall - target| / target at equilibrium
-  double unbalanced_tol = 0.005;  ///< unbalanced-force ratio at equilibrium
+  /// |sigma_wall - target| / target at equilibrium; biaxial: the largest rms error of the side
+  /// walls' stress over the stage that counts as quasi-static (default 0.02)
+  double stress_tol = 0.01;
+  /// unbalanced-force ratio at equilibrium; biaxial: its largest mean over the stage that counts
+  /// as quasi-static
+  double unbalanced_tol = 0.005;
   /// |sigma_contacts - sigma_walls| / sigma_walls (xx and yy) at equilibrium: the walls' stress
   /// has reached the inside of the specimen
   double balance_tol = 0.2;
@@ -85,6 +89,18 @@ struct StageSpec {
   /// Local damping measures velocities from the box's homogeneous deformation (true; default for
   /// biaxial stages) or from rest (false).
   bool affine_damping = false;
+  /// The servo moves each pair of facing walls together about its fixed centre (true; default for
+  /// biaxial stages) or each wall on its own (false; drivers/servo.hpp).
+  bool paired_walls = false;
+};
+
+/// [start]: a run that begins at the end of a stage of another run of the same preparation (the
+/// same scene up to and including that stage), from that run's checkpoint, with that run's
+/// outputs up to there: so that several tests share one specimen and give, byte for byte, what
+/// each scene gives run from its beginning (docs/restart.md).
+struct StartSpec {
+  std::string from;       ///< the other run's output folder
+  std::size_t after = 0;  ///< index of the stage (in this scene) whose end the run starts from
 };
 
 struct Scene {
@@ -130,7 +146,8 @@ struct Scene {
 
   ParallelSettings parallel;
 
-  std::vector<StageSpec> stages;  ///< load stages; when given, [run] has no steps or duration
+  std::vector<StageSpec> stages;   ///< load stages; when given, [run] has no steps or duration
+  std::optional<StartSpec> start;  ///< [start], if the run begins where another ended a stage
 
   /// A specimen to generate (multi-layer undercompaction or radius expansion) instead of listed
   /// particles; `particles` is then empty (the run generates the disks).
@@ -179,6 +196,13 @@ struct SceneChange {
   std::string unsafe, safe;
 };
 SceneChange compare_scenes(const std::string& a, const std::string& b);
+
+/// The first dotted key in which two resolved scenes differ as far as the outputs of their first
+/// `stages` stages go: everything outside [start], [checkpoint], [parallel] and
+/// output.snapshot_strains (used by biaxial stages only, which a preparation does not end in),
+/// with only the first `stages` entries of [[stages]]. Empty: the first `stages` stages of both
+/// give the same outputs.
+std::string prefix_difference(const std::string& source, const std::string& target, std::size_t stages);
 
 /// Multi-line, human-readable listing of the resolved parameters (bdem check).
 std::string describe(const Scene& s);

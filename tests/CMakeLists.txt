@@ -17,7 +17,9 @@ add_executable(bdem_tests
   test_stages.cpp
   test_stability.cpp
   test_stability_limits.cpp
-  test_network_dt.cpp)
+  test_network_dt.cpp
+  test_servo.cpp
+  test_quasistatic.cpp)
 target_link_libraries(bdem_tests PRIVATE bdem_drivers Catch2::Catch2 fmt::fmt Eigen3::Eigen)
 # Eigen's AVX-512 reductions trip a false -Wmaybe-uninitialized inside GCC 12's own intrinsics
 # header when compiled for a CPU that has them (BDEM_NATIVE).
@@ -91,7 +93,7 @@ add_test(NAME figures COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_figures.sh $<TARG
 set_tests_properties(figures PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 
 # Checkpoints and exact restart (tests/test_restart.sh): rank counts, signals, refusals, snapshots.
-foreach(mode ranks signals refusals snapshots batch)
+foreach(mode ranks signals refusals snapshots batch start)
   add_test(NAME restart_${mode} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_restart.sh $<TARGET_FILE:bdem>
     ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_BINARY_DIR}/tmp/restart_${mode} ${mode})
   set_tests_properties(restart_${mode} PROPERTIES ENVIRONMENT "${BDEM_MPI_ENV}" TIMEOUT 600 PROCESSORS 2)
@@ -104,6 +106,11 @@ set_tests_properties(snapshots_py PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 # Snapshots in ParaView: its own XDMF readers (pvpython under xvfb-run) and tools/paraview_view.py.
 add_test(NAME paraview COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_paraview.sh $<TARGET_FILE:bdem> ${CMAKE_CURRENT_BINARY_DIR}/tmp/paraview)
 set_tests_properties(paraview PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+
+# history.csv's kinetic energies about the affine field against the snapshots of the same steps.
+add_test(NAME quasistatic_energies COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_quasistatic.py
+  $<TARGET_FILE:bdem> ${CMAKE_CURRENT_BINARY_DIR}/tmp/quasistatic)
+set_tests_properties(quasistatic_energies PROPERTIES TIMEOUT 300)
 
 # tools/bands.py (band void ratios inside and along the walls) on a square lattice.
 add_test(NAME bands_py COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_bands.py)

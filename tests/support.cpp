@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <future>
+#include <limits>
 #include <mutex>
 #include <sstream>
 #include <stdexcept>
@@ -204,9 +205,14 @@ Csv Csv::read(const fs::path& file) {
       throw std::runtime_error(
           fmt::format("{}:{}: expected {} fields, got {}", file.string(), lineno, cols.size(), cells.size()));
     for (std::size_t k = 0; k < cells.size(); ++k) {
+      // An empty field is a documented "no value" (read as NaN).
+      if (cells[k].empty()) {
+        cols[k]->push_back(std::numeric_limits<double>::quiet_NaN());
+        continue;
+      }
       char* end = nullptr;
       const double d = std::strtod(cells[k].c_str(), &end);
-      if (cells[k].empty() || *end != '\0')
+      if (*end != '\0')
         throw std::runtime_error(
             fmt::format("{}:{}: column {}: not a number: '{}'", file.string(), lineno, t.header[k], cells[k]));
       cols[k]->push_back(d);

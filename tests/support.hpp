@@ -67,7 +67,8 @@ class Csv {
   /// The rows whose columns a and b equal va and vb (e.g. a pair id1, id2).
   [[nodiscard]] Csv where(const std::string& a, double va, const std::string& b, double vb) const;
 
-  /// Parses a file with a header line; every field must be a number. Throws on a bad file.
+  /// Parses a file with a header line; every field must be a number or empty (no value: NaN).
+  /// Throws on a bad file.
   static Csv read(const std::filesystem::path& file);
 
  private:

@@ -76,7 +76,8 @@ has "$s" '^skip: force chains'
 cmp -s "$s" "$work/figures_ucm.log" || fail "$s differs from what figures.py printed"
 
 # The peak q, independently: the biaxial stage is the history rows after the previous stage's end step.
-read -r start end < <(awk -F, 'NR > 1 { if ($2 == "biaxial") { print prev, $NF; exit } prev = $NF }' "$work/ucm/stages.csv")
+read -r start end < <(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "steps") c = i; next }
+  { if ($2 == "biaxial") { print prev, $c; exit } prev = $c }' "$work/ucm/stages.csv")
 [ -n "${end:-}" ] || fail "no biaxial row in stages.csv"
 qmax=$(awk -F, -v a="$start" -v b="$end" '
   NR == 1 { for (i = 1; i <= NF; i++) if ($i == "q") c = i; next }

@@ -13,6 +13,8 @@
 #              changed output setting without --force: each refused with its message
 #   snapshots  HDF5 snapshots and XDMF on 1 and 2 ranks: tools/check_snapshots.py passes, the two
 #              runs' snapshots hold the same bytes, and a continued run rewrites the index
+#   start      [start]: the programme continued from a run of its preparation alone (1 and 2 ranks
+#              each way) gives the uninterrupted run's outputs; other preparations refused
 #   batch      --resume-or-start: a run stopped by SIGTERM is continued, a finished one left alone,
 #              one stopped before its first checkpoint started over, another scene's refused; and
 #              tools/slurm_bdem.sh with stand-ins for srun and scontrol: stopped, requeued, resumed
@@ -373,6 +375,52 @@ batch)
   SLURM_ARRAY_TASK_ID=2 BDEM_LAUNCH="" "${slurm[@]}" --scenes list.txt arr -q 2>arr.err || code=$?
   [ "$code" = 2 ] && grep -q "holds 2 scene(s)" arr.err || fail "array task 2 of 2 scenes: exit $code, $(cat arr.err)"
   echo "slurm_bdem.sh: array task 1 ran the second scene; task 2 of 2 refused"
+  ;;
+start)
+  # [start]: the programme from the end of its consolidation, continued from a run of that
+  # preparation alone. Each test then shares the specimen and gives the outputs it gives from
+  # its beginning, byte for byte, on any rank counts.
+  run1 --out ref
+  awk 'BEGIN { RS = ""; ORS = "\n\n" } /kind = "consolidate"/ { print; exit } { print }' "$scene" > prep.toml
+  grep -q 'kind = "bond"' prep.toml && fail "prep.toml holds more than the consolidation"
+  start_scene() {  # start_scene FROM [EXTRA...]: the scene, started after its consolidation in FROM
+    cat "$scene"
+    printf '\n[start]\nfrom = "%s"\nafter = "consolidate"\n' "$1"
+  }
+  "$bdem" run prep.toml --out prep1 -q
+  "$mpiexec" -n 2 "$bdem" run prep.toml --out prep2 -q
+  start_scene prep1 > from1.toml
+  start_scene prep2 > from2.toml
+  "$mpiexec" -n 2 "$bdem" run from1.toml --out s12 -q
+  same ref s12
+  "$bdem" run from2.toml --out s21 -q
+  same ref s21
+  "$mpiexec" -n 3 "$bdem" run from1.toml --out s13 -q
+  same ref s13
+  # The started run's first checkpoint is its own: it continues to the same outputs.
+  first=$(ls s12/checkpoints/ckpt_*.h5 | head -1)
+  "$bdem" run from1.toml --out s12 --restart "$first" -q
+  same ref s12
+  # Refused, each with one line: a preparation of another scene, a folder without the stage's
+  # checkpoint, the --out folder itself.
+  sed 's/^seed = 11$/seed = 12/' from1.toml > other.toml
+  refused() {  # refused WHAT EXPECTED ARGS...
+    local what=$1 expected=$2
+    shift 2
+    set +e
+    "$bdem" "$@" > "$what.out" 2> "$what.err"
+    local code=$?
+    set -e
+    [ "$code" -eq 2 ] || fail "$what: exit $code, expected 2 ($(cat "$what.err"))"
+    grep -q "$expected" "$what.err" || fail "$what: '$expected' not in: $(cat "$what.err")"
+    [ "$(wc -l < "$what.err")" -eq 1 ] || fail "$what: more than one line: $(cat "$what.err")"
+  }
+  refused other_scene "a run of another preparation: 'specimen.seed' differs" run other.toml --out o1
+  "$bdem" run prep.toml --out prep_nock -q --set checkpoint.stage_end=false --set checkpoint.seconds=0
+  start_scene prep_nock > nock.toml
+  refused no_checkpoint "holds no checkpoint written at the end of stage 'consolidate'" run nock.toml --out o2
+  refused same_folder "is the folder \[start\] continues from" run from1.toml --out prep1 --overwrite
+  [ -f prep1/checkpoints/"$(basename "$(ls prep1/checkpoints | tail -1)")" ] || fail "the refusal touched prep1"
   ;;
 *)
   fail "unknown mode $mode"

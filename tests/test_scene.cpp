@@ -308,19 +308,36 @@ TEST_CASE("scene: a stage's damping frame and rotation, and the rebuild frame", 
   });
 }
 
-TEST_CASE("scene: a biaxial stage refuses the equilibrium keys it would not use", "[scene]") {
+TEST_CASE("scene: a biaxial stage refuses the equilibrium key it would not use, and takes its quasi-static ones",
+          "[scene]") {
   const std::string staged =
       edit(kBase, "[run]\nsteps = 10\ndt_factor = 0.2\n", "[run]\ndt_factor = 0.2\n") +
       "\n[[stages]]\nkind = \"biaxial\"\nconfining = 1e5\nstrain_rate = 1.0\naxial_strain = 0.01\n";
-  std::vector<Case> cases;
-  for (const char* key : {"stress_tol", "unbalanced_tol", "balance_tol", "check_every"}) {
-    const std::string text = staged + key + std::string(" = 1\n");
-    cases.push_back(in_process(
-        {std::string("biaxial_") + key,
-         text,
-         {at(text, std::string(key) + " = 1", std::string("stages[0].") + key), "ends at its axial_strain"}}));
-  }
-  expect_refused(cases);
+  const std::string text = staged + "balance_tol = 1\n";
+  expect_refused({in_process({"biaxial_balance_tol",
+                              text,
+                              {at(text, "balance_tol = 1", "stages[0].balance_tol"), "ends at its axial_strain"}})});
+  // stress_tol, unbalanced_tol and check_every say what quasi-static means for the stage.
+  auto load = [](const std::string& name, const std::string& scene) {
+    const fs::path dir = fresh_dir("scene_quasistatic/" + name);
+    spit(dir / "scene.toml", scene);
+    return bdem::load_scene((dir / "scene.toml").string());
+  };
+  // (A box of four walls, which a biaxial stage needs to run.)
+  const std::string boxed =
+      edit(staged, "[[stages]]", "[box]\nxmin = -0.02\nxmax = 0.03\nymin = 0.0\nymax = 0.03\n\n[[stages]]");
+  const bdem::Scene s = load("given", boxed + "stress_tol = 0.05\nunbalanced_tol = 0.01\ncheck_every = 50\n");
+  REQUIRE(s.stages.size() == 1);
+  CHECK(s.stages[0].stress_tol == 0.05);
+  CHECK(s.stages[0].unbalanced_tol == 0.01);
+  CHECK(s.stages[0].check_every == 50);
+  // Its defaults: the servo at full gain, the side walls as a pair, a ramp over 1 % (at most
+  // half the stage), a 2 % rms tolerance on the confining.
+  const bdem::Scene d = load("defaults", boxed);
+  CHECK(d.stages[0].servo_gain == 1.0);
+  CHECK(d.stages[0].paired_walls);
+  CHECK(d.stages[0].ramp_strain == 0.005);
+  CHECK(d.stages[0].stress_tol == 0.02);
 }
 
 TEST_CASE("scene: global damping needs c dt < 1, in [damping] and in a stage", "[scene]") {
@@ -879,7 +896,7 @@ TEST_CASE("scene: docs/scene-format.md lists every key, and its complete example
       CHECK(text.find(fmt::format("| `{}` |", k)) != std::string::npos);
       // A scene with stages runs no fixed number of steps, so the stage keys have an example of
       // their own in their section.
-      const bool staged = table == "stages[]" || (table.empty() && k == "stages");
+      const bool staged = table == "stages[]" || table == "start" || (table.empty() && (k == "stages" || k == "start"));
       const bool generated = table == "specimen" || (table.empty() && k == "specimen");
       const std::string& ex = staged ? stages_example : generated ? specimen_example : scene;
       const bool used = table.empty() ? (ex.find(fmt::format("[{}]", k)) != std::string::npos ||

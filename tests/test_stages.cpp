@@ -361,10 +361,14 @@ strain_rate = 1.0
 axial_strain = 0.004
 zero_strain = true
 )";
-  for (int k = 0; k < 2; ++k) {
-    std::string scene = box_scene(16, 16, head + (k == 1 ? "ramp_strain = 0.002\n" : ""));
+  // k = 0: no ramp; 1: a ramp over 0.002; 2: the default, 0.01 but at most half the stage (0.002).
+  for (int k = 0; k < 3; ++k) {
+    std::string scene = box_scene(16, 16,
+                                  head + (k == 0   ? "ramp_strain = 0\n"
+                                          : k == 1 ? "ramp_strain = 0.002\n"
+                                                   : ""));
     scene.replace(scene.find("every = 500"), 11, "every = 25");
-    const auto r = run_box(k == 0 ? "stages/ramp_none" : "stages/ramp", scene);
+    const auto r = run_box(k == 0 ? "stages/ramp_none" : k == 1 ? "stages/ramp" : "stages/ramp_default", scene);
     INFO(r.err);
     REQUIRE(r.exit_code == 0);
     const std::string summary = read_text(r.out_dir / "summary.json");
@@ -389,7 +393,7 @@ zero_strain = true
       if (n < R) ++on_ramp;
     }
     CHECK(checked >= 5);
-    if (k == 1) CHECK(on_ramp >= 3);
+    if (k > 0) CHECK(on_ramp >= 3);
     // At 1/s the box of 16 x 16 disks (sides under 0.15 m) is far from the specimen-scale
     // inertial number that warns (1 x 0.15 x sqrt(2650 / 5e4) = 0.035 < 0.2).
     CHECK(r.err.find("not quasi-static at the specimen's scale") == std::string::npos);

@@ -1,0 +1,208 @@
+#!/usr/bin/python3
+"""Strength against the numerics: the study's biaxial test on 5,000-disk specimens at several
+inertial numbers, local dampings and damping frames, several seeds each (benchmarks/RESULTS.md,
+"Strengths that do not depend on the numerics").
+
+Usage: benchmarks/run_quasistatic.py [--bdem BIN] [--work DIR] [--jobs N] [--seeds 1,2,4]
+                                     [--count N] [--only NAME,...] [--table]
+
+Each seed's specimen is generated and consolidated once (the study scenes' preparation,
+scenes/study/biax_e28_rt20_s100.toml), then bonded (R_t = 20 kN/m) or not (R_t = 0) and
+compressed isotropically to 100 kPa, each of these once; every biaxial test starts from the end of
+its isotropic stage ([start], docs/scene-format.md), so that the settings compared share the
+specimen exactly. A run that has finished (summary.json) is not run again, so the script
+continues where it stopped. --table prints the tables from what has finished, without running.
+
+The settings (SETTINGS below) are the defaults of the study scenes and one change each: the
+inertial number, the local damping, the damping frame (from rest instead of the box's affine
+field). For each: the peak deviator stress q (the largest mean of q over bins of 0.25 % axial
+strain), q and the volumetric strain at 16 %, the quasi-static measures of stages.csv, and the
+run time; the mean and the sample standard deviation over the seeds.
+"""
+import argparse
+import concurrent.futures as cf
+import json
+import os
+import re
+import statistics
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+
+# name: (biaxial stage keys, which R_t, which seeds: None = all)
+BASE = {"inertial": "1e-4", "local_damping": "0.7", "damping_frame": '"affine"', "servo_gain": "1.0",
+        "ramp_strain": "0.01"}
+SETTINGS = {
+    "I=1e-3": ({"inertial": "1e-3"}, None),
+    "I=3e-4": ({"inertial": "3e-4"}, None),
+    "I=1e-4": ({}, None),
+    "I=3e-5": ({"inertial": "3e-5"}, "first"),
+    "alpha=0.3": ({"local_damping": "0.3"}, None),
+    "alpha=0.1": ({"local_damping": "0.1"}, None),
+    "frame=absolute": ({"damping_frame": '"absolute"'}, None),
+}
+BIN = 0.0025  # axial strain bin of the peak
+
+
+def study_scene(rt):
+    with open(os.path.join(ROOT, "scenes", "study", f"biax_e28_rt{rt}_s100.toml")) as f:
+        return f.read()
+
+
+def split_stages(text):
+    """The scene's head (everything before the first [[stages]]) and its stages, as text."""
+    parts = re.split(r"(?m)^\[\[stages\]\]\n", text)
+    return parts[0], ["[[stages]]\n" + p for p in parts[1:]]
+
+
+def with_keys(stage, keys):
+    for k, v in keys.items():
+        if re.search(rf"(?m)^{k}\s*=", stage):
+            stage = re.sub(rf"(?m)^{k}\s*=.*$", f"{k} = {v}", stage)
+        else:
+            stage = stage.rstrip("\n") + f"\n{k} = {v}\n"
+    return stage
+
+
+def scene(rt, seed, count, upto, start=None, biaxial_keys=None):
+    head, stages = split_stages(study_scene(rt))
+    head = re.sub(r"(?m)^seed = .*$", f"seed = {seed}", head)
+    head = re.sub(r"(?m)^count = .*$", f"count = {count}", head)
+    head = re.sub(r"(?m)^every = .*$", "every = 500", head)
+    stages = stages[:upto]
+    if biaxial_keys is not None:
+        stages[-1] = with_keys(stages[-1], biaxial_keys)
+    text = head + "\n".join(s.rstrip("\n") + "\n" for s in stages)
+    if start:
+        text += f'\n[start]\nfrom = "{start[0]}"\nafter = "{start[1]}"\n'
+    return text
+
+
+def runs(work, seeds, count):
+    """(name, scene text, dependency) for every run, in an order that respects the dependencies."""
+    out = []
+    for seed in seeds:
+        prep = os.path.join(work, f"prep_s{seed}")
+        out.append((f"prep_s{seed}", scene(20, seed, count, 1), None))
+        for rt, n in ((0, 2), (20, 3)):
+            iso = f"iso_rt{rt}_s{seed}"
+            out.append((iso, scene(rt, seed, count, n, (prep, "consolidate")), f"prep_s{seed}"))
+            for name, (keys, which) in SETTINGS.items():
+                if which == "first" and seed != seeds[0]:
+                    continue
+                k = dict(BASE)
+                k.update(keys)
+                out.append((f"biax_rt{rt}_s{seed}_{name}", scene(rt, seed, count, n + 1,
+                                                                  (os.path.join(work, iso), "isotropic"), k), iso))
+    return out
+
+
+def run_one(bdem, work, name, text):
+    d = os.path.join(work, name)
+    if os.path.exists(os.path.join(d, "summary.json")):
+        return name, "done before"
+    sc = os.path.join(work, name + ".toml")
+    with open(sc, "w") as f:
+        f.write(text)
+    t0 = time.time()
+    r = subprocess.run([bdem, "run", sc, "--out", d, "--overwrite", "-q"], capture_output=True, text=True)
+    with open(os.path.join(work, name + ".log"), "w") as f:
+        f.write(r.stdout + r.stderr + f"\nexit {r.returncode} wall {time.time() - t0:.1f}\n")
+    return name, f"exit {r.returncode} in {time.time() - t0:.0f} s"
+
+
+def measure(work, name):
+    d = os.path.join(work, name)
+    if not os.path.exists(os.path.join(d, "summary.json")):
+        return None
+    h = np.genfromtxt(os.path.join(d, "history.csv"), delimiter=",", names=True)
+    st = np.atleast_1d(np.genfromtxt(os.path.join(d, "stages.csv"), delimiter=",", names=True, dtype=None,
+                                     encoding=None))
+    b = st[-1]
+    mb = (h["step"] > st["steps"][-2]) & (h["step"] <= b["steps"])
+    eps, q = h["eps_a"][mb], h["q"][mb]
+    bins = np.floor(eps / BIN).astype(int)
+    peak = max(q[bins == k].mean() for k in np.unique(bins) if k >= 0)
+    end = eps >= 0.16 - BIN
+    with open(os.path.join(d, "summary.json")) as f:
+        summ = json.load(f)
+    return {"peak": peak / 1e3, "q16": q[end].mean() / 1e3, "ev16": 100 * h["eps_v"][mb][-1],
+            "unb": b["unbalanced_mean"], "ke": b["ke_ratio_mean"], "servo": 100 * b["servo_rms"],
+            "servo_max": 100 * b["servo_max"], "drift": 100 * b["drift_rms"], "m": b["m"],
+            "steps": int(b["steps"] - st["steps"][-2]), "wall": summ["wall_seconds"]}
+
+
+def table(work, seeds):
+    def ms(v, f="{:.1f}"):
+        if not v:
+            return "–"
+        if len(v) == 1:
+            return f.format(v[0])
+        return (f + " ± " + f).format(statistics.mean(v), statistics.stdev(v))
+    lines = []
+    for rt in (0, 20):
+        lines.append(f"\nR_t = {rt} kN/m, sigma_3 = 100 kPa (mean ± standard deviation over the seeds; n seeds)\n")
+        lines.append("| setting | n | peak q (kPa) | q at 16 % (kPa) | eps_v at 16 % (%) | unbalanced | KE ratio | "
+                     "servo rms / max (%) | drift rms (%) | m at 16 % | steps | run time (s) |")
+        lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
+        for name in SETTINGS:
+            rs = [m for s in seeds if (m := measure(work, f"biax_rt{rt}_s{s}_{name}"))]
+            col = lambda k: [r[k] for r in rs]
+            lines.append(f"| {name} | {len(rs)} | {ms(col('peak'))} | {ms(col('q16'))} | {ms(col('ev16'), '{:.2f}')} | "
+                         f"{ms(col('unb'), '{:.4f}')} | {ms(col('ke'), '{:.2f}')} | "
+                         f"{ms(col('servo'), '{:.2f}')} / {ms(col('servo_max'), '{:.1f}')} | {ms(col('drift'))} | "
+                         f"{ms(col('m'), '{:.3f}') if rt else '–'} | {ms(col('steps'), '{:.0f}')} | "
+                         f"{ms(col('wall'), '{:.0f}')} |")
+    return "\n".join(lines)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--bdem", default=os.path.join(ROOT, "build", "release", "drivers", "bdem"))
+    ap.add_argument("--work", default="/tmp/bdem-quasistatic")
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--seeds", default="1,2,4")
+    ap.add_argument("--count", type=int, default=5000)
+    ap.add_argument("--only", default="", help="comma-separated settings to run (default: all)")
+    ap.add_argument("--table", action="store_true")
+    a = ap.parse_args()
+    seeds = [int(s) for s in a.seeds.split(",")]
+    os.makedirs(a.work, exist_ok=True)
+    if not a.table:
+        todo = runs(a.work, seeds, a.count)
+        if a.only:
+            keep = set(a.only.split(","))
+            todo = [r for r in todo if not r[0].startswith("biax") or r[0].split("_", 3)[3] in keep]
+        done = {}
+        with cf.ThreadPoolExecutor(a.jobs) as pool:
+            pending = {}
+            queue = list(todo)
+            while queue or pending:
+                for r in list(queue):
+                    if len(pending) >= a.jobs:
+                        break
+                    if r[2] is None or done.get(r[2]) is True:
+                        queue.remove(r)
+                        pending[pool.submit(run_one, a.bdem, a.work, r[0], r[1])] = r[0]
+                    elif done.get(r[2]) is False:
+                        queue.remove(r)
+                        done[r[0]] = False
+                        print(f"{r[0]}: skipped ({r[2]} failed)", flush=True)
+                if not pending:
+                    break
+                fin, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+                for f in fin:
+                    name, msg = f.result()
+                    del pending[f]
+                    done[name] = msg == "done before" or msg.startswith("exit 0")
+                    print(f"{name}: {msg}", flush=True)
+    print(table(a.work, seeds))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
