@@ -1,5 +1,5 @@
 add_library(bdem_drivers STATIC simulation.cpp specimen.cpp restart.cpp memory.cpp servo.cpp)
-target_link_libraries(bdem_drivers PUBLIC bdem_core bdem_io bdem_parallel PRIVATE fmt::fmt)
+target_link_libraries(bdem_drivers PUBLIC bdem_core bdem_io bdem_parallel PRIVATE fmt::fmt nlohmann_json::nlohmann_json)
 
 add_executable(bdem main.cpp)
 target_link_libraries(bdem PRIVATE bdem_drivers CLI11::CLI11 fmt::fmt)

@@ -185,14 +185,15 @@ void Simulation::checkpoint() {
   ++checkpoints_written_;
 }
 
-void Simulation::snapshot() {
+void Simulation::snapshot(std::int64_t stage) {
   const auto t0 = std::chrono::steady_clock::now();
   SnapshotMeta m;
   m.step = step_;
   m.time = static_cast<double>(step_) * scene_.model.dt;
-  m.stage = scene_.stages.empty() || cursor_.stage >= static_cast<std::int64_t>(scene_.stages.size())
+  if (stage < 0) stage = cursor_.stage;
+  m.stage = scene_.stages.empty() || stage >= static_cast<std::int64_t>(scene_.stages.size())
                 ? "run"
-                : scene_.stages[static_cast<std::size_t>(cursor_.stage)].name;
+                : scene_.stages[static_cast<std::size_t>(stage)].name;
   if (has_box_) {
     if (!box_every_step_) box_state_ = measure_box();
     const BoxState& b = box_state_;

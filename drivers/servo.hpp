@@ -33,12 +33,12 @@ namespace bdem {
 
 /// What the servo reads of one wall (reduced over ranks: the same on every rank).
 struct ServoWallReading {
-  double sigma = 0;            ///< normal stress on the wall, Pa (> 0 compression)
-  std::int64_t contacts = 0;   ///< disks touching it
-  double kn = 0;               ///< the wall's contact stiffness, N/m
-  double dashpot = 0;          ///< sum of its contacts' normal dashpot coefficients, N s/m
-  double gap = 0;              ///< smallest gap to a disk, m (+infinity: none within reach)
-  double contact_speed = 0;    ///< mean speed of its contacts along its inward normal, m/s
+  double sigma = 0;           ///< normal stress on the wall, Pa (> 0 compression)
+  std::int64_t contacts = 0;  ///< disks touching it
+  double kn = 0;              ///< the wall's contact stiffness, N/m
+  double dashpot = 0;         ///< sum of its contacts' normal dashpot coefficients, N s/m
+  double gap = 0;             ///< smallest gap to a disk, m (+infinity: none within reach)
+  double contact_speed = 0;   ///< mean speed of its contacts along its inward normal, m/s
 };
 
 /// State of the controller of one pair of walls (part of a checkpoint).

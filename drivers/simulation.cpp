@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <unordered_set>
 
 #include "bdem/version.hpp"
@@ -54,12 +55,16 @@ void Simulation::setup() {
   if (scene_.specimen && !expansion) {
     // A stop signal during the generation ends the run there: there is no state to checkpoint
     // yet, and the generation is repeated from the start when the run is started again.
-    specimen_ = generate_ucm(*scene_.specimen, scene_.model, scene_.walls.front().kn, [](const std::string& where) {
+    progress_stage_ = "specimen";
+    std::int64_t polls = 0;
+    specimen_ = generate_ucm(*scene_.specimen, scene_.model, scene_.walls.front().kn, [&](const std::string& where) {
       if (const int sig = stop_signal())
         throw InterruptedAlone(
             fmt::format("stopped by signal {} during the specimen generation ({}); no checkpoint "
                         "was written: run the scene again (without --resume) to start over",
                         sig, where));
+      // Called every 1,000 generation steps.
+      if (progress_) show_progress(where, 1000 * ++polls);
     });
     report_specimen(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
@@ -105,6 +110,11 @@ void Simulation::setup() {
 
 void Simulation::report_specimen(double seconds) {
   if (!comm_.root()) return;
+  if (progress_) {  // the generation's progress line gives way to the specimen's
+    std::fprintf(stdout, "\r%-100s\r", "");
+    progress_step_ = 0;
+    progress_stage_ = "run";
+  }
   const auto& g = specimen_;
   CsvFile f((std::filesystem::path(out_dir_) / "specimen.csv").string(), {"layer", "y_bottom", "y_top", "e"});
   const auto n = g.layer_void_ratio.size();
@@ -125,6 +135,7 @@ void Simulation::grow_specimen(const std::vector<double>& full_radius) {
   const SpecimenSpec& spec = *scene_.specimen;
   const ModelParams gm = generation_model(scene_.model, spec);
   engine_.configure(gm);
+  progress_stage_ = "specimen";
   engine_.frame = DampingFrame{};
   auto& p = engine_.particles;
   const auto& mat = gm.material;
@@ -175,6 +186,10 @@ void Simulation::grow_specimen(const std::vector<double>& full_radius) {
     }
     engine_.compute_forces(dt, n);
     engine_.kick();
+    if (progress_ && (n & 63) == 0)
+      show_progress(n <= growth_steps ? fmt::format("growing the disks, step {} of {}", n, growth_steps)
+                                      : fmt::format("relaxing the grown packing, step {}", n),
+                    n);
     if (n > growth_steps && (n - growth_steps) % 500 == 0 &&
         (gather_stats(false).unbalanced < 0.01 || n - growth_steps >= kRelaxSteps))
       break;
@@ -201,10 +216,11 @@ void Simulation::grow_specimen(const std::vector<double>& full_radius) {
   const double sigma = 0.5 * (b.sxx() + b.syy());
   if (sigma > 5e6)
     throw SceneError(
-        fmt::format("specimen: the target void ratio {} is too dense for these disks: the packing jams "
-                    "first (mean wall stress {:.3g} Pa at full size); choose a larger void_ratio or a "
-                    "lower friction",
-                    spec.void_ratio, sigma));
+        fmt::format("specimen: the target void ratio {} is too dense for these {} disks at the generation's "
+                    "friction {}: the packing jams first (mean wall stress {:.3g} Pa at full size); choose a "
+                    "lower specimen.friction or a larger void_ratio (docs/scene-format.md, \"Preparing loose "
+                    "specimens\")",
+                    spec.void_ratio, spec.count, gm.material.mu, sigma));
 }
 
 void Simulation::partition_over(std::vector<double> x, std::vector<double> y, double rmax,
@@ -311,9 +327,11 @@ Stats Simulation::gather_stats(bool network) {
 
 std::string Simulation::history_row(std::int64_t step, const Stats& st) {
   const std::int64_t broken = st.broken[1] + st.broken[2] + st.broken[3];
-  std::string row = fmt::format(
-      "{},{},{},{},{},{},{},{},{},{},{},{}", step, static_cast<double>(step) * scene_.model.dt, st.ke, st.contacts,
-      st.bonds_intact, broken, st.broken[1], st.broken[2], st.broken[3], st.unbalanced, st.overlap_max, st.dt_bound);
+  // dt_bound is empty while nothing touches: the contact network then bounds no step.
+  std::string row =
+      fmt::format("{},{},{},{},{},{},{},{},{},{},{},{}", step, static_cast<double>(step) * scene_.model.dt, st.ke,
+                  st.contacts, st.bonds_intact, broken, st.broken[1], st.broken[2], st.broken[3], st.unbalanced,
+                  st.overlap_max, std::isfinite(st.dt_bound) ? fmt::format("{}", st.dt_bound) : std::string());
   if (has_box_) {
     const BoxState& b = box_state_;
     const double eps_a = (ly0_ - b.ly) / ly0_;
@@ -399,7 +417,8 @@ void Simulation::flush_events() {
   std::sort(all.begin(), all.end());
   for (const auto& r : all) {
     const auto& ev = r.ev;
-    const std::string macro = has_box_ ? fmt::format("{},{},{}", r.eps_a, r.p, r.q) : std::string("nan,nan,nan");
+    // Without a box of walls there is no axial strain or wall stress: the fields are empty.
+    const std::string macro = has_box_ ? fmt::format("{},{},{}", r.eps_a, r.p, r.q) : std::string(",,");
     breakage_.row(fmt::format("{},{},{},{},{},{},{},{},{}", ev.step, macro, ev.key.lo, ev.key.hi, ev.x, ev.y,
                               static_cast<int>(ev.mode), ev.fn, ev.fs));
   }
@@ -549,38 +568,42 @@ void Simulation::advance() {
   if (step_ % scene_.output_every == 0) {
     flush_events();
     const Stats st = gather_stats();
-    if (!std::isfinite(st.ke)) diverged("the kinetic energy is not finite");
-    if (st.overlap_max > 0.5 * d_min_)
-      diverged(fmt::format("the largest overlap, {:.4g} m, exceeds half the smallest diameter", st.overlap_max));
-    // The model assumes small overlaps (docs/physics.md: at most 5 % of d_min); say so once when
-    // a run goes beyond, since the stresses are then set by a compliance the bonds do not have.
-    if (!overlap_warned_ && st.overlap_max > 0.05 * d_min_) {
-      overlap_warned_ = true;
-      if (comm_.root())
-        std::fprintf(stderr,
-                     "bdem: warning: step %lld: the largest overlap, %.4g m, is %.3g %% of the smallest diameter, "
-                     "beyond the 5 %% the contact model assumes (stiffer contacts or lower stresses keep it "
-                     "smaller)\n",
-                     static_cast<long long>(step_), st.overlap_max, 100.0 * st.overlap_max / d_min_);
-    }
-    // The two-disk critical step does not see that a disk has several contacts; the network's
-    // bound does (conservatively: Gershgorin). Say once when dt passes it.
-    dt_bound_min_ = std::min(dt_bound_min_, st.dt_bound);
-    if (!bound_warned_ && scene_.model.dt > st.dt_bound) {
-      bound_warned_ = true;
-      if (comm_.root())
-        std::fprintf(stderr,
-                     "bdem: warning: step %lld: dt = %.4g s is %.3g times the stability bound of the contact "
-                     "network as it stands, %.4g s (highest at disk %llu); the bound is conservative (a "
-                     "Gershgorin bound, docs/model.md), but if the run diverges, lower run.dt_factor\n",
-                     static_cast<long long>(step_), scene_.model.dt, scene_.model.dt / st.dt_bound, st.dt_bound,
-                     static_cast<unsigned long long>(st.bound_disk));
-    }
+    check_stats(st);
     write_history(step_, st);
   }
   if (traces_ && step_ % scene_.trace_every == 0) write_traces(step_);
   if (scene_.snapshot_every > 0 && step_ % scene_.snapshot_every == 0) snapshot();
   if (progress_ && (step_ & 63) == 0) show_progress();
+}
+
+void Simulation::check_stats(const Stats& st) {
+  if (!std::isfinite(st.ke)) diverged("the kinetic energy is not finite");
+  if (st.overlap_max > 0.5 * d_min_)
+    diverged(fmt::format("the largest overlap, {:.4g} m, exceeds half the smallest diameter", st.overlap_max));
+  // The model assumes small overlaps (docs/physics.md: at most 5 % of d_min); say so once when
+  // a run goes beyond, since the stresses are then set by a compliance the bonds do not have.
+  if (!overlap_warned_ && st.overlap_max > 0.05 * d_min_) {
+    overlap_warned_ = true;
+    if (comm_.root())
+      std::fprintf(stderr,
+                   "bdem: warning: step %lld: the largest overlap, %.4g m, is %.3g %% of the smallest diameter, "
+                   "beyond the 5 %% the contact model assumes (stiffer contacts or lower stresses keep it "
+                   "smaller)\n",
+                   static_cast<long long>(step_), st.overlap_max, 100.0 * st.overlap_max / d_min_);
+  }
+  // The two-disk critical step does not see that a disk has several contacts; the network's
+  // bound does (conservatively: Gershgorin). Say once when dt passes it.
+  dt_bound_min_ = std::min(dt_bound_min_, st.dt_bound);
+  if (!bound_warned_ && scene_.model.dt > st.dt_bound) {
+    bound_warned_ = true;
+    if (comm_.root())
+      std::fprintf(stderr,
+                   "bdem: warning: step %lld: dt = %.4g s is %.3g times the stability bound of the contact "
+                   "network as it stands, %.4g s (highest at disk %llu); the bound is conservative (a "
+                   "Gershgorin bound, docs/model.md), but if the run diverges, lower run.dt_factor\n",
+                   static_cast<long long>(step_), scene_.model.dt, scene_.model.dt / st.dt_bound, st.dt_bound,
+                   static_cast<unsigned long long>(st.bound_disk));
+  }
 }
 
 void Simulation::diverged(const std::string& check) {
@@ -602,6 +625,18 @@ void Simulation::diverged(const std::string& check) {
       "step {}: the motion diverged: {}{} (time step {:.6g} s, critical estimate {:.6g} s); history.csv holds "
       "the state up to step {}; last checkpoint: {}",
       step_, check, which, scene_.model.dt, scene_.critical.dt, last_history_step_, last));
+}
+
+void Simulation::show_progress(const std::string& where, std::int64_t steps) {
+  const auto now = std::chrono::steady_clock::now();
+  const double since = std::chrono::duration<double>(now - progress_last_).count();
+  // The first line at once (a generation says what it does from its start), then once a second.
+  if (since < 1.0 && progress_step_ != 0) return;
+  const double rate = static_cast<double>(steps - progress_step_) / since;
+  progress_last_ = now;
+  progress_step_ = steps;
+  std::fprintf(stdout, "\r%-100s", fmt::format("bdem: {}: {}, {:.0f} steps/s", progress_stage_, where, rate).c_str());
+  std::fflush(stdout);
 }
 
 void Simulation::show_progress() {
@@ -716,7 +751,8 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
   // protocol is where a checkpoint written now resumes.
   auto stage_point = [&](std::int64_t next_stage, std::int64_t next_sub) {
     cursor_ = Cursor{next_stage, next_sub, 0, next_stage == static_cast<std::int64_t>(index) ? 1 : 0, 0, 0};
-    if (scene_.snapshot_stage_end) snapshot();
+    // Named after the stage that ended (the cursor is already at the next one).
+    if (scene_.snapshot_stage_end) snapshot(static_cast<std::int64_t>(index));
     if (scene_.checkpoint.stage_end) checkpoint();
   };
   // target: of the side walls (x) and of the bottom and top walls (y), Pa.
@@ -930,6 +966,7 @@ void Simulation::run(const RunOptions& opt) {
       if (start && fs::equivalent(scene_.start->from, opt.out_dir, ec))
         throw OutputError(fmt::format("--out {}: is the folder [start] continues from (from = {}): choose another",
                                       opt.out_dir, scene_.start->from));
+      created_out_ = !fs::exists(opt.out_dir, ec);
       prepare_output_dir(opt.out_dir, opt.overwrite);
     }
   });
@@ -963,7 +1000,17 @@ void Simulation::run(const RunOptions& opt) {
       fmt::print("bdem: starting after stage '{}' of {} (step {})\n", scene_.stages[scene_.start->after].name,
                  scene_.start->from, ck.info.step);
   } else {
-    setup();
+    try {
+      setup();
+    } catch (const SceneError&) {
+      // Bad input found while setting up (a specimen that jams short of its target): like every
+      // refusal, it leaves no folder behind that it made itself.
+      if (comm_.root() && created_out_) {
+        std::error_code ec;
+        fs::remove_all(opt.out_dir, ec);
+      }
+      throw;
+    }
   }
   on_root([&] {
     const fs::path d(opt.out_dir);
@@ -1033,7 +1080,11 @@ void Simulation::run(const RunOptions& opt) {
     // before the next one.
     if (start) checkpoint();
   } else {
-    write_history(0, gather_stats());
+    // The state before the first step: a time step the contact network as it stands cannot take
+    // is reported now, before the run diverges on it.
+    const Stats st = gather_stats();
+    check_stats(st);
+    write_history(0, st);
     if (traces_) write_traces(0);
     if (scene_.snapshot_every > 0) snapshot();
   }
@@ -1083,19 +1134,30 @@ void Simulation::run(const RunOptions& opt) {
     history_.flush();
     const double n = static_cast<double>(totals[0]);
     const double rate = loop_secs > 0 ? n * static_cast<double>(step_ - first_step) / loop_secs : 0.0;
-    const std::string json = fmt::format(
-        "{{\n  \"version\": \"{}\",\n  \"scene\": \"{}\",\n  \"ranks\": {},\n  \"particles\": {},\n"
-        "  \"steps\": {},\n  \"wall_seconds\": {:.6f},\n  \"step_loop_seconds\": {:.6f},\n"
-        "  \"particle_steps_per_second\": {:.6g},\n  \"dt\": {},\n  \"critical_dt\": {},\n"
-        "  \"neighbour_rebuilds\": {},\n  \"repartitions\": {},\n  \"bonds_formed\": {},\n"
-        "  \"ghost_exchange_seconds\": {:.6f},\n  \"rebuild_seconds\": {:.6f},\n"
-        "  \"checkpoints_written\": {},\n  \"checkpoint_seconds\": {:.6f},\n  \"restart_read_seconds\": {:.6f},\n"
-        "  \"snapshot_seconds\": {:.6f},\n  \"dt_bound_min\": {}\n}}\n",
-        kVersion, scene_.path, comm_.size(), totals[0], step_, secs, loop_secs, rate, scene_.model.dt,
-        scene_.critical.dt, engine_.rebuilds(), domain_.repartitions(), totals[1], comm_seconds_, rebuild_seconds_,
-        checkpoints_written_, checkpoint_seconds_, restart_seconds_, snapshot_seconds_,
-        std::isfinite(dt_bound_min_) ? fmt::format("{}", dt_bound_min_) : std::string("null"));
-    write_file_atomic((fs::path(opt.out_dir) / "summary.json").string(), json);
+    // Written by a JSON library: any scene path (quotes, backslashes, non-ASCII) gives valid JSON.
+    nlohmann::ordered_json j;
+    j["version"] = kVersion;
+    j["scene"] = scene_.path;
+    j["ranks"] = comm_.size();
+    j["particles"] = totals[0];
+    j["steps"] = step_;
+    j["wall_seconds"] = secs;
+    j["step_loop_seconds"] = loop_secs;
+    j["particle_steps_per_second"] = rate;
+    j["dt"] = scene_.model.dt;
+    j["critical_dt"] = scene_.critical.dt;
+    j["neighbour_rebuilds"] = engine_.rebuilds();
+    j["repartitions"] = domain_.repartitions();
+    j["bonds_formed"] = totals[1];
+    j["ghost_exchange_seconds"] = comm_seconds_;
+    j["rebuild_seconds"] = rebuild_seconds_;
+    j["checkpoints_written"] = checkpoints_written_;
+    j["checkpoint_seconds"] = checkpoint_seconds_;
+    j["restart_read_seconds"] = restart_seconds_;
+    j["snapshot_seconds"] = snapshot_seconds_;
+    // null: no disk ever touched another or a wall, so the contact network set no bound.
+    j["dt_bound_min"] = std::isfinite(dt_bound_min_) ? nlohmann::ordered_json(dt_bound_min_) : nlohmann::ordered_json();
+    write_file_atomic((fs::path(opt.out_dir) / "summary.json").string(), j.dump(2) + "\n");
     if (progress_) std::fprintf(stdout, "\r%-100s\r", "");
     if (!opt.quiet)
       fmt::print("bdem: {} steps of {} particles on {} rank(s) in {:.3f} s ({:.3g} particle-steps/s); output in {}\n",

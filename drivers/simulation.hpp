@@ -204,8 +204,9 @@ class Simulation {
   void poll();
   /// Writes a checkpoint of the current state, resuming at cursor_. Collective.
   void checkpoint();
-  /// Writes an HDF5 snapshot and the XDMF index. Collective.
-  void snapshot();
+  /// Writes an HDF5 snapshot and the XDMF index, stamped with the name of stage `stage` (an
+  /// index into the scene's stages; -1: the stage running now). Collective.
+  void snapshot(std::int64_t stage = -1);
   /// Re-reads the snapshot index of a continued run, dropping snapshots after the checkpoint.
   void snapshots_resume();
   /// Refuses a checkpoint of another scene (unless only safe keys changed and opt.force).
@@ -269,9 +270,15 @@ class Simulation {
                                  double mismatch);
   std::string history_row(std::int64_t step, const Stats& st);
   void show_progress();
+  /// The progress line of a specimen generation: `where` it is, `steps` its steps so far.
+  void show_progress(const std::string& where, std::int64_t steps);
   /// Stops every rank together on a failed numerical check (collective; throws DivergedError).
   [[noreturn]] void diverged(const std::string& check);
   void write_history(std::int64_t step, const Stats& st);
+  /// The numerical checks of an output step: stops the run on a non-finite energy or an overlap
+  /// beyond half the smallest diameter (DivergedError); warns once when the largest overlap
+  /// passes 5 % of it, and once when dt exceeds the contact network's bound. Collective.
+  void check_stats(const Stats& st);
   void write_traces(std::int64_t step);
   void flush_events();
   void write_final_state(const std::string& path);
@@ -282,6 +289,7 @@ class Simulation {
   Domain domain_;
   CsvFile history_, particles_, pairs_, breakage_, stages_;
   std::string out_dir_;
+  bool created_out_ = false;  ///< rank 0: this run created the --out folder
   bool quiet_ = false;
   double comm_seconds_ = 0;     ///< rank 0: ghost refresh and the rebuild decision, s
   double rebuild_seconds_ = 0;  ///< rank 0: rebuilds (migration, ghosts, pair table), s

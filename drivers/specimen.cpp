@@ -202,10 +202,11 @@ GeneratedSpecimen generate_ucm(const SpecimenSpec& spec, const ModelParams& mode
     const double sigma_top = e.walls[1].force_y.value() / (g.width * model.material.thickness);
     if (i == layers && std::fabs(sigma_top) > 5e6)
       throw SceneError(
-          fmt::format("specimen: the target void ratio {} is too dense for these disks: the packing jams "
-                      "first (top-wall stress {:.3g} Pa at the target height); choose a larger "
-                      "void_ratio",
-                      spec.void_ratio, std::fabs(sigma_top)));
+          fmt::format("specimen: the target void ratio {} is too dense for these {} disks at the generation's "
+                      "friction {}: the packing jams first (top-wall stress {:.3g} Pa at the target height); "
+                      "choose a lower specimen.friction or a larger void_ratio (a packing of fewer disks jams "
+                      "looser: docs/scene-format.md, \"Preparing loose specimens\")",
+                      spec.void_ratio, n, model.material.mu, std::fabs(sigma_top)));
   }
   // The final state, at rest.
   const auto& p = e.particles;

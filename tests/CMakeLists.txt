@@ -19,8 +19,9 @@ add_executable(bdem_tests
   test_stability_limits.cpp
   test_network_dt.cpp
   test_servo.cpp
-  test_quasistatic.cpp)
-target_link_libraries(bdem_tests PRIVATE bdem_drivers Catch2::Catch2 fmt::fmt Eigen3::Eigen)
+  test_quasistatic.cpp
+  test_outputs.cpp)
+target_link_libraries(bdem_tests PRIVATE bdem_drivers Catch2::Catch2 fmt::fmt Eigen3::Eigen nlohmann_json::nlohmann_json)
 # Eigen's AVX-512 reductions trip a false -Wmaybe-uninitialized inside GCC 12's own intrinsics
 # header when compiled for a CPU that has them (BDEM_NATIVE).
 set_source_files_properties(test_network_dt.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
@@ -106,6 +107,12 @@ set_tests_properties(snapshots_py PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 # Snapshots in ParaView: its own XDMF readers (pvpython under xvfb-run) and tools/paraview_view.py.
 add_test(NAME paraview COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_paraview.sh $<TARGET_FILE:bdem> ${CMAKE_CURRENT_BINARY_DIR}/tmp/paraview)
 set_tests_properties(paraview PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+
+# The bdem commands of README.md and docs/*.md run as written (checks, and the specimens of their
+# --set overrides generated).
+add_test(NAME doc_commands COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_doc_commands.py
+  $<TARGET_FILE:bdem> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/tmp/doc_commands)
+set_tests_properties(doc_commands PROPERTIES TIMEOUT 300)
 
 # history.csv's kinetic energies about the affine field against the snapshots of the same steps.
 add_test(NAME quasistatic_energies COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_quasistatic.py

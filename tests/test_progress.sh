@@ -27,6 +27,10 @@ if command -v script >/dev/null; then
   script -qc "stty cols 120; '$bdem' ${args[*]} -o tty" tty.log >/dev/null
   [ "$(lines tty.log)" -gt 0 ] || fail "no progress line on a terminal"
 fi
+# A specimen generation has its line too, from its first thousand steps.
+"$mpiexec" -n 1 "$bdem" run "$(dirname "$scene")/ucm_biaxial.toml" -o gen --progress >gen.log 2>&1
+tr '\r' '\n' <gen.log | grep -q '^bdem: specimen: layer 1 of 3, generation step 1000, ' ||
+  fail "no progress line in the specimen generation: $(tr '\r' '\n' <gen.log | head -3)"
 # The line never changes what is computed.
 cmp -s file/history.csv forced/history.csv || fail "history.csv differs with the progress line"
 echo "ok: file $(lines file.log), mpirun $(lines mpi.log), mpirun --progress $(lines forced.log), terminal $(lines tty.log 2>/dev/null || echo -)"

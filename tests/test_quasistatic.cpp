@@ -59,13 +59,14 @@ servo_walls = "{}"
 
 }  // namespace
 
-TEST_CASE("side walls servoed as a pair keep the box and the mass centre in place and hold the confining stress "
-          "while bonds break; walls each on their own let the specimen drift",
-          "[stages]") {
+TEST_CASE(
+    "side walls servoed as a pair keep the box and the mass centre in place and hold the confining stress "
+    "while bonds break; walls each on their own let the specimen drift",
+    "[stages]") {
   // The specimen is random, so its bonds fail unevenly and every failure pushes it sideways: with
   // the side walls each on its own (the way biaxial stages were servoed before) nothing holds it.
-  const auto runs =
-      run_scenes({{"quasistatic/pair", bonded_biaxial(2000, "pair")}, {"quasistatic/each", bonded_biaxial(2000, "each")}});
+  const auto runs = run_scenes(
+      {{"quasistatic/pair", bonded_biaxial(2000, "pair")}, {"quasistatic/each", bonded_biaxial(2000, "each")}});
   for (const auto& r : runs) {
     INFO(r.err);
     REQUIRE(r.exit_code == 0);

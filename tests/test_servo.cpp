@@ -40,8 +40,7 @@ Loop run(double alpha, double k, double c, int n, double target, double len, dou
 
 }  // namespace
 
-TEST_CASE("the servo's force error shrinks by (1 - alpha) a step on springs, and on springs with dashpots",
-          "[servo]") {
+TEST_CASE("the servo's force error shrinks by (1 - alpha) a step on springs, and on springs with dashpots", "[servo]") {
   const double k = 4.2e9, dt = 1.5e-6, target = 1e5, len = 0.3, t = 1.0;
   const int n = 40;
   // c = 2 beta sqrt(k m) for a 0.1 kg disk: beta = 0.1 gives c / (k dt) of about 0.65, beta = 1
