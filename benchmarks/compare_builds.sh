@@ -4,16 +4,25 @@
 # compares every CSV output and every snapshot and stage-end checkpoint (tools/compare_h5.py,
 # bdem_version and wall-clock attributes aside).
 #
-# Usage: benchmarks/compare_builds.sh OLD_BDEM NEW_BDEM [WORK] [--quick]
-#   --quick   the test scenes only (no default scene)
+# Usage: benchmarks/compare_builds.sh OLD_BDEM NEW_BDEM [WORK] [--quick] [--no-checkpoints]
+#   --quick           the test scenes only (no default scene)
+#   --no-checkpoints  compare the outputs but not the checkpoints (for builds whose checkpoint
+#                     layout differs; their exact restart is tested by the suite)
 # Exit 0 when every output is the same; 1 with one line per file that differs.
 set -euo pipefail
 old=$1
 new=$2
-work=${3:-/tmp/bdem-compare}
+shift 2
+work=/tmp/bdem-compare
 quick=0
-[ "${4:-}" = "--quick" ] || [ "${3:-}" = "--quick" ] && quick=1
-[ "${3:-}" = "--quick" ] && work=/tmp/bdem-compare
+checkpoints=1
+for a in "$@"; do
+  case "$a" in
+  --quick) quick=1 ;;
+  --no-checkpoints) checkpoints=0 ;;
+  *) work=$a ;;
+  esac
+done
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(dirname "$here")
 export OMPI_MCA_ess_singleton_isolated=1 OMPI_MCA_btl=self OMPI_MCA_pml=ob1
@@ -36,7 +45,9 @@ for scene in "${scenes[@]}"; do
     g="$work/new/$name/$(basename "$f")"
     cmp -s "$f" "$g" || { echo "DIFFERS: $name/$(basename "$f")"; bad=1; }
   done
-  for f in "$work/old/$name"/snapshots/*.h5 "$work/old/$name"/checkpoints/*.h5; do
+  h5=("$work/old/$name"/snapshots/*.h5)
+  [ "$checkpoints" = 1 ] && h5+=("$work/old/$name"/checkpoints/*.h5)
+  for f in "${h5[@]}"; do
     [ -e "$f" ] || continue
     g="$work/new/$name/${f#"$work/old/$name/"}"
     /usr/bin/python3 "$root/tools/compare_h5.py" "$f" "$g" --ignore-attr bdem_version --ignore-attr written \

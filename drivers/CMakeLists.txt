@@ -1,4 +1,4 @@
-add_library(bdem_drivers STATIC simulation.cpp specimen.cpp restart.cpp memory.cpp servo.cpp)
+add_library(bdem_drivers STATIC simulation.cpp specimen.cpp restart.cpp memory.cpp servo.cpp stepper.cpp run_state.cpp)
 target_link_libraries(bdem_drivers PUBLIC bdem_core bdem_io bdem_parallel PRIVATE fmt::fmt nlohmann_json::nlohmann_json)
 
 add_executable(bdem main.cpp)

@@ -9,6 +9,7 @@
 #include <limits>
 #include <regex>
 
+#include "drivers/run_state.hpp"
 #include "drivers/simulation.hpp"
 #include "io/snapshot.hpp"
 
@@ -21,12 +22,6 @@ volatile std::sig_atomic_t g_stop_signal = 0;
 extern "C" void on_stop_signal(int sig) { g_stop_signal = sig; }
 
 namespace fs = std::filesystem;
-
-/// The controllers of a box servo by name, as a checkpoint keeps them.
-std::vector<std::pair<std::string, ServoPair*>> servo_fields(BoxServo& s) {
-  return {{"left", &s.left}, {"right", &s.right}, {"bottom", &s.bottom},
-          {"top", &s.top},   {"sides", &s.sides}, {"platens", &s.platens}};
-}
 
 }  // namespace
 
@@ -137,29 +132,8 @@ void Simulation::checkpoint() {
   DriverState d;
   std::size_t k = 0;
   for (auto& [name, f] : files) d.ints["len_" + name] = {len[k++]};
-  d.ints["step"] = {step_};
-  d.ints["last_history_step"] = {last_history_step_};
-  d.ints["bonds_formed"] = {bonds_formed_};
-  d.ints["cursor"] = {cursor_.stage, cursor_.sub, cursor_.n, cursor_.started};
-  d.ints["next_snapshot_strain"] = {static_cast<std::int64_t>(next_snapshot_strain_)};
-  d.reals["snapshot_strains"] = scene_.snapshot_strains;
-  const BoxState& b = box_state_;
-  d.ints["box_contacts"] = {b.contacts[0], b.contacts[1], b.contacts[2], b.contacts[3], b.valid ? 1 : 0};
-  d.reals["box"] = {b.lx, b.ly, b.sigma[0], b.sigma[1], b.sigma[2], b.sigma[3], b.gap[0], b.gap[1], b.gap[2], b.gap[3]};
-  d.reals["strain_reference"] = {lx0_, ly0_};
-  d.reals["strain_rate"] = {strain_rate_};
-  d.reals["dt_bound_min"] = {dt_bound_min_};
-  d.reals["box_dashpot"] = {b.dashpot[0], b.dashpot[1], b.dashpot[2], b.dashpot[3]};
-  d.reals["box_contact_speed"] = {b.contact_speed[0], b.contact_speed[1], b.contact_speed[2], b.contact_speed[3]};
-  for (const auto& [name, c] : servo_fields(servo_)) d.reals["servo_" + name] = {c->integral, c->proportional};
-  const ShearStats& sh = shear_;
-  d.ints["shear_counts"] = {sh.steps, sh.samples, sh.windows};
-  d.reals["shear_sums"] = {sh.servo_sq,  sh.servo_max,  sh.unbalanced, sh.ke_ratio, sh.drift_sq,
-                           sh.drift_max, sh.centre_max, sh.cm_max,     sh.x0,       sh.y0,
-                           sh.cm0,       sh.cm_last,    sh.eps_last};
-  d.reals["cursor"] = {cursor_.h0, cursor_.vside};
-  const auto& m = engine_.model;
-  d.reals["model"] = {m.material.mu, m.damping.local_alpha, m.bond.Rt, m.bond.Rs, m.rotation ? 1.0 : 0.0};
+  StateArchive a = StateArchive::writer(d);
+  archive(a);
   CheckpointInfo info;
   info.step = step_;
   info.time = static_cast<double>(step_) * scene_.model.dt;
@@ -272,10 +246,10 @@ Checkpoint Simulation::start_from(const StartSpec& start, const RunOptions& opt)
     if (const std::string at = read_checkpoint_info(it->second.string(), comm_).stage; at != next && at != "end")
       continue;
     Checkpoint ck = read_checkpoint(it->second.string(), comm_);
-    const auto cur = ck.driver.ints.find("cursor");
-    if (cur == ck.driver.ints.end() || cur->second.size() != 4 ||
-        cur->second[0] != static_cast<std::int64_t>(start.after) + 1 || cur->second[1] != 0 || cur->second[2] != 0 ||
-        cur->second[3] != 0)
+    Cursor at;
+    StateArchive saved = StateArchive::reader(ck.driver);
+    at.archive(saved);
+    if (at.stage != static_cast<std::int64_t>(start.after) + 1 || at.pressure != 0 || at.steps != 0 || at.started)
       continue;
     if (const std::string d = prefix_difference(ck.info.scene, scene_.resolved, start.after + 1); !d.empty())
       throw CheckpointError(fmt::format(
@@ -339,29 +313,11 @@ void Simulation::check_restart_scene(const CheckpointInfo& info, const RunOption
 
 void Simulation::restore(const Checkpoint& ck) {
   const auto& d = ck.driver;
-  auto ints = [&](const std::string& k, std::size_t n) -> const std::vector<std::int64_t>& {
-    auto it = d.ints.find(k);
-    if (it == d.ints.end() || it->second.size() != n)
-      throw CheckpointError(fmt::format("the checkpoint's driver state lacks {}", k));
-    return it->second;
-  };
-  auto reals = [&](const std::string& k, std::size_t n) -> const std::vector<double>& {
-    auto it = d.reals.find(k);
-    if (it == d.reals.end() || it->second.size() != n)
-      throw CheckpointError(fmt::format("the checkpoint's driver state lacks {}", k));
-    return it->second;
-  };
+  // The model of the stage under way (its friction, damping, strengths and rotation), then the
+  // rest of the driver's state once the engine holds the disks.
+  StateArchive a = StateArchive::reader(d);
   ModelParams model = scene_.model;
-  // mu, alpha, R_t, R_s and whether disks turn (checkpoints written before stages could hold
-  // rotation lack the last: they turn).
-  const auto mit = d.reals.find("model");
-  const bool has_rotation = mit != d.reals.end() && mit->second.size() == 5;
-  const auto& mv = reals("model", has_rotation ? 5 : 4);
-  model.material.mu = mv[0];
-  model.damping.local_alpha = mv[1];
-  model.bond.Rt = mv[2];
-  model.bond.Rs = mv[3];
-  model.rotation = !has_rotation || mv[4] != 0.0;
+  archive_model(a, model);
   engine_.configure(model);
   for (const auto& w : scene_.walls) engine_.walls.push_back(to_wall(w));
   if (ck.walls.size() != engine_.walls.size())
@@ -372,63 +328,12 @@ void Simulation::restore(const Checkpoint& ck) {
   domain_.rebuild(engine_);  // migration and ghosts, on an empty pair table
   restore_pairs(ck, engine_);
   derive_run_constants(sums);
-  step_ = ints("step", 1)[0];
+  std::vector<double> strains = scene_.snapshot_strains;
+  archive(a, &strains);
   if (step_ != ck.info.step) throw CheckpointError("the checkpoint's step and driver state disagree");
-  last_history_step_ = ints("last_history_step", 1)[0];
-  bonds_formed_ = ints("bonds_formed", 1)[0];
-  const auto& cur = ints("cursor", 4);
-  const auto& curr = reals("cursor", 2);
-  cursor_ = Cursor{cur[0], cur[1], cur[2], cur[3], curr[0], curr[1]};
   resumed_stage_ = cursor_.stage;
-  resumed_started_ = cursor_.started != 0;
-  next_snapshot_strain_ = static_cast<std::size_t>(ints("next_snapshot_strain", 1)[0]);
-  const auto& bc = ints("box_contacts", 5);
-  const auto& bx = reals("box", 10);
-  box_state_.valid = bc[4] != 0;
-  box_state_.lx = bx[0];
-  box_state_.ly = bx[1];
-  for (int k = 0; k < 4; ++k) {
-    box_state_.contacts[k] = bc[static_cast<std::size_t>(k)];
-    box_state_.sigma[k] = bx[static_cast<std::size_t>(2 + k)];
-    box_state_.gap[k] = bx[static_cast<std::size_t>(6 + k)];
-  }
-  const auto& sr = reals("strain_reference", 2);
-  lx0_ = sr[0];
-  ly0_ = sr[1];
-  strain_rate_ = reals("strain_rate", 1)[0];
-  // Checkpoints written before the network bound lack it.
-  if (const auto it = d.reals.find("dt_bound_min"); it != d.reals.end() && it->second.size() == 1)
-    dt_bound_min_ = it->second[0];
-  const auto& bd = reals("box_dashpot", 4);
-  const auto& bv = reals("box_contact_speed", 4);
-  for (int k = 0; k < 4; ++k) {
-    box_state_.dashpot[k] = bd[static_cast<std::size_t>(k)];
-    box_state_.contact_speed[k] = bv[static_cast<std::size_t>(k)];
-  }
-  for (const auto& [name, c] : servo_fields(servo_)) {
-    const auto& v = reals("servo_" + name, 2);
-    c->integral = v[0];
-    c->proportional = v[1];
-  }
-  const auto& shc = ints("shear_counts", 3);
-  const auto& shs = reals("shear_sums", 13);
-  shear_.steps = shc[0];
-  shear_.samples = shc[1];
-  shear_.windows = shc[2];
-  shear_.servo_sq = shs[0];
-  shear_.servo_max = shs[1];
-  shear_.unbalanced = shs[2];
-  shear_.ke_ratio = shs[3];
-  shear_.drift_sq = shs[4];
-  shear_.drift_max = shs[5];
-  shear_.centre_max = shs[6];
-  shear_.cm_max = shs[7];
-  shear_.x0 = shs[8];
-  shear_.y0 = shs[9];
-  shear_.cm0 = shs[10];
-  shear_.cm_last = shs[11];
-  shear_.eps_last = shs[12];
-  if (const auto it = d.reals.find("snapshot_strains"); it == d.reals.end() || it->second != scene_.snapshot_strains) {
+  resumed_started_ = cursor_.started;
+  if (strains != scene_.snapshot_strains) {
     // The list changed (--force): the strains the current stage has passed are done.
     const double eps_a = ly0_ > 0 ? (ly0_ - box_state_.ly) / ly0_ : 0.0;
     next_snapshot_strain_ = 0;
@@ -436,6 +341,95 @@ void Simulation::restore(const Checkpoint& ck) {
            eps_a >= scene_.snapshot_strains[next_snapshot_strain_])
       ++next_snapshot_strain_;
   }
+}
+
+void Simulation::Cursor::archive(StateArchive& a) {
+  a.field("cursor.stage", stage);
+  a.field("cursor.pressure", pressure);
+  a.field("cursor.steps", steps);
+  a.field("cursor.started", started);
+  a.field("cursor.start_height", start_height);
+  a.field("cursor.side_speed_cap", side_speed_cap);
+}
+
+void Simulation::archive_model(StateArchive& a, ModelParams& m) {
+  a.field("model.friction", m.material.mu);
+  a.field("model.local_damping", m.damping.local_alpha);
+  a.field("model.Rt", m.bond.Rt);
+  a.field("model.Rs", m.bond.Rs);
+  a.field("model.rotation", m.rotation);
+}
+
+void Simulation::archive(StateArchive& a, std::vector<double>* snapshot_strains) {
+  a.field("step", step_);
+  a.field("last_history_step", last_history_step_);
+  a.field("bonds_formed", bonds_formed_);
+  cursor_.archive(a);
+  std::int64_t next = static_cast<std::int64_t>(next_snapshot_strain_);
+  a.field("next_snapshot_strain", next);
+  next_snapshot_strain_ = static_cast<std::size_t>(next);
+  std::vector<double> strains = scene_.snapshot_strains;
+  a.field("snapshot_strains", strains);
+  if (snapshot_strains) *snapshot_strains = strains;
+  box_state_.archive(a, "box.");
+  a.field("strain_reference.lx", lx0_);
+  a.field("strain_reference.ly", ly0_);
+  a.field("strain_rate", strain_rate_);
+  a.field("dt_bound_min", dt_bound_min_);
+  servo_.archive(a, "servo.");
+  shear_.archive(a, "shear.");
+  if (!a.reading()) {
+    ModelParams m = engine_.model;
+    archive_model(a, m);
+  }
+}
+
+void BoxState::archive(StateArchive& a, const std::string& prefix) {
+  a.field(prefix + "valid", valid);
+  a.field(prefix + "lx", lx);
+  a.field(prefix + "ly", ly);
+  static const char* const kWalls[4] = {"left", "right", "bottom", "top"};
+  for (int k = 0; k < 4; ++k) {
+    const std::string w = prefix + kWalls[k] + ".";
+    a.field(w + "sigma", sigma[k]);
+    a.field(w + "contacts", contacts[k]);
+    a.field(w + "gap", gap[k]);
+    a.field(w + "dashpot", dashpot[k]);
+    a.field(w + "contact_speed", contact_speed[k]);
+  }
+}
+
+void ServoPair::archive(StateArchive& a, const std::string& prefix) {
+  a.field(prefix + "integral", integral);
+  a.field(prefix + "proportional", proportional);
+}
+
+void BoxServo::archive(StateArchive& a, const std::string& prefix) {
+  left.archive(a, prefix + "left.");
+  right.archive(a, prefix + "right.");
+  bottom.archive(a, prefix + "bottom.");
+  top.archive(a, prefix + "top.");
+  sides.archive(a, prefix + "sides.");
+  platens.archive(a, prefix + "platens.");
+}
+
+void ShearStats::archive(StateArchive& a, const std::string& prefix) {
+  a.field(prefix + "steps", steps);
+  a.field(prefix + "samples", samples);
+  a.field(prefix + "windows", windows);
+  a.field(prefix + "servo_sq", servo_sq);
+  a.field(prefix + "servo_max", servo_max);
+  a.field(prefix + "unbalanced", unbalanced);
+  a.field(prefix + "ke_ratio", ke_ratio);
+  a.field(prefix + "drift_sq", drift_sq);
+  a.field(prefix + "drift_max", drift_max);
+  a.field(prefix + "centre_max", centre_max);
+  a.field(prefix + "cm_max", cm_max);
+  a.field(prefix + "x0", x0);
+  a.field(prefix + "y0", y0);
+  a.field(prefix + "cm0", cm0);
+  a.field(prefix + "cm_last", cm_last);
+  a.field(prefix + "eps_last", eps_last);
 }
 
 }  // namespace bdem

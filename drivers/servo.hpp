@@ -28,8 +28,11 @@
 /// from 2.5 % to 0.06 % and the largest from 12 % to 3 % (benchmarks/RESULTS.md, "Strengths that
 /// do not depend on the numerics").
 #include <cstdint>
+#include <string>
 
 namespace bdem {
+
+class StateArchive;
 
 /// What the servo reads of one wall (reduced over ranks: the same on every rank).
 struct ServoWallReading {
@@ -62,6 +65,8 @@ struct ServoPair {
                double gain, double vmax, double dt);
 
   void reset() { integral = proportional = 0; }
+  /// Saves or restores the state, named PREFIX + field (drivers/run_state.hpp).
+  void archive(StateArchive& a, const std::string& prefix);
 };
 
 }  // namespace bdem

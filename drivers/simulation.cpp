@@ -17,6 +17,7 @@
 
 #include "bdem/version.hpp"
 #include "drivers/specimen.hpp"
+#include "drivers/stepper.hpp"
 
 namespace bdem {
 
@@ -151,12 +152,11 @@ void Simulation::grow_specimen(const std::vector<double>& full_radius) {
   constexpr std::int64_t kRelaxSteps = 200000;  // as each layer of undercompaction
   double s_rebuilt = s0;                        // the scale at the last rebuild
   std::int64_t n = 0;
-  engine_.compute_forces(0.0, 0);
-  for (;;) {
-    ++n;
-    const double d2 = engine_.kick_drift();
-    domain_.update_ghosts(engine_);
-    const double s = scale_at(n);
+  double s = s0;
+  StepHooks grow;
+  grow.after_drift = [&](double d2) {
+    // The disks (owned and ghosts) grow between the drift and the forces.
+    s = scale_at(n);
     if (n <= growth_steps)
       for (std::size_t k = 0; k < p.size(); ++k) {
         const double r = full_radius[static_cast<std::size_t>(p.id[k] - 1)] * s;
@@ -165,27 +165,25 @@ void Simulation::grow_specimen(const std::vector<double>& full_radius) {
     // Growth closes a gap as motion does: a disk's surface has advanced by at most
     // r_max (s - s_rebuilt) since the last rebuild.
     const double reach = std::sqrt(std::isnan(d2) ? 0.0 : d2) + r_max * (s - s_rebuilt);
-    int bits = engine_.needs_rebuild(reach * reach) ? 1 : 0;
-    if (stop_signal() != 0) bits |= 2;
-    if (std::isnan(d2)) bits |= 8;
-    bits = comm_.any_bits(bits);
-    if (bits & 8)
+    return reach * reach;
+  };
+  engine_.compute_forces(0.0, 0);
+  for (;;) {
+    ++n;
+    grow.stop = stop_signal() != 0;
+    const StepVote vote = parallel_step(engine_, domain_, comm_, n, grow);
+    if (vote.ran_away)
       throw DivergedError(
           fmt::format("step {} of the specimen generation: a disk ran away (its position is not "
                       "finite or beyond any bound); nothing was written",
                       n));
-    if (bits & 2)
+    if (vote.stop)
       throw Interrupted(
           fmt::format("stopped by a signal during the specimen generation (radius expansion, step {} "
                       "of at least {}); no checkpoint was written: run the scene again (without "
                       "--resume) to start over",
                       n, growth_steps));
-    if (bits & 1) {
-      domain_.rebuild(engine_);
-      s_rebuilt = s;
-    }
-    engine_.compute_forces(dt, n);
-    engine_.kick();
+    if (vote.rebuild) s_rebuilt = s;
     if (progress_ && (n & 63) == 0)
       show_progress(n <= growth_steps ? fmt::format("growing the disks, step {} of {}", n, growth_steps)
                                       : fmt::format("relaxing the grown packing, step {}", n),
@@ -524,40 +522,25 @@ void Simulation::set_damping_frame() {
 
 void Simulation::advance() {
   ++step_;
-  set_damping_frame();
-  const double d2 = engine_.kick_drift();
-  // Communication time (ghost refresh, the rebuild decision, and rebuilds with migration and
-  // ghost lists, which include the pair-table build) is timed for summary.json.
-  const auto c0 = std::chrono::steady_clock::now();
-  domain_.update_ghosts(engine_);
-  // One reduction carries the rebuild decision, a stop request (SIGTERM/SIGINT on any rank) and
-  // rank 0's wall clock saying a timed checkpoint is due, so that every rank acts at the same step.
-  int bits = engine_.needs_rebuild(d2) ? 1 : 0;
-  if (stop_signal() != 0) bits |= 2;
-  if (std::isnan(d2)) bits |= 8;
-  if (engine_.max_step() > 0.5 * scene_.model.skin) bits |= 16;
-  if (comm_.root() && scene_.checkpoint.seconds > 0 &&
+  // The vote also carries a stop request (SIGTERM/SIGINT on any rank) and rank 0's wall clock
+  // saying a timed checkpoint is due, so that every rank acts on them at the same step.
+  StepHooks hooks;
+  hooks.before_kick = [this] { set_damping_frame(); };
+  hooks.max_step = 0.5 * scene_.model.skin;
+  hooks.stop = stop_signal() != 0;
+  hooks.checkpoint_due =
+      comm_.root() && scene_.checkpoint.seconds > 0 &&
       std::chrono::duration<double>(std::chrono::steady_clock::now() - last_checkpoint_time_).count() >=
-          scene_.checkpoint.seconds)
-    bits |= 4;
-  bits = comm_.any_bits(bits);
-  const bool rebuild = (bits & 1) != 0;
-  if (bits & 2) stop_requested_ = true;
-  if (bits & 4) checkpoint_due_ = true;
-  if (bits & 8) diverged("a disk ran away (its position is not finite or beyond any bound)");
-  if (bits & 16)
+          scene_.checkpoint.seconds;
+  const StepVote vote = parallel_step(engine_, domain_, comm_, step_, hooks, &step_times_);
+  if (vote.stop) stop_requested_ = true;
+  if (vote.checkpoint_due) checkpoint_due_ = true;
+  if (vote.ran_away) diverged("a disk ran away (its position is not finite or beyond any bound)");
+  if (vote.too_fast)
     diverged(
         fmt::format("a disk moved more than half the neighbour skin ({:.4g} m) in one step, so contacts "
                     "may have been missed: the motion has exploded or dt is too large",
                     0.5 * scene_.model.skin));
-  const auto c1 = std::chrono::steady_clock::now();
-  if (rebuild) domain_.rebuild(engine_);
-  const auto c2 = std::chrono::steady_clock::now();
-  comm_seconds_ += std::chrono::duration<double>(c1 - c0).count();
-  rebuild_seconds_ += std::chrono::duration<double>(c2 - c1).count();
-  engine_.compute_forces(scene_.model.dt, step_);
-  set_damping_frame();
-  engine_.kick();
   if (box_every_step_) box_state_ = measure_box();
   if (!engine_.events.empty()) {
     const BoxState& b = box_state_;
@@ -740,7 +723,9 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
     for (std::size_t k = 0; k < engine_.particles.n_owned(); ++k) engine_.particles.w[k] = 0.0;
   // A resumed stage continues from the cursor of its checkpoint; a new one starts at its top.
   if (!resume) {
-    cursor_ = Cursor{static_cast<std::int64_t>(index), 0, 0, 1, 0, 0};
+    cursor_ = Cursor{};
+    cursor_.stage = static_cast<std::int64_t>(index);
+    cursor_.started = true;
     if (g.zero_strain && has_box_) {
       lx0_ = box_state_.lx;
       ly0_ = box_state_.ly;
@@ -750,7 +735,10 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
   // The end of a stage, or of one pressure of an isotropic stage: the next position of the
   // protocol is where a checkpoint written now resumes.
   auto stage_point = [&](std::int64_t next_stage, std::int64_t next_sub) {
-    cursor_ = Cursor{next_stage, next_sub, 0, next_stage == static_cast<std::int64_t>(index) ? 1 : 0, 0, 0};
+    cursor_ = Cursor{};
+    cursor_.stage = next_stage;
+    cursor_.pressure = next_sub;
+    cursor_.started = next_stage == static_cast<std::int64_t>(index);
     // Named after the stage that ended (the cursor is already at the next one).
     if (scene_.snapshot_stage_end) snapshot(static_cast<std::int64_t>(index));
     if (scene_.checkpoint.stage_end) checkpoint();
@@ -759,10 +747,10 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
   auto equilibrate = [&](const double target[2], double report, std::int64_t next_stage, std::int64_t next_sub) {
     const bool both[2] = {true, true};
     const double wall_target[4] = {target[0], target[0], target[1], target[1]};
-    for (std::int64_t n = cursor_.n + 1;; ++n) {
+    for (std::int64_t n = cursor_.steps + 1;; ++n) {
       servo(box_state_, target, both, g.paired_walls, g.servo_gain, vmax);
       advance();
-      cursor_.n = n;
+      cursor_.steps = n;
       if (n % g.check_every == 0) {
         const Stats st = gather_stats(false);
         bool ok = st.unbalanced <= g.unbalanced_tol;
@@ -797,7 +785,7 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
       break;
     }
     case K::Isotropic:
-      for (auto i = static_cast<std::size_t>(cursor_.sub); i < g.pressures.size(); ++i) {
+      for (auto i = static_cast<std::size_t>(cursor_.pressure); i < g.pressures.size(); ++i) {
         const double p = g.pressures[i];
         const double target[2] = {p, p};
         const bool last = i + 1 == g.pressures.size();
@@ -824,10 +812,11 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
         strain_rate_ = g.strain_rate > 0
                            ? g.strain_rate
                            : g.inertial / (d_mean_ * std::sqrt(scene_.model.material.density / g.confining));
-        cursor_.h0 = box_state_.ly;
+        cursor_.start_height = box_state_.ly;
         // The side walls must keep up with the dilation the shearing drives: cap at four times the
         // lateral speed of an isochoric deformation unless the stage sets its own cap.
-        cursor_.vside = g.max_wall_speed > 0 ? g.max_wall_speed : std::max(vmax, 4.0 * strain_rate_ * box_state_.lx);
+        cursor_.side_speed_cap =
+            g.max_wall_speed > 0 ? g.max_wall_speed : std::max(vmax, 4.0 * strain_rate_ * box_state_.lx);
         shear_ = ShearStats{};
         const auto& W = engine_.walls;
         shear_.x0 = 0.5 * (W[static_cast<std::size_t>(box_.left)].px + W[static_cast<std::size_t>(box_.right)].px);
@@ -849,7 +838,7 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
                      g.where.c_str(), g.name.c_str(), box_inertial, box_side, kBoxInertialWarn,
                      kBoxInertialWarn * d_mean_ / box_side, strain_rate_ * kBoxInertialWarn / box_inertial,
                      kBoxInertialWarn);
-      const double v = 0.5 * strain_rate_ * cursor_.h0;
+      const double v = 0.5 * strain_rate_ * cursor_.start_height;
       // Ramp: the speed grows linearly over ramp_steps steps, in which the walls cover ramp_strain
       // (half of what they would at full speed), so that the stage does not start with a jolt.
       const double ramp_steps = 2.0 * g.ramp_strain / (strain_rate_ * scene_.model.dt);
@@ -858,14 +847,14 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
       const double target[2] = {g.confining, 0};
       const bool sides[2] = {true, false};
       const double h_end = ly0_ * (1.0 - g.axial_strain);
-      for (std::int64_t n = cursor_.n + 1;; ++n) {
+      for (std::int64_t n = cursor_.steps + 1;; ++n) {
         top.vx = bottom.vx = 0.0;
         const double vn = static_cast<double>(n) < ramp_steps ? v * (static_cast<double>(n) / ramp_steps) : v;
         top.vy = -vn;
         bottom.vy = vn;
-        servo(box_state_, target, sides, g.paired_walls, g.servo_gain, cursor_.vside);
+        servo(box_state_, target, sides, g.paired_walls, g.servo_gain, cursor_.side_speed_cap);
         advance();
-        cursor_.n = n;
+        cursor_.steps = n;
         // Quasi-static measures: the side walls' stress error every step, the rest at each check.
         const double error = std::fabs(box_state_.sxx() - g.confining) / g.confining;
         shear_.servo_max = std::max(shear_.servo_max, error);
@@ -924,9 +913,9 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
       break;
     }
     case K::Run:
-      for (std::int64_t n = cursor_.n + 1; n <= g.steps; ++n) {
+      for (std::int64_t n = cursor_.steps + 1; n <= g.steps; ++n) {
         advance();
-        cursor_.n = n;
+        cursor_.steps = n;
         if (n < g.steps) poll();
       }
       record_stage(index, g, 0.0);
@@ -1149,8 +1138,8 @@ void Simulation::run(const RunOptions& opt) {
     j["neighbour_rebuilds"] = engine_.rebuilds();
     j["repartitions"] = domain_.repartitions();
     j["bonds_formed"] = totals[1];
-    j["ghost_exchange_seconds"] = comm_seconds_;
-    j["rebuild_seconds"] = rebuild_seconds_;
+    j["ghost_exchange_seconds"] = step_times_.ghosts;
+    j["rebuild_seconds"] = step_times_.rebuild;
     j["checkpoints_written"] = checkpoints_written_;
     j["checkpoint_seconds"] = checkpoint_seconds_;
     j["restart_read_seconds"] = restart_seconds_;

@@ -15,8 +15,10 @@
 
 #include "core/engine.hpp"
 #include "core/measures.hpp"
+#include "drivers/run_state.hpp"
 #include "drivers/servo.hpp"
 #include "drivers/specimen.hpp"
+#include "drivers/stepper.hpp"
 #include "io/checkpoint.hpp"
 #include "io/output.hpp"
 #include "io/scene.hpp"
@@ -80,6 +82,8 @@ struct BoxState {
   double dashpot[4] = {0, 0, 0, 0};
   /// Mean velocity of each wall's contacts along its inward normal, m/s (Wall::contact_speed).
   double contact_speed[4] = {0, 0, 0, 0};
+  /// Saves or restores every field, named PREFIX + field (walls by name).
+  void archive(StateArchive& a, const std::string& prefix);
   [[nodiscard]] double sxx() const { return 0.5 * (sigma[0] + sigma[1]); }
   [[nodiscard]] double syy() const { return 0.5 * (sigma[2] + sigma[3]); }
 };
@@ -135,6 +139,7 @@ struct ShearStats {
   double eps_last = 0;       ///< the axial strain there
   [[nodiscard]] double servo_rms() const { return steps > 0 ? std::sqrt(servo_sq / static_cast<double>(steps)) : 0.0; }
   [[nodiscard]] double unbalanced_mean() const { return samples > 0 ? unbalanced / static_cast<double>(samples) : 0.0; }
+  void archive(StateArchive& a, const std::string& prefix);
   [[nodiscard]] double ke_ratio_mean() const { return samples > 0 ? ke_ratio / static_cast<double>(samples) : 0.0; }
   [[nodiscard]] double drift_rms() const {
     return windows > 0 ? std::sqrt(drift_sq / static_cast<double>(windows)) : 0.0;
@@ -148,6 +153,7 @@ struct BoxServo {
   void reset() {
     for (ServoPair* s : {&left, &right, &bottom, &top, &sides, &platens}) s->reset();
   }
+  void archive(StateArchive& a, const std::string& prefix);
 };
 
 /// Sums over the radii of every disk of a run (exact: the same in any order, on any rank).
@@ -291,9 +297,8 @@ class Simulation {
   std::string out_dir_;
   bool created_out_ = false;  ///< rank 0: this run created the --out folder
   bool quiet_ = false;
-  double comm_seconds_ = 0;     ///< rank 0: ghost refresh and the rebuild decision, s
-  double rebuild_seconds_ = 0;  ///< rank 0: rebuilds (migration, ghosts, pair table), s
-  bool progress_ = false;       ///< rank 0 writes a progress line (RunOptions::progress)
+  StepTimes step_times_;   ///< rank 0's view of the steps' communication (summary.json)
+  bool progress_ = false;  ///< rank 0 writes a progress line (RunOptions::progress)
   std::chrono::steady_clock::time_point progress_last_;
   std::int64_t progress_step_ = 0;
   std::string progress_stage_ = "run";
@@ -321,12 +326,22 @@ class Simulation {
   ShearStats shear_;               ///< the current biaxial stage's quasi-static measures
   std::int64_t bonds_formed_ = 0;  ///< N_0 over all ranks
 
-  /// Position in the protocol: the stage, the pressure of an isotropic stage, the steps done in
-  /// the current loop, whether the stage's set-up has run, and a biaxial stage's wall speeds.
+  /// Where the protocol is, for a checkpoint to resume at.
   struct Cursor {
-    std::int64_t stage = 0, sub = 0, n = 0, started = 0;
-    double h0 = 0, vside = 0;
+    std::int64_t stage = 0;     ///< index of the stage under way
+    std::int64_t pressure = 0;  ///< isotropic: index of the pressure under way
+    std::int64_t steps = 0;     ///< steps done in the current loop (the stage's, or its pressure's)
+    bool started = false;       ///< the stage's set-up has run (a resumed stage skips it)
+    double start_height = 0;    ///< biaxial: height of the box at the stage's start, m
+    double side_speed_cap = 0;  ///< biaxial: cap of the side walls' speed, m/s
+    void archive(StateArchive& a);
   };
+  /// Saves or restores the driver's state (everything a checkpoint holds besides the engine and
+  /// the output lengths); reading, the list of snapshot strains the checkpoint was written with
+  /// goes to *snapshot_strains.
+  void archive(StateArchive& a, std::vector<double>* snapshot_strains = nullptr);
+  /// The parts of the model a stage sets (friction, local damping, strengths, rotation).
+  static void archive_model(StateArchive& a, ModelParams& m);
   Cursor cursor_;
   std::int64_t resumed_stage_ = -1;
   bool resumed_started_ = false;

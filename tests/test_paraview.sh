@@ -1,11 +1,14 @@
 #!/usr/bin/env bash
 # ParaView reads bdem's snapshots as they are written: a run of the miniature study programme
 # (tests/scenes/ucm_biaxial.toml) with a snapshot every 2,000 steps, opened with ParaView's own
-# XDMF readers under xvfb-run (tests/paraview_check.py: time steps, grids, cells, arrays, the
+# XDMF readers on a virtual X display (tests/paraview_check.py: time steps, grids, cells, arrays, the
 # disks' area as drawn, against the HDF5 files, history.csv and final.csv), and a picture of the
 # last snapshot by tools/paraview_view.py, checked too. A copy with the particles' vertex
 # connectivity taken out of the index and a time step missing from the contacts' must fail.
-# Usage: test_paraview.sh BDEM WORKDIR   (exit 77: no pvpython, xvfb-run or xauth)
+# One Xvfb serves every pvpython call; it picks a free display itself and names it once it accepts
+# connections (-displayfd), so concurrent tests cannot race for a display number as `xvfb-run -a`
+# can (two of them may both take :99, and a client may connect before the server is up).
+# Usage: test_paraview.sh BDEM WORKDIR   (exit 77: no pvpython or Xvfb)
 set -euo pipefail
 bdem=$1
 work=$2
@@ -14,9 +17,9 @@ root=$(dirname "$here")
 py=/usr/bin/python3
 every=2000
 
-for tool in pvpython xvfb-run xauth; do
+for tool in pvpython Xvfb; do
   if ! command -v "$tool" > /dev/null; then
-    echo "skipped: $tool not found (Debian: apt-get install python3-paraview xvfb xauth)"
+    echo "skipped: $tool not found (Debian: apt-get install python3-paraview xvfb)"
     exit 77
   fi
 done
@@ -25,11 +28,21 @@ fail() {
   echo "FAIL: $*" >&2
   exit 1
 }
-pv() { xvfb-run -a pvpython "$@"; }
+pv() { pvpython "$@"; }
 
 rm -rf "$work"
 mkdir -p "$work"
 cd "$work"
+
+# The display: Xvfb writes its number to fd 3 when it is ready; wait for that line (or its exit).
+Xvfb -displayfd 3 -screen 0 1280x1024x24 -nolisten tcp 3> xvfb.display 2> xvfb.log &
+xvfb=$!
+trap 'kill $xvfb 2> /dev/null || true' EXIT
+until grep -q '^[0-9][0-9]*$' xvfb.display 2> /dev/null; do
+  kill -0 $xvfb 2> /dev/null || { cat xvfb.log; fail "Xvfb exited before it took a display"; }
+  sleep 0.1
+done
+export DISPLAY=:$(head -n 1 xvfb.display)
 "$bdem" run "$here/scenes/ucm_biaxial.toml" -q --out run --set output.snapshot_every=$every --set output.final_state=true
 
 # 1. The viewer draws the last snapshot (checked below), and another with the other options; a

@@ -214,7 +214,9 @@ b[off + 1000] ^= 0x10
 open("flip.h5", "wb").write(bytes(b))
 shutil.copy(src, "version.h5")
 with h5py.File("version.h5", "r+") as f:
-    f.attrs.modify("schema_version", 2)
+    other = int(f.attrs["schema_version"]) + 1
+    f.attrs.modify("schema_version", other)
+open("other_version.txt", "w").write(str(other))
 EOF
   expect "fails its checksum" "$scene" --restart flip.h5 --out ref --set checkpoint.every=2000
   # bdem info reads a checkpoint as --restart does: the flipped byte and the truncation are found.
@@ -227,7 +229,7 @@ EOF
     echo "bdem info refused: $(cat err.txt)"
   done
   "$bdem" info --no-verify flip.h5 | grep -q "not verified (--no-verify)" || fail "bdem info --no-verify"
-  expect "schema version 2" "$scene" --restart version.h5 --out ref --set checkpoint.every=2000
+  expect "schema version $(cat other_version.txt)" "$scene" --restart version.h5 --out ref --set checkpoint.every=2000
   # A folder whose history.csv has another version's columns: refused before anything is cut.
   cp -r ref oldcols
   sed -i '1s/,dt_bound,/,dt_old_x,/' oldcols/history.csv
@@ -241,7 +243,7 @@ EOF
   "$bdem" run "$scene" -q --restart "$last" --out ref --set checkpoint.every=1000 --force ||
     fail "--force refused a change of [checkpoint]"
   "$bdem" info "$last" >info.txt || fail "bdem info on a sound checkpoint"
-  grep -q "bdem checkpoint, schema version 1" info.txt && grep -q "verified: every table" info.txt ||
+  grep -q "bdem checkpoint, schema version $(($(cat other_version.txt) - 1))" info.txt && grep -q "verified: every table" info.txt ||
     fail "bdem info: $(cat info.txt)"
   # Not the folder of the checkpoint's run: refused on every rank (no rank left waiting).
   mkdir -p empty
