@@ -4,7 +4,7 @@ inertial numbers, local dampings and damping frames, several seeds each (benchma
 "Strengths that do not depend on the numerics").
 
 Usage: benchmarks/run_quasistatic.py [--bdem BIN] [--work DIR] [--jobs N] [--seeds 1,2,4]
-                                     [--count N] [--only NAME,...] [--table]
+                                     [--count N] [--only NAME,...] [--rt 0,20] [--table]
 
 Each seed's specimen is generated and consolidated once (the study scenes' preparation,
 scenes/study/biax_e28_rt20_s100.toml), then bonded (R_t = 20 kN/m) or not (R_t = 0) and
@@ -169,6 +169,7 @@ def main():
     ap.add_argument("--seeds", default="1,2,4")
     ap.add_argument("--count", type=int, default=5000)
     ap.add_argument("--only", default="", help="comma-separated settings to run (default: all)")
+    ap.add_argument("--rt", default="0,20", help="comma-separated R_t (kN/m) to run: 0, 20 or both")
     ap.add_argument("--table", action="store_true")
     a = ap.parse_args()
     seeds = [int(s) for s in a.seeds.split(",")]
@@ -178,6 +179,8 @@ def main():
         if a.only:
             keep = set(a.only.split(","))
             todo = [r for r in todo if not r[0].startswith("biax") or r[0].split("_", 3)[3] in keep]
+        rts = {f"rt{r}" for r in a.rt.split(",")}
+        todo = [r for r in todo if r[0].startswith("prep") or r[0].split("_")[1] in rts]
         done = {}
         with cf.ThreadPoolExecutor(a.jobs) as pool:
             pending = {}
