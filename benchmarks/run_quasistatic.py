@@ -10,13 +10,14 @@ Each seed's specimen is generated and consolidated once (the study scenes' prepa
 scenes/study/biax_e28_rt20_s100.toml), then bonded (R_t = 20 kN/m) or not (R_t = 0) and
 compressed isotropically to 100 kPa, each of these once; every biaxial test starts from the end of
 its isotropic stage ([start], docs/scene-format.md), so that the settings compared share the
-specimen exactly. A run that has finished (summary.json) is not run again, so the script
+specimen exactly. A run that has finished (summary.json) is not run again, and one that was stopped
+continues from its newest checkpoint (one every 10 minutes, --resume-or-start), so the script
 continues where it stopped. --table prints the tables from what has finished, without running.
 
 The settings (SETTINGS below) are the defaults of the study scenes and one change each: the
 inertial number, the local damping, the damping frame (from rest instead of the box's affine
-field). For each: the peak deviator stress q (the largest mean of q over bins of 0.25 % axial
-strain), q and the volumetric strain at 16 %, the quasi-static measures of stages.csv, and the
+field). For each: the peak deviator stress q (the largest value of q smoothed over 1 % of axial
+strain) and where it comes, the residual q (its mean over 10-16 %), the volumetric strain at 16 %, the quasi-static measures of stages.csv, and the
 run time; the mean and the sample standard deviation over the seeds.
 """
 import argparse
@@ -46,7 +47,8 @@ SETTINGS = {
     "alpha=0.1": ({"local_damping": "0.1"}, None),
     "frame=absolute": ({"damping_frame": '"absolute"'}, None),
 }
-BIN = 0.0025  # axial strain bin of the peak
+WINDOW = 0.01  # axial strain over which q is smoothed before its peak is taken
+RESIDUAL = (0.10, 0.16)  # axial strain window of the residual strength
 
 
 def study_scene(rt):
@@ -80,6 +82,8 @@ def scene(rt, seed, count, upto, start=None, biaxial_keys=None):
     text = head + "\n".join(s.rstrip("\n") + "\n" for s in stages)
     if start:
         text += f'\n[start]\nfrom = "{start[0]}"\nafter = "{start[1]}"\n'
+    # A checkpoint every 10 minutes: a run stopped (a reboot, a kill) continues where it was.
+    text += "\n[checkpoint]\nseconds = 600\n"
     return text
 
 
@@ -110,7 +114,11 @@ def run_one(bdem, work, name, text):
     with open(sc, "w") as f:
         f.write(text)
     t0 = time.time()
-    r = subprocess.run([bdem, "run", sc, "--out", d, "--overwrite", "-q"], capture_output=True, text=True)
+    r = subprocess.run([bdem, "run", sc, "--out", d, "--resume-or-start", "-q"], capture_output=True, text=True)
+    if r.returncode == 2 and os.path.exists(os.path.join(d, "history.csv")):
+        # An unfinished run this bdem does not continue (an earlier version of this script's
+        # scene, a checkpoint of an older schema): run it anew.
+        r = subprocess.run([bdem, "run", sc, "--out", d, "--overwrite", "-q"], capture_output=True, text=True)
     with open(os.path.join(work, name + ".log"), "w") as f:
         f.write(r.stdout + r.stderr + f"\nexit {r.returncode} wall {time.time() - t0:.1f}\n")
     return name, f"exit {r.returncode} in {time.time() - t0:.0f} s"
@@ -126,12 +134,16 @@ def measure(work, name):
     b = st[-1]
     mb = (h["step"] > st["steps"][-2]) & (h["step"] <= b["steps"])
     eps, q = h["eps_a"][mb], h["q"][mb]
-    bins = np.floor(eps / BIN).astype(int)
-    peak = max(q[bins == k].mean() for k in np.unique(bins) if k >= 0)
-    end = eps >= 0.16 - BIN
+    # The peak of the curve smoothed over WINDOW of axial strain (a 5,000-disk specimen's q
+    # fluctuates by several per cent from row to row; the largest fluctuation is no strength), and
+    # the mean over the residual window RESIDUAL.
+    smooth = np.array([q[np.abs(eps - e) <= WINDOW / 2].mean() for e in eps])
+    ok = (eps >= WINDOW / 2) & (eps <= eps[-1] - WINDOW / 2)
+    k = np.flatnonzero(ok)[np.argmax(smooth[ok])]
+    res = (eps >= RESIDUAL[0]) & (eps <= RESIDUAL[1])
     with open(os.path.join(d, "summary.json")) as f:
         summ = json.load(f)
-    return {"peak": peak / 1e3, "q16": q[end].mean() / 1e3, "ev16": 100 * h["eps_v"][mb][-1],
+    return {"peak": smooth[k] / 1e3, "at": 100 * eps[k], "res": q[res].mean() / 1e3, "ev16": 100 * h["eps_v"][mb][-1],
             "unb": b["unbalanced_mean"], "ke": b["ke_ratio_mean"], "servo": 100 * b["servo_rms"],
             "servo_max": 100 * b["servo_max"], "drift": 100 * b["drift_rms"], "m": b["m"],
             "steps": int(b["steps"] - st["steps"][-2]), "wall": summ["wall_seconds"]}
@@ -147,13 +159,13 @@ def table(work, seeds):
     lines = []
     for rt in (0, 20):
         lines.append(f"\nR_t = {rt} kN/m, sigma_3 = 100 kPa (mean ± standard deviation over the seeds; n seeds)\n")
-        lines.append("| setting | n | peak q (kPa) | q at 16 % (kPa) | eps_v at 16 % (%) | unbalanced | KE ratio | "
+        lines.append("| setting | n | peak q (kPa) | at eps_a (%) | q over 10-16 % (kPa) | eps_v at 16 % (%) | unbalanced | KE ratio | "
                      "servo rms / max (%) | drift rms (%) | m at 16 % | steps | run time (s) |")
-        lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
+        lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
         for name in SETTINGS:
             rs = [m for s in seeds if (m := measure(work, f"biax_rt{rt}_s{s}_{name}"))]
             col = lambda k: [r[k] for r in rs]
-            lines.append(f"| {name} | {len(rs)} | {ms(col('peak'))} | {ms(col('q16'))} | {ms(col('ev16'), '{:.2f}')} | "
+            lines.append(f"| {name} | {len(rs)} | {ms(col('peak'))} | {ms(col('at'))} | {ms(col('res'))} | {ms(col('ev16'), '{:.2f}')} | "
                          f"{ms(col('unb'), '{:.4f}')} | {ms(col('ke'), '{:.2f}')} | "
                          f"{ms(col('servo'), '{:.2f}')} / {ms(col('servo_max'), '{:.1f}')} | {ms(col('drift'))} | "
                          f"{ms(col('m'), '{:.3f}') if rt else '–'} | {ms(col('steps'), '{:.0f}')} | "
