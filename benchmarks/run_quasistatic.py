@@ -5,6 +5,7 @@ inertial numbers, local dampings and damping frames, several seeds each (benchma
 
 Usage: benchmarks/run_quasistatic.py [--bdem BIN] [--work DIR] [--jobs N] [--seeds 1,2,4]
                                      [--count N] [--only NAME,...] [--rt 0,20] [--table]
+       benchmarks/run_quasistatic.py --programme I [--seeds ...] [--table] ...
 
 Each seed's specimen is generated and consolidated once (the study scenes' preparation,
 scenes/study/biax_e28_rt20_s100.toml), then bonded (R_t = 20 kN/m) or not (R_t = 0) and
@@ -36,23 +37,28 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 
 # name: (biaxial stage keys, which R_t, which seeds: None = all)
-BASE = {"inertial": "1e-4", "local_damping": "0.7", "damping_frame": '"affine"', "servo_gain": "1.0",
+BASE = {"inertial": "3e-5", "local_damping": "0.7", "damping_frame": '"affine"', "servo_gain": "1.0",
         "ramp_strain": "0.01"}
+PROGRAMME_RT = (0, 10, 20)  # kN/m
+PROGRAMME_S3 = (50, 100)  # kPa
+# In the order they are run for each specimen: the cheap faster rates first.
 SETTINGS = {
     "I=1e-3": ({"inertial": "1e-3"}, None),
     "I=3e-4": ({"inertial": "3e-4"}, None),
-    "I=1e-4": ({}, None),
-    "I=3e-5": ({"inertial": "3e-5"}, "first"),
-    "alpha=0.3": ({"local_damping": "0.3"}, None),
-    "alpha=0.1": ({"local_damping": "0.1"}, None),
-    "frame=absolute": ({"damping_frame": '"absolute"'}, None),
+    "I=1e-4": ({"inertial": "1e-4"}, None),
+    "I=3e-5": ({}, None),
+    "I=1.5e-5": ({"inertial": "1.5e-5"}, "first"),
+    "alpha=0.3": ({"local_damping": "0.3"}, "first"),
+    "alpha=0.3@1e-4": ({"local_damping": "0.3", "inertial": "1e-4"}, "first"),
+    "alpha=0.1@1e-4": ({"local_damping": "0.1", "inertial": "1e-4"}, "first"),
+    "frame=absolute": ({"damping_frame": '"absolute"'}, "first"),
 }
 WINDOW = 0.01  # axial strain over which q is smoothed before its peak is taken
 RESIDUAL = (0.10, 0.16)  # axial strain window of the residual strength
 
 
-def study_scene(rt):
-    with open(os.path.join(ROOT, "scenes", "study", f"biax_e28_rt{rt}_s100.toml")) as f:
+def study_scene(rt, s3=100):
+    with open(os.path.join(ROOT, "scenes", "study", f"biax_e28_rt{rt}_s{s3}.toml")) as f:
         return f.read()
 
 
@@ -71,8 +77,8 @@ def with_keys(stage, keys):
     return stage
 
 
-def scene(rt, seed, count, upto, start=None, biaxial_keys=None):
-    head, stages = split_stages(study_scene(rt))
+def scene(rt, seed, count, upto, start=None, biaxial_keys=None, s3=100):
+    head, stages = split_stages(study_scene(rt, s3))
     head = re.sub(r"(?m)^seed = .*$", f"seed = {seed}", head)
     head = re.sub(r"(?m)^count = .*$", f"count = {count}", head)
     head = re.sub(r"(?m)^every = .*$", "every = 500", head)
@@ -104,6 +110,40 @@ def runs(work, seeds, count):
                 out.append((f"biax_rt{rt}_s{seed}_{name}", scene(rt, seed, count, n + 1,
                                                                   (os.path.join(work, iso), "isotropic"), k), iso))
     return out
+
+
+def programme_runs(work, seeds, count, inertial):
+    """The study's biaxial programme at one inertial number: R_t 0, 10 and 20 kN/m, sigma_3 50 and
+    100 kPa, every seed; each isotropic stage from its seed's preparation, each biaxial test from its
+    isotropic stage. The settings are BASE's but for the inertial number."""
+    out = []
+    for seed in seeds:
+        out.append((f"prep_s{seed}", scene(20, seed, count, 1), None))
+        for rt in PROGRAMME_RT:
+            n = 2 if rt == 0 else 3
+            for s3 in PROGRAMME_S3:
+                # The 100 kPa isotropic stages are those of the settings above.
+                iso = f"iso_rt{rt}_s{seed}" if s3 == 100 else f"iso_rt{rt}_s{seed}_p{s3}"
+                out.append((iso, scene(rt, seed, count, n, (os.path.join(work, f"prep_s{seed}"), "consolidate"),
+                                       s3=s3), f"prep_s{seed}"))
+                k = dict(BASE)
+                k["inertial"] = inertial
+                out.append((programme_name(rt, s3, seed, inertial),
+                            scene(rt, seed, count, n + 1, (os.path.join(work, iso), "isotropic"), k, s3), iso))
+    # Each run once (the preparations and the 100 kPa isotropic stages are shared).
+    seen, unique = set(), []
+    for r in out:
+        if r[0] not in seen:
+            seen.add(r[0])
+            unique.append(r)
+    return unique
+
+
+def programme_name(rt, s3, seed, inertial):
+    # At 100 kPa with R_t 0 or 20 the test is the one of the settings above (the same scene).
+    if s3 == 100 and rt in (0, 20):
+        return f"biax_rt{rt}_s{seed}_I={inertial}"
+    return f"prog_rt{rt}_p{s3}_s{seed}_I={inertial}"
 
 
 def run_one(bdem, work, name, text):
@@ -143,7 +183,9 @@ def measure(work, name):
     res = (eps >= RESIDUAL[0]) & (eps <= RESIDUAL[1])
     with open(os.path.join(d, "summary.json")) as f:
         summ = json.load(f)
-    return {"peak": smooth[k] / 1e3, "at": 100 * eps[k], "res": q[res].mean() / 1e3, "ev16": 100 * h["eps_v"][mb][-1],
+    p_smooth = h["p"][mb][np.abs(eps - eps[k]) <= WINDOW / 2].mean()
+    return {"peak": smooth[k] / 1e3, "at": 100 * eps[k], "res": q[res].mean() / 1e3, "p_peak": p_smooth / 1e3,
+            "p_res": h["p"][mb][res].mean() / 1e3, "ev16": 100 * h["eps_v"][mb][-1],
             "unb": b["unbalanced_mean"], "ke": b["ke_ratio_mean"], "servo": 100 * b["servo_rms"],
             "servo_max": 100 * b["servo_max"], "drift": 100 * b["drift_rms"], "m": b["m"],
             "steps": int(b["steps"] - st["steps"][-2]), "wall": summ["wall_seconds"]}
@@ -173,6 +215,56 @@ def table(work, seeds):
     return "\n".join(lines)
 
 
+def programme_table(work, seeds, inertial):
+    def ms(v, f="{:.1f}"):
+        if not v:
+            return "–"
+        if len(v) == 1:
+            return f.format(v[0])
+        return (f + " ± " + f).format(statistics.mean(v), statistics.stdev(v))
+    lines = [f"\nThe programme at I = {inertial} (mean ± standard deviation over the seeds; n seeds)\n",
+             "| R_t (kN/m) | sigma_3 (kPa) | n | peak q (kPa) | at eps_a (%) | q over 10-16 % (kPa) | "
+             "eps_v at 16 % (%) | m at 16 % | unbalanced | KE ratio | servo rms / max (%) | drift rms (%) | "
+             "run time (s) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    fits = []
+    for rt in PROGRAMME_RT:
+        per_seed = {}
+        for s3 in PROGRAMME_S3:
+            rs = []
+            for seed in seeds:
+                m = measure(work, programme_name(rt, s3, seed, inertial))
+                if m:
+                    rs.append(m)
+                    per_seed.setdefault(seed, {})[s3] = m
+            col = lambda k: [r[k] for r in rs]
+            lines.append(f"| {rt} | {s3} | {len(rs)} | {ms(col('peak'))} | {ms(col('at'))} | {ms(col('res'))} | "
+                         f"{ms(col('ev16'), '{:.2f}')} | {ms(col('m'), '{:.3f}') if rt else '–'} | "
+                         f"{ms(col('unb'), '{:.4f}')} | {ms(col('ke'), '{:.2f}')} | "
+                         f"{ms(col('servo'), '{:.2f}')} / {ms(col('servo_max'), '{:.1f}')} | {ms(col('drift'))} | "
+                         f"{ms(col('wall'), '{:.0f}')} |")
+        # The Mohr-Coulomb envelope q = c cos(phi) + p sin(phi) through each seed's two states.
+        env = {"peak": [], "res": []}
+        for seed, by in per_seed.items():
+            if len(by) < 2:
+                continue
+            lo, hi = by[min(PROGRAMME_S3)], by[max(PROGRAMME_S3)]
+            for which, pk, qk in (("peak", "p_peak", "peak"), ("res", "p_res", "res")):
+                sin_phi = (hi[qk] - lo[qk]) / (hi[pk] - lo[pk])
+                if abs(sin_phi) < 1:
+                    phi = np.arcsin(sin_phi)
+                    env[which].append((float((hi[qk] - hi[pk] * sin_phi) / np.cos(phi)), float(np.degrees(phi))))
+        fits.append((rt, env))
+    lines += ["\nMohr-Coulomb envelopes through each seed's two confining stresses (mean ± standard deviation "
+              "over the seeds)\n", "| R_t (kN/m) | n | peak: c (kPa) | peak: phi (deg) | residual: c (kPa) | "
+              "residual: phi (deg) |", "|---|---|---|---|---|---|"]
+    for rt, env in fits:
+        pc, pf = [c for c, _ in env["peak"]], [f for _, f in env["peak"]]
+        rc, rf = [c for c, _ in env["res"]], [f for _, f in env["res"]]
+        lines.append(f"| {rt} | {len(pc)} | {ms(pc)} | {ms(pf)} | {ms(rc)} | {ms(rf)} |")
+    return "\n".join(lines)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--bdem", default=os.path.join(ROOT, "build", "release", "drivers", "bdem"))
@@ -182,17 +274,21 @@ def main():
     ap.add_argument("--count", type=int, default=5000)
     ap.add_argument("--only", default="", help="comma-separated settings to run (default: all)")
     ap.add_argument("--rt", default="0,20", help="comma-separated R_t (kN/m) to run: 0, 20 or both")
+    ap.add_argument("--programme", metavar="I", default="",
+                    help="run the study's programme (R_t 0/10/20, sigma_3 50/100 kPa) at this inertial number")
     ap.add_argument("--table", action="store_true")
     a = ap.parse_args()
     seeds = [int(s) for s in a.seeds.split(",")]
     os.makedirs(a.work, exist_ok=True)
     if not a.table:
-        todo = runs(a.work, seeds, a.count)
-        if a.only:
+        todo = runs(a.work, seeds, a.count) if not a.programme else programme_runs(a.work, seeds, a.count,
+                                                                                     a.programme)
+        if a.only and not a.programme:
             keep = set(a.only.split(","))
             todo = [r for r in todo if not r[0].startswith("biax") or r[0].split("_", 3)[3] in keep]
-        rts = {f"rt{r}" for r in a.rt.split(",")}
-        todo = [r for r in todo if r[0].startswith("prep") or r[0].split("_")[1] in rts]
+        if not a.programme:
+            rts = {f"rt{r}" for r in a.rt.split(",")}
+            todo = [r for r in todo if r[0].startswith("prep") or r[0].split("_")[1] in rts]
         done = {}
         with cf.ThreadPoolExecutor(a.jobs) as pool:
             pending = {}
@@ -216,7 +312,7 @@ def main():
                     del pending[f]
                     done[name] = msg == "done before" or msg.startswith("exit 0")
                     print(f"{name}: {msg}", flush=True)
-    print(table(a.work, seeds))
+    print(table(a.work, seeds) if not a.programme else programme_table(a.work, seeds, a.programme))
 
 
 if __name__ == "__main__":
