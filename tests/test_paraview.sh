@@ -5,9 +5,12 @@
 # disks' area as drawn, against the HDF5 files, history.csv and final.csv), and a picture of the
 # last snapshot by tools/paraview_view.py, checked too. A copy with the particles' vertex
 # connectivity taken out of the index and a time step missing from the contacts' must fail.
-# One Xvfb serves every pvpython call; it picks a free display itself and names it once it accepts
-# connections (-displayfd), so concurrent tests cannot race for a display number as `xvfb-run -a`
-# can (two of them may both take :99, and a client may connect before the server is up).
+# One Xvfb serves every pvpython call. It runs with -noreset: by default Xvfb resets when its last
+# client disconnects and drops a client that connected meanwhile, and ParaView opens the display,
+# closes it and opens it again as it starts (its rendering-capability probe), so that about half
+# of the pvpython calls ended with `bad X server connection` (xvfb-run does not pass -noreset).
+# Its display number is drawn at random from a wide range and proven by a first render view before
+# the checks run; one that another X server on the machine answers is replaced by another number.
 # Usage: test_paraview.sh BDEM WORKDIR   (exit 77: no pvpython or Xvfb)
 set -euo pipefail
 bdem=$1
@@ -34,15 +37,33 @@ rm -rf "$work"
 mkdir -p "$work"
 cd "$work"
 
-# The display: Xvfb writes its number to fd 3 when it is ready; wait for that line (or its exit).
-Xvfb -displayfd 3 -screen 0 1280x1024x24 -nolisten tcp 3> xvfb.display 2> xvfb.log &
-xvfb=$!
-trap 'kill $xvfb 2> /dev/null || true' EXIT
-until grep -q '^[0-9][0-9]*$' xvfb.display 2> /dev/null; do
-  kill -0 $xvfb 2> /dev/null || { cat xvfb.log; fail "Xvfb exited before it took a display"; }
-  sleep 0.1
+xvfb=
+trap '[ -z "$xvfb" ] || kill $xvfb 2> /dev/null || true' EXIT
+display_ok=0
+for try in 1 2 3 4 5 6 7 8; do
+  n=$((1000 + (RANDOM * 32768 + RANDOM) % 50000))
+  rm -f xvfb.display
+  # Xvfb writes the display's number to fd 3 once it accepts connections.
+  Xvfb ":$n" -displayfd 3 -noreset -screen 0 1280x1024x24 -nolisten tcp 3> xvfb.display 2> "xvfb.$try.log" &
+  xvfb=$!
+  until grep -q '^[0-9][0-9]*$' xvfb.display 2> /dev/null; do
+    kill -0 $xvfb 2> /dev/null || break
+    sleep 0.1
+  done
+  if kill -0 $xvfb 2> /dev/null && DISPLAY=":$n" pvpython -c \
+    "from paraview.simple import GetActiveViewOrCreate; GetActiveViewOrCreate('RenderView')" > "probe.$try.log" 2>&1; then
+    display_ok=1
+    break
+  fi
+  echo "display :$n refused (try $try): $(grep -m1 -o 'bad X server connection.*\|Cannot establish.*\|server already running' \
+    "probe.$try.log" "xvfb.$try.log" 2> /dev/null | head -n 1)"
+  kill $xvfb 2> /dev/null || true
+  wait $xvfb 2> /dev/null || true
+  xvfb=
 done
-export DISPLAY=:$(head -n 1 xvfb.display)
+[ $display_ok = 1 ] || { tail -n 5 xvfb.*.log probe.*.log; fail "no X display answered in 8 tries"; }
+export DISPLAY=":$n"
+echo "display :$n (try $try)"
 "$bdem" run "$here/scenes/ucm_biaxial.toml" -q --out run --set output.snapshot_every=$every --set output.final_state=true
 
 # 1. The viewer draws the last snapshot (checked below), and another with the other options; a

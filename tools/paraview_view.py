@@ -1,10 +1,12 @@
 """Shows the snapshots of a bdem run in ParaView: the disks as circles of their true radius,
 coloured by a particle field, the contacts as lines between the centres over them, and the walls.
 
-Usage (ParaView's Python, with a display or under xvfb-run):
+Usage (ParaView's Python, with a display or under xvfb-run, whose Xvfb needs -noreset: see
+docs/snapshots.md):
 
-    xvfb-run -a pvpython tools/paraview_view.py OUTDIR [--color FIELD] [--contact-color FIELD]
-        [--step N] [--png FILE] [--size WxH] [--disks glyph|gaussian]
+    xvfb-run -a -s "-noreset -screen 0 1280x1024x24" pvpython tools/paraview_view.py OUTDIR
+        [--color FIELD] [--contact-color FIELD] [--step N] [--png FILE] [--size WxH]
+        [--disks glyph|gaussian]
 
 OUTDIR is a run's output folder; the script opens OUTDIR/snapshots/particles.xdmf,
 contacts.xdmf and walls.xdmf with ParaView's XDMF 3 reader (docs/snapshots.md).
