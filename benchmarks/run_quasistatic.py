@@ -6,6 +6,7 @@ inertial numbers, local dampings and damping frames, several seeds each (benchma
 Usage: benchmarks/run_quasistatic.py [--bdem BIN] [--work DIR] [--jobs N] [--seeds 1,2,4]
                                      [--count N] [--only NAME,...] [--rt 0,20] [--table]
        benchmarks/run_quasistatic.py --programme I [--seeds ...] [--table] ...
+       benchmarks/run_quasistatic.py [--programme I] --table --figure PNG
 
 Each seed's specimen is generated and consolidated once (the study scenes' preparation,
 scenes/study/biax_e28_rt20_s100.toml), then bonded (R_t = 20 kN/m) or not (R_t = 0) and
@@ -215,6 +216,96 @@ def table(work, seeds):
     return "\n".join(lines)
 
 
+def curves(work, name):
+    """eps_a (%), q (kPa) smoothed over WINDOW, eps_v (%) of a finished run's biaxial stage, or None."""
+    d = os.path.join(work, name)
+    if not os.path.exists(os.path.join(d, "summary.json")):
+        return None
+    h = np.genfromtxt(os.path.join(d, "history.csv"), delimiter=",", names=True)
+    st = np.atleast_1d(np.genfromtxt(os.path.join(d, "stages.csv"), delimiter=",", names=True, dtype=None,
+                                     encoding=None))
+    mb = (h["step"] > st["steps"][-2]) & (h["step"] <= st[-1]["steps"])
+    eps, q = h["eps_a"][mb], h["q"][mb]
+    smooth = np.array([q[np.abs(eps - e) <= WINDOW / 2].mean() for e in eps])
+    return 100 * eps, smooth / 1e3, 100 * h["eps_v"][mb]
+
+
+GRID = np.linspace(0.5, 15.5, 151)  # axial strain (%) on which the seeds' curves are averaged
+
+
+def figure_settings(work, seeds, path):
+    """q and eps_v against eps_a for every inertial number (first seed), and peak q against run time."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    rates = [n for n in SETTINGS if n.startswith("I=")]
+    fig, ax = plt.subplots(2, 3, figsize=(15, 8.5))
+    for row, rt in enumerate((0, 20)):
+        cmap = plt.get_cmap("viridis")
+        for i, name in enumerate(rates):
+            c = curves(work, f"biax_rt{rt}_s{seeds[0]}_{name}")
+            if c is None:
+                continue
+            col = cmap(i / max(1, len(rates) - 1))
+            ax[row, 0].plot(c[0], c[1], color=col, label=name.replace("I=", "I = "))
+            ax[row, 1].plot(c[0], c[2], color=col, label=name.replace("I=", "I = "))
+        for name, mk in (("alpha=0.3", "s"), ("frame=absolute", "^")):
+            c = curves(work, f"biax_rt{rt}_s{seeds[0]}_{name}")
+            if c is not None:
+                ax[row, 0].plot(c[0], c[1], "k--", lw=0.8, label=f"{name} (I = {BASE['inertial']})")
+        for name in SETTINGS:
+            rs = [m for s in seeds if (m := measure(work, f"biax_rt{rt}_s{s}_{name}"))]
+            for r in rs:
+                ax[row, 2].plot(r["wall"], r["peak"], "o" if name.startswith("I=") else "s",
+                                color="C0" if name.startswith("I=") else "C1")
+            if rs and name.startswith("I="):
+                ax[row, 2].annotate(name.replace("I=", ""), (rs[0]["wall"], rs[0]["peak"]), fontsize=8,
+                                    xytext=(4, 4), textcoords="offset points")
+        ax[row, 0].set_ylabel(f"R_t = {rt} kN/m\nq (kPa), mean over 1 % of axial strain")
+        ax[row, 1].set_ylabel("volumetric strain (%) (+ contraction)")
+        ax[row, 2].set_ylabel("peak q (kPa)")
+        ax[row, 2].set_xscale("log")
+        ax[row, 0].legend(fontsize=8)
+    for a in ax[1]:
+        a.set_xlabel("axial strain (%)")
+    ax[1, 2].set_xlabel("run time (s, one rank)")
+    ax[0, 0].set_title(f"seed {seeds[0]}, sigma_3 = 100 kPa")
+    ax[0, 2].set_title("peak q against run time (o: I, s: damping)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    print(f"{path}: written")
+
+
+def figure_programme(work, seeds, inertial, path):
+    """The programme's q and eps_v against eps_a: the seeds' mean and their spread (one standard
+    deviation), one colour for each R_t, solid 100 kPa, dashed 50 kPa."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(1, 2, figsize=(13, 5))
+    for ci, rt in enumerate(PROGRAMME_RT):
+        for s3, ls in zip(PROGRAMME_S3, ("--", "-")):
+            cs = [c for s in seeds if (c := curves(work, programme_name(rt, s3, s, inertial)))]
+            if not cs:
+                continue
+            for k, a in ((1, ax[0]), (2, ax[1])):
+                ys = np.array([np.interp(GRID, c[0], c[k]) for c in cs])
+                m = ys.mean(axis=0)
+                a.plot(GRID, m, ls, color=f"C{ci}", label=f"R_t = {rt} kN/m, {s3} kPa (n = {len(cs)})")
+                if len(cs) > 1:
+                    sd = ys.std(axis=0, ddof=1)
+                    a.fill_between(GRID, m - sd, m + sd, color=f"C{ci}", alpha=0.15, lw=0)
+    ax[0].set_ylabel("q (kPa), mean over 1 % of axial strain")
+    ax[1].set_ylabel("volumetric strain (%) (+ contraction)")
+    for a in ax:
+        a.set_xlabel("axial strain (%)")
+    ax[0].legend(fontsize=8)
+    ax[0].set_title(f"I = {inertial}: mean of the seeds, band one standard deviation")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    print(f"{path}: written")
+
+
 def programme_table(work, seeds, inertial):
     def ms(v, f="{:.1f}"):
         if not v:
@@ -277,6 +368,7 @@ def main():
     ap.add_argument("--programme", metavar="I", default="",
                     help="run the study's programme (R_t 0/10/20, sigma_3 50/100 kPa) at this inertial number")
     ap.add_argument("--table", action="store_true")
+    ap.add_argument("--figure", metavar="PNG", help="with --table: draw the curves (the settings' or the programme's)")
     a = ap.parse_args()
     seeds = [int(s) for s in a.seeds.split(",")]
     os.makedirs(a.work, exist_ok=True)
@@ -313,6 +405,11 @@ def main():
                     done[name] = msg == "done before" or msg.startswith("exit 0")
                     print(f"{name}: {msg}", flush=True)
     print(table(a.work, seeds) if not a.programme else programme_table(a.work, seeds, a.programme))
+    if a.figure:
+        if a.programme:
+            figure_programme(a.work, seeds, a.programme, a.figure)
+        else:
+            figure_settings(a.work, seeds, a.figure)
 
 
 if __name__ == "__main__":
