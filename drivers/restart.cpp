@@ -246,7 +246,7 @@ Checkpoint Simulation::start_from(const StartSpec& start, const RunOptions& opt)
     if (const std::string at = read_checkpoint_info(it->second.string(), comm_).stage; at != next && at != "end")
       continue;
     Checkpoint ck = read_checkpoint(it->second.string(), comm_);
-    Cursor at;
+    StageCursor at;
     StateArchive saved = StateArchive::reader(ck.driver);
     at.archive(saved);
     if (at.stage != static_cast<std::int64_t>(start.after) + 1 || at.pressure != 0 || at.steps != 0 || at.started)
@@ -341,15 +341,6 @@ void Simulation::restore(const Checkpoint& ck) {
            eps_a >= scene_.snapshot_strains[next_snapshot_strain_])
       ++next_snapshot_strain_;
   }
-}
-
-void Simulation::Cursor::archive(StateArchive& a) {
-  a.field("cursor.stage", stage);
-  a.field("cursor.pressure", pressure);
-  a.field("cursor.steps", steps);
-  a.field("cursor.started", started);
-  a.field("cursor.start_height", start_height);
-  a.field("cursor.side_speed_cap", side_speed_cap);
 }
 
 void Simulation::archive_model(StateArchive& a, ModelParams& m) {

@@ -705,10 +705,63 @@ void Simulation::report_shear(const StageSpec& g) const {
                  g.where.c_str(), g.name.c_str(), g.stress_tol, g.unbalanced_tol, figures.c_str());
 }
 
+/// The StageContext of a stage of this run: its calls are the Simulation's.
+class SimulationStage final : public StageContext {
+ public:
+  SimulationStage(Simulation& s, std::size_t index, const StageSpec& g, bool resume)
+      : StageContext(s.scene_, g, index, resume, s.engine_, s.box_, s.box_state_, s.cursor_, s.shear_), s_(s) {}
+
+  [[nodiscard]] double wall_speed_cap() const override {
+    return stage.max_wall_speed > 0 ? stage.max_wall_speed : 1e-4 * s_.d_min_ / s_.scene_.model.dt;
+  }
+  [[nodiscard]] double d_mean() const override { return s_.d_mean_; }
+  [[nodiscard]] double ly0() const override { return s_.ly0_; }
+  [[nodiscard]] bool root() const override { return s_.comm_.root(); }
+  [[nodiscard]] const std::string& out_dir() const override { return s_.out_dir_; }
+  [[nodiscard]] std::int64_t step_number() const override { return s_.step_; }
+  void set_strain_rate(double rate) override { s_.strain_rate_ = rate; }
+  [[nodiscard]] double strain_rate() const override { return s_.strain_rate_; }
+  void step() override { s_.advance(); }
+  void servo(const double target[2], const bool active[2], bool paired, double gain, double vmax) override {
+    s_.servo(s_.box_state_, target, active, paired, gain, vmax);
+  }
+  void stop_walls() override { s_.stop_walls(); }
+  Stats stats() override { return s_.gather_stats(false); }
+  [[nodiscard]] double stress_mismatch(const Stats& st) const override { return s_.stress_mismatch(st); }
+  void poll() override { s_.poll(); }
+  void snapshot() override { s_.snapshot(); }
+  bool snapshot_strain_passed(double eps_a) override {
+    const auto& strains = s_.scene_.snapshot_strains;
+    if (s_.next_snapshot_strain_ >= strains.size() || eps_a < strains[s_.next_snapshot_strain_]) return false;
+    ++s_.next_snapshot_strain_;
+    return true;
+  }
+  void count_bonds_formed() override {
+    s_.bonds_formed_ = s_.engine_.counts.bonds_formed;
+    s_.comm_.sum(&s_.bonds_formed_, 1);
+  }
+  void record(double target, const ShearStats* shear) override { s_.record_stage(index, stage, target, shear); }
+  void reached(std::int64_t next_stage, std::int64_t next_sub) override {
+    s_.cursor_ = StageCursor{};
+    s_.cursor_.stage = next_stage;
+    s_.cursor_.pressure = next_sub;
+    s_.cursor_.started = next_stage == static_cast<std::int64_t>(index);
+    // Named after the stage that ended (the cursor is already at the next one).
+    if (s_.scene_.snapshot_stage_end) s_.snapshot(static_cast<std::int64_t>(index));
+    if (s_.scene_.checkpoint.stage_end) s_.checkpoint();
+  }
+  [[noreturn]] void failed(double target, double unbalanced, double mismatch) override {
+    s_.stage_failed(stage, target, s_.box_state_, unbalanced, mismatch);
+  }
+  void report_shear() override { s_.report_shear(stage); }
+
+ private:
+  Simulation& s_;
+};
+
 void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
-  using K = StageSpec::Kind;
   progress_stage_ = fmt::format("stage {}/{} {}", index + 1, scene_.stages.size(), g.name);
-  progress_target_strain_ = g.kind == K::Biaxial ? g.axial_strain : 0.0;
+  progress_target_strain_ = g.kind == StageSpec::Kind::Biaxial ? g.axial_strain : 0.0;
   if (engine_.model.damping.local_alpha != g.local_damping || engine_.model.damping.global_rate != g.global_damping ||
       engine_.model.material.mu != g.friction || engine_.model.rotation != g.rotation) {
     engine_.model.damping.local_alpha = g.local_damping;
@@ -723,7 +776,7 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
     for (std::size_t k = 0; k < engine_.particles.n_owned(); ++k) engine_.particles.w[k] = 0.0;
   // A resumed stage continues from the cursor of its checkpoint; a new one starts at its top.
   if (!resume) {
-    cursor_ = Cursor{};
+    cursor_ = StageCursor{};
     cursor_.stage = static_cast<std::int64_t>(index);
     cursor_.started = true;
     if (g.zero_strain && has_box_) {
@@ -731,197 +784,8 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
       ly0_ = box_state_.ly;
     }
   }
-  const double vmax = g.max_wall_speed > 0 ? g.max_wall_speed : 1e-4 * d_min_ / scene_.model.dt;
-  // The end of a stage, or of one pressure of an isotropic stage: the next position of the
-  // protocol is where a checkpoint written now resumes.
-  auto stage_point = [&](std::int64_t next_stage, std::int64_t next_sub) {
-    cursor_ = Cursor{};
-    cursor_.stage = next_stage;
-    cursor_.pressure = next_sub;
-    cursor_.started = next_stage == static_cast<std::int64_t>(index);
-    // Named after the stage that ended (the cursor is already at the next one).
-    if (scene_.snapshot_stage_end) snapshot(static_cast<std::int64_t>(index));
-    if (scene_.checkpoint.stage_end) checkpoint();
-  };
-  // target: of the side walls (x) and of the bottom and top walls (y), Pa.
-  auto equilibrate = [&](const double target[2], double report, std::int64_t next_stage, std::int64_t next_sub) {
-    const bool both[2] = {true, true};
-    const double wall_target[4] = {target[0], target[0], target[1], target[1]};
-    for (std::int64_t n = cursor_.steps + 1;; ++n) {
-      servo(box_state_, target, both, g.paired_walls, g.servo_gain, vmax);
-      advance();
-      cursor_.steps = n;
-      if (n % g.check_every == 0) {
-        const Stats st = gather_stats(false);
-        bool ok = st.unbalanced <= g.unbalanced_tol;
-        for (int k = 0; k < 4; ++k)
-          ok = ok && std::fabs(box_state_.sigma[k] - wall_target[k]) <= g.stress_tol * wall_target[k];
-        // The contacts' (Love-Weber) stress must agree with the walls' as well (docs/physics.md
-        // §5: at equilibrium the two agree). The unbalanced-force ratio is a mean over all disks:
-        // in a large specimen it is small while the inside, at rest, has not yet taken up the
-        // walls' stress (docs/scene-format.md, "balance_tol").
-        const double mismatch = stress_mismatch(st);
-        if (std::getenv("BDEM_DEBUG_EQ") && n % 5000 == 0 && comm_.root())
-          std::fprintf(stderr, "EQ %lld %.0f %.0f %.0f %.0f unb %.4f mis %.4f\n", (long long)n, box_state_.sigma[0],
-                       box_state_.sigma[1], box_state_.sigma[2], box_state_.sigma[3], st.unbalanced, mismatch);
-        ok = ok && mismatch <= g.balance_tol;
-        if (ok) break;
-        if (n >= g.max_steps) {
-          stop_walls();
-          stage_failed(g, report, box_state_, st.unbalanced, mismatch);
-        }
-      }
-      poll();
-    }
-    stop_walls();
-    record_stage(index, g, report);
-    stage_point(next_stage, next_sub);
-  };
-  const auto next = static_cast<std::int64_t>(index) + 1;
-  switch (g.kind) {
-    case K::Consolidate: {
-      const double target[2] = {g.stress_x, g.stress_y};
-      equilibrate(target, g.stress_y, next, 0);
-      break;
-    }
-    case K::Isotropic:
-      for (auto i = static_cast<std::size_t>(cursor_.pressure); i < g.pressures.size(); ++i) {
-        const double p = g.pressures[i];
-        const double target[2] = {p, p};
-        const bool last = i + 1 == g.pressures.size();
-        equilibrate(target, p, last ? next : static_cast<std::int64_t>(index),
-                    last ? 0 : static_cast<std::int64_t>(i + 1));
-      }
-      break;
-    case K::Bond: {
-      if (g.Rt > 0) {
-        engine_.model.bond.Rt = g.Rt;
-        engine_.model.bond.Rs = g.Rs;
-        engine_.configure(engine_.model);
-      }
-      engine_.form_touching_bonds();
-      bonds_formed_ = engine_.counts.bonds_formed;
-      comm_.sum(&bonds_formed_, 1);
-      engine_.compute_forces(0.0, step_);  // same positions: forces now include the bond law
-      record_stage(index, g, engine_.model.bond.Rt);
-      stage_point(next, 0);
-      break;
-    }
-    case K::Biaxial: {
-      if (!resume) {
-        strain_rate_ = g.strain_rate > 0
-                           ? g.strain_rate
-                           : g.inertial / (d_mean_ * std::sqrt(scene_.model.material.density / g.confining));
-        cursor_.start_height = box_state_.ly;
-        // The side walls must keep up with the dilation the shearing drives: cap at four times the
-        // lateral speed of an isochoric deformation unless the stage sets its own cap.
-        cursor_.side_speed_cap =
-            g.max_wall_speed > 0 ? g.max_wall_speed : std::max(vmax, 4.0 * strain_rate_ * box_state_.lx);
-        shear_ = ShearStats{};
-        const auto& W = engine_.walls;
-        shear_.x0 = 0.5 * (W[static_cast<std::size_t>(box_.left)].px + W[static_cast<std::size_t>(box_.right)].px);
-        shear_.y0 = 0.5 * (W[static_cast<std::size_t>(box_.bottom)].py + W[static_cast<std::size_t>(box_.top)].py);
-      }
-      // The inertial number I is the grains' measure of a quasi-static shear; at the specimen's
-      // scale the same rate gives I L / d_mean. Beyond about 0.2 the specimen's own inertia
-      // shows: the side walls' stress overshoots the confining while the walls speed up, and the
-      // peak rises with the size (benchmarks/RESULTS.md, "The 1,000,000-disk bonded biaxial test").
-      const double box_side = std::max(box_state_.lx, box_state_.ly);
-      const double box_inertial = strain_rate_ * box_side * std::sqrt(scene_.model.material.density / g.confining);
-      if (comm_.root() && box_inertial > kBoxInertialWarn)
-        std::fprintf(stderr,
-                     "bdem: warning: %s: stage '%s': the shear is not quasi-static at the specimen's scale: "
-                     "strain_rate L sqrt(rho / confining) = %.3g with L = %.4g m, the larger side, beyond %.2g; the "
-                     "side walls' stress can overshoot the confining by about that fraction while the walls speed up, "
-                     "and the peak is then the specimen's inertia as much as its strength (inertial below %.2g, "
-                     "i.e. strain_rate below %.3g 1/s, keeps it under %.2g)\n",
-                     g.where.c_str(), g.name.c_str(), box_inertial, box_side, kBoxInertialWarn,
-                     kBoxInertialWarn * d_mean_ / box_side, strain_rate_ * kBoxInertialWarn / box_inertial,
-                     kBoxInertialWarn);
-      const double v = 0.5 * strain_rate_ * cursor_.start_height;
-      // Ramp: the speed grows linearly over ramp_steps steps, in which the walls cover ramp_strain
-      // (half of what they would at full speed), so that the stage does not start with a jolt.
-      const double ramp_steps = 2.0 * g.ramp_strain / (strain_rate_ * scene_.model.dt);
-      auto& top = engine_.walls[static_cast<std::size_t>(box_.top)];
-      auto& bottom = engine_.walls[static_cast<std::size_t>(box_.bottom)];
-      const double target[2] = {g.confining, 0};
-      const bool sides[2] = {true, false};
-      const double h_end = ly0_ * (1.0 - g.axial_strain);
-      for (std::int64_t n = cursor_.steps + 1;; ++n) {
-        top.vx = bottom.vx = 0.0;
-        const double vn = static_cast<double>(n) < ramp_steps ? v * (static_cast<double>(n) / ramp_steps) : v;
-        top.vy = -vn;
-        bottom.vy = vn;
-        servo(box_state_, target, sides, g.paired_walls, g.servo_gain, cursor_.side_speed_cap);
-        advance();
-        cursor_.steps = n;
-        // Quasi-static measures: the side walls' stress error every step, the rest at each check.
-        const double error = std::fabs(box_state_.sxx() - g.confining) / g.confining;
-        shear_.servo_max = std::max(shear_.servo_max, error);
-        if (static_cast<double>(n) >= ramp_steps) {
-          ++shear_.steps;
-          shear_.servo_sq += error * error;
-          if (n % g.check_every == 0) {
-            const Stats st = gather_stats(false);
-            ++shear_.samples;
-            shear_.unbalanced += st.unbalanced;
-            const double ratio = st.ke_ratio();
-            shear_.ke_ratio += std::isnan(ratio) ? 0.0 : ratio;
-            const double eps_a = (ly0_ - box_state_.ly) / ly0_;
-            if (shear_.samples == 1) {
-              shear_.cm0 = shear_.cm_last = st.energy.cx;
-              shear_.eps_last = eps_a;
-            } else if (eps_a - shear_.eps_last >= ShearStats::kDriftWindow) {
-              // The platens close at v each while the axial strain grows by eps_dot = 2 v / h0.
-              const double drift = std::fabs(st.energy.cx - shear_.cm_last) / (0.5 * (eps_a - shear_.eps_last) * ly0_);
-              ++shear_.windows;
-              shear_.drift_sq += drift * drift;
-              shear_.drift_max = std::max(shear_.drift_max, drift);
-              shear_.cm_last = st.energy.cx;
-              shear_.eps_last = eps_a;
-            }
-            shear_.cm_max = std::max(shear_.cm_max, std::fabs(st.energy.cx - shear_.cm0) / d_mean_);
-            const auto& W = engine_.walls;
-            const double cx =
-                0.5 * (W[static_cast<std::size_t>(box_.left)].px + W[static_cast<std::size_t>(box_.right)].px);
-            const double cy =
-                0.5 * (W[static_cast<std::size_t>(box_.bottom)].py + W[static_cast<std::size_t>(box_.top)].py);
-            shear_.centre_max = std::max(shear_.centre_max, std::hypot(cx - shear_.x0, cy - shear_.y0) / d_mean_);
-          }
-        }
-        const double eps_a = (ly0_ - box_state_.ly) / ly0_;
-        while (next_snapshot_strain_ < scene_.snapshot_strains.size() &&
-               eps_a >= scene_.snapshot_strains[next_snapshot_strain_]) {
-          ++next_snapshot_strain_;
-          snapshot();
-        }
-        if (box_state_.ly <= h_end) break;
-        if (n >= g.max_steps) {
-          stop_walls();
-          throw StageError(
-              fmt::format("{}: stage '{}' reached axial strain {:.4g} of {:.4g} within its max_steps = {}; "
-                          "state saved in {}; raise max_steps or the strain rate",
-                          g.where, g.name, -(box_state_.ly - ly0_) / ly0_, g.axial_strain, g.max_steps, out_dir_));
-        }
-        poll();
-      }
-      stop_walls();
-      record_stage(index, g, g.confining, &shear_);
-      report_shear(g);
-      strain_rate_ = 0;
-      stage_point(next, 0);
-      break;
-    }
-    case K::Run:
-      for (std::int64_t n = cursor_.steps + 1; n <= g.steps; ++n) {
-        advance();
-        cursor_.steps = n;
-        if (n < g.steps) poll();
-      }
-      record_stage(index, g, 0.0);
-      stage_point(next, 0);
-      break;
-  }
+  SimulationStage stage(*this, index, g, resume);
+  run_stage_kind(stage);
 }
 
 bool on_terminal() {

@@ -18,6 +18,7 @@
 #include "drivers/run_state.hpp"
 #include "drivers/servo.hpp"
 #include "drivers/specimen.hpp"
+#include "drivers/stages/stage.hpp"
 #include "drivers/stepper.hpp"
 #include "io/checkpoint.hpp"
 #include "io/output.hpp"
@@ -172,6 +173,8 @@ struct DiskSums {
 };
 
 class Simulation {
+  friend class SimulationStage;  ///< the StageContext a stage runs in (simulation.cpp)
+
  public:
   /// Takes the scene over: its list of disks is released once the engine holds them.
   Simulation(Scene scene, const Comm& comm);
@@ -319,30 +322,17 @@ class Simulation {
   double d_mean_ = 0, d_min_ = 0;  ///< mean and smallest diameter, m
   double lx0_ = 0, ly0_ = 0;       ///< box size at the strain reference, m
   double strain_rate_ = 0;         ///< current axial strain rate (biaxial), 1/s
-  /// Specimen-scale inertial number (strain rate x larger side x sqrt(rho / confining)) above
-  /// which a biaxial stage warns that it is not quasi-static at the specimen's scale.
-  static constexpr double kBoxInertialWarn = 0.2;
   BoxServo servo_;                 ///< the walls' stress controllers
   ShearStats shear_;               ///< the current biaxial stage's quasi-static measures
   std::int64_t bonds_formed_ = 0;  ///< N_0 over all ranks
 
-  /// Where the protocol is, for a checkpoint to resume at.
-  struct Cursor {
-    std::int64_t stage = 0;     ///< index of the stage under way
-    std::int64_t pressure = 0;  ///< isotropic: index of the pressure under way
-    std::int64_t steps = 0;     ///< steps done in the current loop (the stage's, or its pressure's)
-    bool started = false;       ///< the stage's set-up has run (a resumed stage skips it)
-    double start_height = 0;    ///< biaxial: height of the box at the stage's start, m
-    double side_speed_cap = 0;  ///< biaxial: cap of the side walls' speed, m/s
-    void archive(StateArchive& a);
-  };
   /// Saves or restores the driver's state (everything a checkpoint holds besides the engine and
   /// the output lengths); reading, the list of snapshot strains the checkpoint was written with
   /// goes to *snapshot_strains.
   void archive(StateArchive& a, std::vector<double>* snapshot_strains = nullptr);
   /// The parts of the model a stage sets (friction, local damping, strengths, rotation).
   static void archive_model(StateArchive& a, ModelParams& m);
-  Cursor cursor_;
+  StageCursor cursor_;
   std::int64_t resumed_stage_ = -1;
   bool resumed_started_ = false;
   bool stop_requested_ = false, checkpoint_due_ = false;
