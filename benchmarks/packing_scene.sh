@@ -1,3 +1,4 @@
+# shellcheck shell=bash
 # Shared by the benchmark scripts (sourced, not run): the scene of a packing file in its own box.
 #
 # packing_scene TITLE PACKING MODE SCENE

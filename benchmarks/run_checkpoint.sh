@@ -11,26 +11,15 @@
 # partition, and rebuilding ghosts and the pair table). The best of R repetitions is reported,
 # per million particles, with the file size.
 set -euo pipefail
-root="$(cd "$(dirname "$0")/.." && pwd)"
-build="$root/build/release"
-work=/tmp/bdem-ckpt
+# shellcheck source=lib.sh
+. "$(dirname "$0")/lib.sh"
+bench_init /tmp/bdem-ckpt 2,12
 sizes="1000000"
 ranks="1 2"
 repeat=3
-while [[ $# -gt 0 ]]; do
-  case "$1" in
-    --build) build="$(cd "$2" && pwd)"; shift 2 ;;
-    --work) work="$2"; shift 2 ;;
-    --sizes) sizes="$2"; shift 2 ;;
-    --ranks) ranks="$2"; shift 2 ;;
-    --repeat) repeat="$2"; shift 2 ;;
-    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
-    *) echo "run_checkpoint.sh: unknown argument $1" >&2; exit 2 ;;
-  esac
-done
+bench_parse --sizes=sizes --ranks=ranks --repeat=repeat -- "$@"
 bdem="$build/drivers/bdem"
-export OMPI_MCA_rmaps_base_oversubscribe=1 OMPI_MCA_pml=ob1 OMPI_MCA_btl=self,vader
-[ "$(id -u)" = 0 ] && export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+bench_mpi_env
 mkdir -p "$work/packings"
 # shellcheck disable=SC2086
 "$root/tools/make_packing.sh" --build "$build" "$work/packings" $sizes >/dev/null

@@ -13,24 +13,14 @@
 # contact duration with the closed forms of the linear spring-dashpot (see benchmarks/collision.cpp).
 # WORK/results.md holds the table, the machine and the commit.
 set -euo pipefail
-root="$(cd "$(dirname "$0")/.." && pwd)"
-build="$root/build/release"
-work=/tmp/bdem-collision
+# shellcheck source=lib.sh
+. "$(dirname "$0")/lib.sh"
+bench_init /tmp/bdem-collision 2,15
 args=()
-while [[ $# -gt 0 ]]; do
-  case "$1" in
-    --build) build="$(cd "$2" && pwd)"; shift 2 ;;
-    --work) work="$2"; shift 2 ;;
-    --quick) args+=(--phases 2 --min-seconds 0.001); shift ;;
-    -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
-    *) echo "run_collision.sh: unknown argument $1" >&2; exit 2 ;;
-  esac
-done
+quick_preset() { args+=(--phases 2 --min-seconds 0.001); }
+bench_parse --quick+quick_preset -- "$@"
 exe="$build/benchmarks/bdem_collision"
-if [[ ! -x "$exe" ]]; then
-  echo "run_collision.sh: $exe not found; build first (cmake --preset release && cmake --build --preset release)" >&2
-  exit 2
-fi
+bench_need "$exe"
 mkdir -p "$work"
 commit="$(git -C "$root" rev-parse --short HEAD 2>/dev/null || echo unknown)"
 if ! git -C "$root" diff --quiet HEAD 2>/dev/null; then commit="$commit (with local changes)"; fi

@@ -19,29 +19,17 @@
 # MPI runs as root need OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 in the
 # environment; on a machine with fewer cores than ranks also OMPI_MCA_rmaps_base_oversubscribe=1.
 set -euo pipefail
-root="$(cd "$(dirname "$0")/.." && pwd)"
-build="$root/build/release"
-work=/tmp/bdem-gen
+# shellcheck source=lib.sh
+. "$(dirname "$0")/lib.sh"
+bench_init /tmp/bdem-gen 2,20
 sizes="5000 50000 500000 1000000"
 np=2
 e=0.28
 mu=0.35
-while [[ $# -gt 0 ]]; do
-  case "$1" in
-    --build) build="$(cd "$2" && pwd)"; shift 2 ;;
-    --work) work="$2"; shift 2 ;;
-    --sizes) sizes="$2"; shift 2 ;;
-    --ranks) np="$2"; shift 2 ;;
-    --void-ratio) e="$2"; shift 2 ;;
-    --friction) mu="$2"; shift 2 ;;
-    --quick) sizes="2000 20000"; shift ;;
-    -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
-    *) echo "run_generation.sh: unknown argument $1" >&2; exit 2 ;;
-  esac
-done
+bench_parse --sizes=sizes --ranks=np --void-ratio=e --friction=mu '--quick+sizes=2000 20000' -- "$@"
 bdem="$build/drivers/bdem"
-[[ -x "$bdem" ]] || { echo "run_generation.sh: $bdem not built (cmake --build $build)" >&2; exit 2; }
-[[ -x /usr/bin/time ]] || { echo "run_generation.sh: needs /usr/bin/time (apt-get install time)" >&2; exit 2; }
+bench_need "$bdem"
+bench_need_time
 mkdir -p "$work"
 # shellcheck source=timed_ranks.sh
 . "$root/benchmarks/timed_ranks.sh"

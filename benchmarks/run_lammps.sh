@@ -24,34 +24,22 @@
 # dt and skin are the same), set beside LAMMPS's unbonded speed. The 2-rank rows also give each
 # code's parallel efficiency, rate per core on 2 ranks over that on 1.
 set -euo pipefail
-root="$(cd "$(dirname "$0")/.." && pwd)"
-build="$root/build/release"
-work=/tmp/bdem-lammps
+# shellcheck source=lib.sh
+. "$(dirname "$0")/lib.sh"
+bench_init /tmp/bdem-lammps 2,22
 sizes="5000 50000 500000"
 ranks="1 2"
 steps=""
 repeat=3
-while [[ $# -gt 0 ]]; do
-  case "$1" in
-    --build) build="$(cd "$2" && pwd)"; shift 2 ;;
-    --work) work="$2"; shift 2 ;;
-    --sizes) sizes="$2"; shift 2 ;;
-    --ranks) ranks="$2"; shift 2 ;;
-    --steps) steps="$2"; shift 2 ;;
-    --repeat) repeat="$2"; shift 2 ;;
-    --quick) steps=200; repeat=1; shift ;;
-    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
-    *) echo "run_lammps.sh: unknown argument $1" >&2; exit 2 ;;
-  esac
-done
+quick_preset() { steps=200 repeat=1; }
+bench_parse --sizes=sizes --ranks=ranks --steps=steps --repeat=repeat --quick+quick_preset -- "$@"
 lmp=$(command -v lmp || command -v lmp_mpi || true)
 if [[ -z "$lmp" ]]; then
   echo "run_lammps.sh: skipped: LAMMPS is not installed (Debian: apt-get install lammps)"
   exit 0
 fi
 bdem="$build/drivers/bdem"
-export OMPI_MCA_rmaps_base_oversubscribe=1 OMPI_MCA_pml=ob1 OMPI_MCA_btl=self,vader
-[ "$(id -u)" = 0 ] && export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+bench_mpi_env
 mkdir -p "$work/packings" "$work/runs"
 # shellcheck disable=SC2086
 "$root/tools/make_packing.sh" --build "$build" "$work/packings" $sizes >/dev/null

@@ -20,31 +20,18 @@
 # MPI runs as root need OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 in the
 # environment; on a machine with fewer cores than ranks also OMPI_MCA_rmaps_base_oversubscribe=1.
 set -euo pipefail
-root="$(cd "$(dirname "$0")/.." && pwd)"
-build="$root/build/release"
-work=/tmp/bdem-mem
+# shellcheck source=lib.sh
+. "$(dirname "$0")/lib.sh"
+bench_init /tmp/bdem-mem 2,21
 packings=""
 sizes="500000 5000000"
 ranks="1 2"
 steps=200
-while [[ $# -gt 0 ]]; do
-  case "$1" in
-    --build) build="$(cd "$2" && pwd)"; shift 2 ;;
-    --work) work="$2"; shift 2 ;;
-    --packings) packings="$2"; shift 2 ;;
-    --sizes) sizes="$2"; shift 2 ;;
-    --ranks) ranks="$2"; shift 2 ;;
-    --steps) steps="$2"; shift 2 ;;
-    --quick) sizes="5000 50000"; steps=20; shift ;;
-    -h|--help) sed -n '2,21p' "$0"; exit 0 ;;
-    *) echo "run_memory.sh: unknown argument $1" >&2; exit 2 ;;
-  esac
-done
+quick_preset() { sizes="5000 50000" steps=20; }
+bench_parse --packings=packings --sizes=sizes --ranks=ranks --steps=steps --quick+quick_preset -- "$@"
 bdem="$build/drivers/bdem"
-for exe in "$bdem" "$build/benchmarks/bdem_make_packing"; do
-  [[ -x "$exe" ]] || { echo "run_memory.sh: $exe not built (cmake --build $build)" >&2; exit 2; }
-done
-[[ -x /usr/bin/time ]] || { echo "run_memory.sh: needs /usr/bin/time (apt-get install time)" >&2; exit 2; }
+bench_need "$bdem" "$build/benchmarks/bdem_make_packing"
+bench_need_time
 [[ -n "$packings" ]] || packings="$work/packings"
 mkdir -p "$packings" "$work/scenes" "$work/runs"
 packings="$(cd "$packings" && pwd)"

@@ -38,9 +38,9 @@
 # MPI runs as root need OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 in the
 # environment; on a machine with fewer cores than ranks also OMPI_MCA_rmaps_base_oversubscribe=1.
 set -euo pipefail
-root="$(cd "$(dirname "$0")/.." && pwd)"
-build="$root/build/release"
-work=/tmp/bdem-moon
+# shellcheck source=lib.sh
+. "$(dirname "$0")/lib.sh"
+bench_init /tmp/bdem-moon 2,38
 n=1000000
 np=2
 dtf=0.25
@@ -52,28 +52,12 @@ balance=0.2
 strain=0.16
 ramp=0
 resume=0
-while [[ $# -gt 0 ]]; do
-  case "$1" in
-    --build) build="$(cd "$2" && pwd)"; shift 2 ;;
-    --work) work="$2"; shift 2 ;;
-    --count) n="$2"; shift 2 ;;
-    --ranks) np="$2"; shift 2 ;;
-    --dt-factor) dtf="$2"; shift 2 ;;
-    --inertial) inertial="$2"; shift 2 ;;
-    --unbalanced-tol) tol="$2"; shift 2 ;;
-    --prep-damping) prep_damping="$2"; shift 2 ;;
-    --prep-global) prep_global="$2"; shift 2 ;;
-    --balance-tol) balance="$2"; shift 2 ;;
-    --axial-strain) strain="$2"; shift 2 ;;
-    --ramp-strain) ramp="$2"; shift 2 ;;
-    --resume) resume=1; shift ;;
-    -h|--help) sed -n '2,38p' "$0"; exit 0 ;;
-    *) echo "run_moonshot.sh: unknown argument $1" >&2; exit 2 ;;
-  esac
-done
+bench_parse --count=n --ranks=np --dt-factor=dtf --inertial=inertial --unbalanced-tol=tol \
+  --prep-damping=prep_damping --prep-global=prep_global --balance-tol=balance --axial-strain=strain \
+  --ramp-strain=ramp --resume+resume=1 -- "$@"
 bdem="$build/drivers/bdem"
-[[ -x "$bdem" ]] || { echo "run_moonshot.sh: $bdem not built (cmake --build $build)" >&2; exit 2; }
-[[ -x /usr/bin/time ]] || { echo "run_moonshot.sh: needs /usr/bin/time (apt-get install time)" >&2; exit 2; }
+bench_need "$bdem"
+bench_need_time
 mkdir -p "$work"
 scene="$work/biaxial_${n}.toml"
 # Written only when set, so that the scene of a run without it (and its --resume) stays as it was.

@@ -21,32 +21,18 @@
 # byte for byte in every run. MPI runs as root need OMPI_ALLOW_RUN_AS_ROOT=1
 # OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1.
 set -euo pipefail
-root="$(cd "$(dirname "$0")/.." && pwd)"
-build="$root/build/release"
+# shellcheck source=lib.sh
+. "$(dirname "$0")/lib.sh"
+bench_init /tmp/bdem-pair-loop 2,22
 baseline=""
-work=/tmp/bdem-pair-loop
 n=1000000
 np=2
 strain=0.016
 rate=0.82
 repeat=2
-while [[ $# -gt 0 ]]; do
-  case "$1" in
-    --build) build="$(cd "$2" && pwd)"; shift 2 ;;
-    --baseline) baseline="$(cd "$2" && pwd)"; shift 2 ;;
-    --work) work="$2"; shift 2 ;;
-    --count) n="$2"; shift 2 ;;
-    --ranks) np="$2"; shift 2 ;;
-    --strain) strain="$2"; shift 2 ;;
-    --strain-rate) rate="$2"; shift 2 ;;
-    --repeat) repeat="$2"; shift 2 ;;
-    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
-    *) echo "run_pair_loop.sh: unknown argument $1" >&2; exit 2 ;;
-  esac
-done
-for b in "$build" $baseline; do
-  [[ -x "$b/drivers/bdem" ]] || { echo "run_pair_loop.sh: $b/drivers/bdem not built" >&2; exit 2; }
-done
+bench_parse --baseline=baseline --count=n --ranks=np --strain=strain --strain-rate=rate --repeat=repeat -- "$@"
+[[ -z "$baseline" ]] || baseline="$(cd "$baseline" && pwd)"
+for b in "$build" $baseline; do bench_need "$b/drivers/bdem"; done
 mkdir -p "$work"
 "$root/tools/make_packing.sh" --build "$build" "$work/packings" "$n" >/dev/null
 # shellcheck source=packing_scene.sh

@@ -28,32 +28,19 @@
 # (each of those prepares its own specimen at its own step). History rows about 400 per shear
 # stage; the peak is also given as the running mean over 1 % of axial strain. No isotropic runs.
 set -euo pipefail
-root="$(cd "$(dirname "$0")/.." && pwd)"
-build="$root/build/release"
-work=/tmp/bdem-precision
+# shellcheck source=lib.sh
+. "$(dirname "$0")/lib.sh"
+bench_init /tmp/bdem-precision 2,29
 count=1000
 np=1
 jobs=2
 quick=0
 prep=0.2
 seeds=""
-while [[ $# -gt 0 ]]; do
-  case "$1" in
-    --build) build="$(cd "$2" && pwd)"; shift 2 ;;
-    --work) work="$2"; shift 2 ;;
-    --count) count="$2"; shift 2 ;;
-    --np) np="$2"; shift 2 ;;
-    --jobs) jobs="$2"; shift 2 ;;
-    --prep-friction) prep="$2"; shift 2 ;;
-    --quick) quick=1; count=300; prep=0.2; shift ;;
-    --seeds) seeds="$2"; shift 2 ;;
-    -h|--help) sed -n '2,29p' "$0"; exit 0 ;;
-    *) echo "run_precision.sh: unknown argument $1" >&2; exit 2 ;;
-  esac
-done
+quick_preset() { quick=1 count=300 prep=0.2; }
+bench_parse --count=count --np=np --jobs=jobs --prep-friction=prep --quick+quick_preset --seeds=seeds -- "$@"
 bdem="$build/drivers/bdem"
-export OMPI_MCA_rmaps_base_oversubscribe=1 OMPI_MCA_pml=ob1 OMPI_MCA_btl=self,vader
-[ "$(id -u)" = 0 ] && export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+bench_mpi_env
 mkdir -p "$work/scenes" "$work/runs"
 biax="$root/scenes/study/biax_e28_rt20_s100.toml"
 iso="$root/scenes/study/iso_e28_rt20.toml"

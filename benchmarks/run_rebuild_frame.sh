@@ -20,27 +20,16 @@
 # rebuilt) and prints one table row each from summary.json. MPI runs as root need
 # OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1.
 set -euo pipefail
-root="$(cd "$(dirname "$0")/.." && pwd)"
-build="$root/build/release"
-work=/tmp/bdem-rebuild-frame
+# shellcheck source=lib.sh
+. "$(dirname "$0")/lib.sh"
+bench_init /tmp/bdem-rebuild-frame 2,21
 n=1000000
 np=2
 strain=0.016
 rate=0.82
-while [[ $# -gt 0 ]]; do
-  case "$1" in
-    --build) build="$(cd "$2" && pwd)"; shift 2 ;;
-    --work) work="$2"; shift 2 ;;
-    --count) n="$2"; shift 2 ;;
-    --ranks) np="$2"; shift 2 ;;
-    --strain) strain="$2"; shift 2 ;;
-    --strain-rate) rate="$2"; shift 2 ;;
-    -h|--help) sed -n '2,21p' "$0"; exit 0 ;;
-    *) echo "run_rebuild_frame.sh: unknown argument $1" >&2; exit 2 ;;
-  esac
-done
+bench_parse --count=n --ranks=np --strain=strain --strain-rate=rate -- "$@"
 bdem="$build/drivers/bdem"
-[[ -x "$bdem" ]] || { echo "run_rebuild_frame.sh: $bdem not built (cmake --build $build)" >&2; exit 2; }
+bench_need "$bdem"
 mkdir -p "$work"
 "$root/tools/make_packing.sh" --build "$build" "$work/packings" "$n" >/dev/null
 # shellcheck source=packing_scene.sh

@@ -18,27 +18,16 @@
 # Writes WORK/capacity.csv: size,mode,ranks,rep,core rates (p-steps/s, ";"-separated),
 # rate_ranks,efficiency_vs_slowest,efficiency_vs_sum,ghost_exchange_seconds.
 set -euo pipefail
-root="$(cd "$(dirname "$0")/.." && pwd)"
-build="$root/build/release"
-work=/tmp/bdem-scaling
+# shellcheck source=lib.sh
+. "$(dirname "$0")/lib.sh"
+bench_init /tmp/bdem-scaling 2,20
 ranks="1 2"
 sizes="50000 500000"
 declare -A steps=([5000]=4000 [50000]=1000 [500000]=200)
 repeat=3
 capacity=0
-while [[ $# -gt 0 ]]; do
-  case "$1" in
-    --build) build="$2"; shift 2 ;;
-    --work) work="$2"; shift 2 ;;
-    --ranks) ranks="$2"; shift 2 ;;
-    --sizes) sizes="$2"; shift 2 ;;
-    --steps-*) steps[${1#--steps-}]="$2"; shift 2 ;;
-    --repeat) repeat="$2"; shift 2 ;;
-    --capacity) capacity=1; shift ;;
-    -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
-    *) echo "run_scaling.sh: unknown option $1" >&2; exit 2 ;;
-  esac
-done
+set_steps() { steps[${2#--steps-}]="$1"; }
+bench_parse --ranks=ranks --sizes=sizes '--steps-*=set_steps()' --repeat=repeat --capacity+capacity=1 -- "$@"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_pml=ob1 OMPI_MCA_btl=self,vader
 mkdir -p "$work/scenes" "$work/runs"
 "$root/tools/make_packing.sh" --build "$build" "$work/packings" $sizes >/dev/null

@@ -22,32 +22,18 @@
 #     least disturbed by other processes.
 # Results: WORK/raw.csv (every run) and WORK/results.md (the tables of RESULTS.md).
 set -euo pipefail
-root="$(cd "$(dirname "$0")/.." && pwd)"
-build="$root/build/release"
-work=/tmp/bdem-bench
+# shellcheck source=lib.sh
+. "$(dirname "$0")/lib.sh"
+bench_init /tmp/bdem-bench 2,23
 repeat=3
 sizes="5000 50000 500000"
 quick=0
 quiet_wait=60
 order_test=0
-while [[ $# -gt 0 ]]; do
-  case "$1" in
-    --build) build="$(cd "$2" && pwd)"; shift 2 ;;
-    --work) work="$2"; shift 2 ;;
-    --repeat) repeat="$2"; shift 2 ;;
-    --sizes) sizes="$2"; shift 2 ;;
-    --order-test) order_test=1; shift ;;
-    --quiet-wait) quiet_wait="$2"; shift 2 ;;
-    --quick) quick=1; shift ;;
-    -h|--help) sed -n '2,23p' "$0"; exit 0 ;;
-    *) echo "run_throughput.sh: unknown argument $1" >&2; exit 2 ;;
-  esac
-done
+bench_parse --repeat=repeat --sizes=sizes --order-test+order_test=1 --quiet-wait=quiet_wait --quick+quick=1 -- "$@"
 bdem="$build/drivers/bdem"
 core="$build/benchmarks/bdem_throughput"
-for exe in "$bdem" "$core" "$build/benchmarks/bdem_make_packing"; do
-  [[ -x "$exe" ]] || { echo "run_throughput.sh: $exe not built (cmake --build $build)" >&2; exit 2; }
-done
+bench_need "$bdem" "$core" "$build/benchmarks/bdem_make_packing"
 mkdir -p "$work/packings" "$work/scenes" "$work/runs"
 cd "$work"
 shuffle=()

@@ -134,6 +134,10 @@ add_test(NAME doc_references COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR
   ${PROJECT_SOURCE_DIR})
 set_tests_properties(doc_references PROPERTIES TIMEOUT 60)
 
+# The benchmark scripts' shared preamble (benchmarks/lib.sh): --help and bad arguments, no benchmark run.
+add_test(NAME benchmark_scripts COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_benchmark_scripts.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(benchmark_scripts PROPERTIES TIMEOUT 60)
+
 # CITATION.cff gives the version of project() in the top-level CMakeLists.txt.
 add_test(NAME citation_version COMMAND grep -qx "version: ${PROJECT_VERSION}" ${PROJECT_SOURCE_DIR}/CITATION.cff)
 
