@@ -69,6 +69,10 @@ install(FILES ${PROJECT_BINARY_DIR}/bdemConfig.cmake ${PROJECT_BINARY_DIR}/bdemC
 install(DIRECTORY scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/bdem/scenes)
 install(PROGRAMS tools/figures.py tools/bands.py tools/check_snapshots.py tools/compare_h5.py tools/make_lattice.py
   tools/make_study_scenes.py tools/run_study.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/bdem/tools)
+# The modules figures.py and check_snapshots.py import from beside them.
+install(FILES tools/bdem_data.py tools/analysis.py DESTINATION ${CMAKE_INSTALL_DATADIR}/bdem/tools)
+install(DIRECTORY tools/plots DESTINATION ${CMAKE_INSTALL_DATADIR}/bdem/tools FILES_MATCHING PATTERN "*.py"
+  PATTERN "__pycache__" EXCLUDE)
 install(FILES README.md LICENSE CITATION.cff DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs)
 

@@ -119,6 +119,10 @@ add_test(NAME quasistatic_energies COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOUR
   $<TARGET_FILE:bdem> ${CMAKE_CURRENT_BINARY_DIR}/tmp/quasistatic)
 set_tests_properties(quasistatic_energies PROPERTIES TIMEOUT 300)
 
+# tools/analysis.py (the measures of tools/figures.py) on synthetic data with known answers.
+add_test(NAME analysis_py COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_analysis.py)
+set_tests_properties(analysis_py PROPERTIES TIMEOUT 60)
+
 # tools/bands.py (band void ratios inside and along the walls) on a square lattice.
 add_test(NAME bands_py COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_bands.py)
 set_tests_properties(bands_py PROPERTIES TIMEOUT 60)

@@ -15,6 +15,7 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 for f in bin/bdem lib/libbdem_core.a include/bdem/core/engine.hpp include/bdem/core/contact_law.hpp \
   lib/cmake/bdem/bdemConfig.cmake lib/cmake/bdem/bdemConfigVersion.cmake lib/cmake/bdem/bdemTargets.cmake \
   share/bdem/scenes/default.toml share/bdem/scenes/data/lattice_20x20.csv share/bdem/tools/figures.py \
+  share/bdem/tools/bdem_data.py share/bdem/tools/analysis.py share/bdem/tools/plots/common.py \
   share/doc/bdem/README.md share/doc/bdem/LICENSE share/doc/bdem/CITATION.cff share/doc/bdem/docs/physics.md; do
   [ -e "$prefix/$f" ] || fail "$f was not installed"
 done
@@ -36,6 +37,18 @@ echo "ok: bin/bdem checks the installed scenes"
 "$prefix/share/bdem/tools/make_study_scenes.py" "$work/study"
 diff -r "$work/study" "$prefix/share/bdem/scenes/study" > /dev/null || fail "make_study_scenes.py wrote other scenes"
 echo "ok: share/bdem/tools/make_study_scenes.py writes the installed study scenes"
+
+# The installed figure and snapshot tools import their modules (bdem_data.py, analysis.py, plots/)
+# from beside them: run from elsewhere on an empty output folder, they report what is missing.
+mkdir -p "$work/empty_run"
+(cd / && "$prefix/share/bdem/tools/figures.py" "$work/empty_run" --out "$work/empty_figures") > "$work/figures.log" 2>&1 ||
+  { cat "$work/figures.log"; fail "the installed figures.py"; }
+grep -q '^skip: specimen layers: no specimen.csv' "$work/figures.log" || fail "the installed figures.py: $(cat "$work/figures.log")"
+rc=0
+(cd / && "$prefix/share/bdem/tools/check_snapshots.py" "$work/empty_run") > "$work/check_snapshots.log" 2>&1 || rc=$?
+[ "$rc" = 77 ] || { [ "$rc" = 1 ] && grep -q 'particles.xdmf: missing' "$work/check_snapshots.log"; } ||
+  { cat "$work/check_snapshots.log"; fail "the installed check_snapshots.py: exit $rc"; }
+echo "ok: share/bdem/tools/figures.py and check_snapshots.py run from their install location"
 
 # A user project: find_package(bdem), bdem::core, found in the prefix alone.
 "$cmake" -S "$src/consumer" -B "$work/consumer" -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_CXX_COMPILER="$cxx" \

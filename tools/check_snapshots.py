@@ -32,7 +32,6 @@ Time) and checks
 Prints one line per problem and exits 1 if there is any; otherwise prints a one-line summary and
 exits 0. Exits 2 on a usage error and 77 (a skipped test) when h5py cannot be imported.
 """
-import csv
 import glob
 import json
 import math
@@ -47,6 +46,9 @@ try:
 except ImportError as err:
     print(f"check_snapshots.py: skipped: {err} (Debian: apt-get install python3-h5py)")
     sys.exit(77)
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bdem_data import attr_scalar, read_rows  # noqa: E402
 
 SCHEMA = "bdem-snapshot"
 SCHEMA_VERSION = 2
@@ -121,20 +123,6 @@ def dtype_name(kind, size):
     return {"i": "int", "u": "uint", "f": "float"}.get(kind, kind) + str(8 * size)
 
 
-def scalar(value):
-    """An attribute value as a Python scalar or string (None if it is not a single value).
-    Scalar and one-element attributes are both accepted; strings may be fixed or variable length."""
-    if isinstance(value, np.ndarray):
-        if value.size != 1:
-            return None
-        value = value.reshape(-1)[0]
-    if isinstance(value, (bytes, np.bytes_)):
-        return value.decode("utf-8", "replace")
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
-
-
 # ----------------------------------------------------------------------------------------------
 # One snapshot file against the specification.
 
@@ -157,46 +145,46 @@ class Snapshot:
 
 def check_attrs(f, where, snap, problem):
     a = f.attrs
-    snap.attrs = {k: scalar(a[k]) for k in a if k != "box"}
+    snap.attrs = {k: attr_scalar(a[k]) for k in a if k != "box"}
     for name in ("schema", "schema_version", "bdem_version", "step", "time", "ranks", "stage"):
         if name not in a:
             problem(where, f"root attribute '{name}' missing")
     if "schema" in a:
-        v = scalar(a["schema"])
+        v = attr_scalar(a["schema"])
         if v != SCHEMA:
             problem(where, f"root attribute schema is {v!r}, not {SCHEMA!r}")
     if "schema_version" in a:
         v = a["schema_version"]
-        if np.asarray(v).dtype.kind not in "iu" or scalar(v) != SCHEMA_VERSION:
-            problem(where, f"root attribute schema_version is {scalar(v)!r}, not the integer {SCHEMA_VERSION}")
+        if np.asarray(v).dtype.kind not in "iu" or attr_scalar(v) != SCHEMA_VERSION:
+            problem(where, f"root attribute schema_version is {attr_scalar(v)!r}, not the integer {SCHEMA_VERSION}")
     for name in ("bdem_version", "stage"):
-        if name in a and not isinstance(scalar(a[name]), str):
+        if name in a and not isinstance(attr_scalar(a[name]), str):
             problem(where, f"root attribute {name} is not a string")
     if "step" in a:
         v = a["step"]
-        if np.asarray(v).dtype.kind not in "iu" or scalar(v) is None:
+        if np.asarray(v).dtype.kind not in "iu" or attr_scalar(v) is None:
             problem(where, "root attribute step is not an integer")
         else:
-            snap.step = int(scalar(v))
+            snap.step = int(attr_scalar(v))
             if np.asarray(v).dtype.itemsize != 8:
                 problem(where, f"root attribute step is {np.asarray(v).dtype}, not int64")
     if "time" in a:
-        v = scalar(a["time"])
+        v = attr_scalar(a["time"])
         if not isinstance(v, float) or not math.isfinite(v):
             problem(where, f"root attribute time is {v!r}, not a finite float")
         else:
             snap.time = v
     if "ranks" in a:
         v = a["ranks"]
-        if np.asarray(v).dtype.kind not in "iu" or scalar(v) is None or scalar(v) < 1:
-            problem(where, f"root attribute ranks is {scalar(v)!r}, not an integer >= 1")
+        if np.asarray(v).dtype.kind not in "iu" or attr_scalar(v) is None or attr_scalar(v) < 1:
+            problem(where, f"root attribute ranks is {attr_scalar(v)!r}, not an integer >= 1")
     present = [k for k in BOX_ATTRS if k in a]
     if present and len(present) != len(BOX_ATTRS):
         missing = [k for k in BOX_ATTRS if k not in a]
         problem(where, f"box attributes incomplete: has {', '.join(present)} but not {', '.join(missing)}")
     for name in BOX_ATTRS[:-1]:
         if name in a:
-            v = scalar(a[name])
+            v = attr_scalar(a[name])
             if not isinstance(v, float) or not math.isfinite(v):
                 problem(where, f"root attribute {name} is {v!r}, not a finite float")
     if "box" in a:
@@ -625,10 +613,9 @@ class XdmfCheck:
 def read_history(outdir, problem):
     """history.csv of OUTDIR as dict step -> row (dict column -> string), or {} without one."""
     path = os.path.join(outdir, "history.csv")
-    if not os.path.isfile(path):
+    rows = read_rows(path)
+    if rows is None:
         return {}
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
     try:
         return {int(r["step"]): r for r in rows}
     except (KeyError, ValueError):
@@ -639,14 +626,13 @@ def read_history(outdir, problem):
 def instant_stage_ends(outdir):
     """Steps at which a stage of no steps (a bonding stage) ended, from stages.csv's cumulative
     `steps` column: there the state changed after history.csv's row of the step was written."""
-    path = os.path.join(outdir, "stages.csv")
-    if not os.path.isfile(path):
+    rows = read_rows(os.path.join(outdir, "stages.csv"))
+    if rows is None:
         return set()
-    with open(path, newline="") as f:
-        try:
-            ends = [int(r["steps"]) for r in csv.DictReader(f)]
-        except (KeyError, ValueError):
-            return set()
+    try:
+        ends = [int(r["steps"]) for r in rows]
+    except (KeyError, ValueError):
+        return set()
     return {e for k, e in enumerate(ends) if e == (ends[k - 1] if k else 0)}
 
 
