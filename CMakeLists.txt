@@ -32,31 +32,46 @@ if(BDEM_NATIVE)
   add_compile_options(-march=native)
 endif()
 
-find_package(MPI REQUIRED COMPONENTS C CXX)
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-set(HDF5_PREFER_PARALLEL TRUE)
-find_package(HDF5 REQUIRED COMPONENTS C)
-if(NOT HDF5_IS_PARALLEL)
-  message(FATAL_ERROR "bdem needs parallel HDF5 (Debian: libhdf5-openmpi-dev); found a serial HDF5 at ${HDF5_INCLUDE_DIRS}")
+# -DBDEM_CORE_ONLY=ON builds the core library and its unit tests (tests/core) and nothing else: it
+# looks for none of MPI, HDF5, METIS, toml11, CLI11, fmt and nlohmann_json, so that the core's
+# independence of them is proved by a build where they are absent (README.md, "Build by hand").
+option(BDEM_CORE_ONLY "Build only the core library and its unit tests (no MPI, HDF5, METIS, TOML, CLI11)" OFF)
+
+if(NOT BDEM_CORE_ONLY)
+  find_package(MPI REQUIRED COMPONENTS C CXX)
+  set(HDF5_PREFER_PARALLEL TRUE)
+  find_package(HDF5 REQUIRED COMPONENTS C)
+  if(NOT HDF5_IS_PARALLEL)
+    message(FATAL_ERROR "bdem needs parallel HDF5 (Debian: libhdf5-openmpi-dev); found a serial HDF5 at ${HDF5_INCLUDE_DIRS}")
+  endif()
+  find_package(METIS REQUIRED)
+  find_package(toml11 REQUIRED)
+  find_package(CLI11 REQUIRED)
+  find_package(fmt REQUIRED)
+  find_package(nlohmann_json 3 REQUIRED)
 endif()
-find_package(METIS REQUIRED)
-find_package(toml11 REQUIRED)
-find_package(CLI11 REQUIRED)
-find_package(fmt REQUIRED)
-find_package(nlohmann_json 3 REQUIRED)
 
 configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/bdem/version.hpp @ONLY)
 include(GNUInstallDirs)
 
-add_subdirectory(core)
-add_subdirectory(parallel)
-add_subdirectory(io)
-add_subdirectory(drivers)
+# The layers, each a library that knows the ones before it: core <- parallel <- io <- drivers.
+# Each exports its own folder of headers alone (cmake/BdemLayers.cmake), so that an include of a
+# higher layer does not compile; tests/check_layering.py checks the includes and the links.
+include(BdemLayers)
+set(BDEM_LAYERS core)
+if(NOT BDEM_CORE_ONLY)
+  list(APPEND BDEM_LAYERS parallel io drivers)
+endif()
+foreach(layer ${BDEM_LAYERS})
+  add_subdirectory(${layer})
+  bdem_export_layer(bdem_${layer} ${layer})
+endforeach()
 
 # Installation (README.md, "Install"): the bdem command in bin/; the core library, its headers
 # (include/bdem/core/*.hpp, included as "core/<name>.hpp") and the CMake package bdem with the
 # target bdem::core in lib/; the scenes and the user tools in share/bdem/, beside each other as in
-# the source tree; the documentation in share/doc/bdem/.
+# the source tree; the documentation in share/doc/bdem/. The core-only build installs the core
+# library and its package alone.
 include(CMakePackageConfigHelpers)
 set(BDEM_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/bdem)
 install(EXPORT bdemTargets NAMESPACE bdem:: DESTINATION ${BDEM_CMAKE_DIR})
@@ -66,6 +81,13 @@ configure_package_config_file(cmake/bdemConfig.cmake.in ${PROJECT_BINARY_DIR}/bd
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/bdemConfigVersion.cmake COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/bdemConfig.cmake ${PROJECT_BINARY_DIR}/bdemConfigVersion.cmake
   DESTINATION ${BDEM_CMAKE_DIR})
+if(BDEM_CORE_ONLY)
+  if(BDEM_BUILD_TESTS)
+    enable_testing()
+    add_subdirectory(tests/core)
+  endif()
+  return()
+endif()
 install(DIRECTORY scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/bdem/scenes)
 install(PROGRAMS tools/figures.py tools/bands.py tools/check_snapshots.py tools/compare_h5.py tools/make_lattice.py
   tools/make_study_scenes.py tools/run_study.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/bdem/tools)
@@ -83,3 +105,6 @@ endif()
 if(BDEM_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
+
+include(BdemLinkGraph)
+bdem_write_link_graph(${PROJECT_BINARY_DIR}/link_graph.tsv)

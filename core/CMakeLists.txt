@@ -5,10 +5,10 @@ add_library(bdem_core STATIC
   bond_store.cpp
   engine.cpp)
 add_library(bdem::core ALIAS bdem_core)
-# The headers include each other as "core/<name>.hpp": from the source root in the build, and from
-# <prefix>/include/bdem once installed, so a program includes "core/engine.hpp" either way.
+# The headers include each other as "core/<name>.hpp": from the core's layer folder in the build
+# (bdem_export_layer, top-level CMakeLists.txt), and from <prefix>/include/bdem once installed, so
+# a program includes "core/engine.hpp" either way.
 target_include_directories(bdem_core PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
   $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/bdem>)
 target_compile_features(bdem_core PUBLIC cxx_std_20)

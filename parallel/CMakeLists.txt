@@ -1,2 +1,3 @@
 add_library(bdem_parallel STATIC comm.cpp domain.cpp)
-target_link_libraries(bdem_parallel PUBLIC bdem_core MPI::MPI_CXX METIS::METIS)
+# comm.hpp includes mpi.h; METIS is used in domain.cpp alone.
+target_link_libraries(bdem_parallel PUBLIC bdem_core MPI::MPI_CXX PRIVATE METIS::METIS)

@@ -1,15 +1,14 @@
 find_package(Catch2 2 REQUIRED)
-include(Catch)
+include(BdemCatchTests)
 
-# Serial tests: one Catch2 executable, each TEST_CASE registered with ctest.
+# The core's unit tests: their own executable, linking bdem_core alone (tests/core/CMakeLists.txt).
+add_subdirectory(core)
+
+# Serial tests of the other layers and of the bdem command: one Catch2 executable, each TEST_CASE
+# registered with ctest.
 add_executable(bdem_tests
   test_main.cpp
   test_scene.cpp
-  test_contact_law.cpp
-  test_exact_sum.cpp
-  test_cell_list.cpp
-  test_rebuild.cpp
-  test_pair_simd.cpp
   support.cpp
   test_physics.cpp
   test_physics_energy.cpp
@@ -17,27 +16,18 @@ add_executable(bdem_tests
   test_stages.cpp
   test_stability.cpp
   test_stability_limits.cpp
-  test_network_dt.cpp
   test_servo.cpp
   test_quasistatic.cpp
   test_outputs.cpp)
-target_link_libraries(bdem_tests PRIVATE bdem_drivers Catch2::Catch2 fmt::fmt Eigen3::Eigen nlohmann_json::nlohmann_json)
-# Eigen's AVX-512 reductions trip a false -Wmaybe-uninitialized inside GCC 12's own intrinsics
-# header when compiled for a CPU that has them (BDEM_NATIVE).
-set_source_files_properties(test_network_dt.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+target_link_libraries(bdem_tests PRIVATE bdem_drivers Catch2::Catch2 fmt::fmt nlohmann_json::nlohmann_json)
+# "tests/support.hpp", from the source root (the layers export their own folders alone).
+target_include_directories(bdem_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(bdem_tests PRIVATE
   BDEM_EXE="$<TARGET_FILE:bdem>"
   BDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   BDEM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
 add_dependencies(bdem_tests bdem)
-# Each TEST_CASE is registered once, its ctest name followed by the first of its tags in this order
-# ("... [stability]", "... [physics]"), so that `ctest -R stability` selects a group.
-set(BDEM_TAGS_BEFORE "")
-foreach(tag stability physics stages scene law cells exact)
-  catch_discover_tests(bdem_tests TEST_SPEC "[${tag}]${BDEM_TAGS_BEFORE}" TEST_SUFFIX " [${tag}]")
-  string(APPEND BDEM_TAGS_BEFORE "~[${tag}]")
-endforeach()
-catch_discover_tests(bdem_tests TEST_SPEC "${BDEM_TAGS_BEFORE}")  # any other test, by its name alone
+bdem_catch_tests(bdem_tests GROUPS stability physics stages scene)
 
 # Every shipped scene must pass `bdem check` (scenes/*.toml and any subfolder).
 file(GLOB_RECURSE BDEM_SHIPPED_SCENES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenes/*.toml)
@@ -137,6 +127,21 @@ set_tests_properties(progress_line PROPERTIES ENVIRONMENT "${BDEM_MPI_ENV}" TIME
 add_test(NAME doc_references COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_doc_references.py
   ${PROJECT_SOURCE_DIR})
 set_tests_properties(doc_references PROPERTIES TIMEOUT 60)
+
+# The core alone: configured with -DBDEM_CORE_ONLY=ON where MPI, HDF5, METIS, toml11, CLI11, fmt
+# and nlohmann_json cannot be found, built, and its tests run there (tests/test_core_only.sh).
+add_test(NAME core_only_build COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_core_only.sh ${CMAKE_COMMAND}
+  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/tmp/core_only ${CMAKE_CXX_COMPILER} ${CMAKE_BUILD_TYPE} ${BDEM_NATIVE})
+set_tests_properties(core_only_build PROPERTIES TIMEOUT 900 PROCESSORS 2)
+
+# The layers (tests/check_layering.py): no include and no link against the arrows core <- parallel
+# <- io <- drivers, benchmarks and the core's tests on core alone, no third-party header where its
+# layer does not use the library, no library exported that no header of the layer includes; and
+# the check itself reports a made-up violation of each rule.
+add_test(NAME layering COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_layering.py ${PROJECT_SOURCE_DIR}
+  ${PROJECT_BINARY_DIR}/link_graph.tsv)
+add_test(NAME layering_self_test COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_layering.py --self-test)
+set_tests_properties(layering layering_self_test PROPERTIES TIMEOUT 60)
 
 # The benchmark scripts' shared preamble (benchmarks/lib.sh): --help and bad arguments, no benchmark run.
 add_test(NAME benchmark_scripts COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_benchmark_scripts.sh ${PROJECT_SOURCE_DIR})
