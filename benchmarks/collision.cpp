@@ -102,26 +102,26 @@ Measured collide(const std::string& path, double beta, bool clip, double gap, bo
     const long max_steps = static_cast<long>(20.0 * (gap / (2 * kV0) + kPi / std::sqrt(kKn / m_eff)) / dt) + 100;
     const auto t0 = Clock::now();
     while (step < max_steps) {
-      ++step;
-      const double d2 = e.kick_drift();
-      if (e.needs_rebuild(d2)) e.rebuild();
-      e.compute_forces(dt, step);
-      const double un = un_now();
-      const double t = static_cast<double>(step) * dt;
-      const double f = e.contacts.size() > 0 ? e.contacts.fn[0] : 0.0;
-      if (t_in < 0 && un > 0.0) t_in = t - dt * un / (un - un_prev);
-      if (t_in >= 0 && t_out < 0) {
-        if (!clip && un <= 0.0) {
-          t_out = t - dt * un / (un - un_prev);
-        } else if (clip && f == 0.0 && f_prev > 0.0) {
-          // The unclipped force with the velocities the dashpot saw (those of this force evaluation).
-          const double g = kKn * un - c * (p.vx[1] - p.vx[0]);
-          t_out = t - dt + dt * f_prev / (f_prev - std::min(g, 0.0));
+      double un = 0.0;
+      // Measured after the force evaluation, with the velocities the dashpot saw.
+      e.step_serial(++step, [&](bdem::StepPhase phase) {
+        if (phase != bdem::StepPhase::Forces) return;
+        un = un_now();
+        const double t = static_cast<double>(step) * dt;
+        const double f = e.contacts.size() > 0 ? e.contacts.fn[0] : 0.0;
+        if (t_in < 0 && un > 0.0) t_in = t - dt * un / (un - un_prev);
+        if (t_in >= 0 && t_out < 0) {
+          if (!clip && un <= 0.0) {
+            t_out = t - dt * un / (un - un_prev);
+          } else if (clip && f == 0.0 && f_prev > 0.0) {
+            // The unclipped force with the velocities the dashpot saw (those of this force evaluation).
+            const double g = kKn * un - c * (p.vx[1] - p.vx[0]);
+            t_out = t - dt + dt * f_prev / (f_prev - std::min(g, 0.0));
+          }
         }
-      }
-      e.kick();
+        f_prev = f;
+      });
       un_prev = un;
-      f_prev = f;
       if (t_out >= 0 && un <= 0.0 && ++after > 2) break;
     }
     const double secs = std::chrono::duration<double>(Clock::now() - t0).count();

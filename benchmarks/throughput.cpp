@@ -5,10 +5,10 @@
 ///
 /// Loads the scene as `bdem run` does, sets up one engine holding every particle (the same
 /// steps as the driver's setup: particles, walls, neighbour list, bonds of the initial
-/// contacts, first force evaluation), then runs W untimed warm-up steps and N timed steps of the
-/// driver's step loop (kick_drift, rebuild when needed, compute_forces, kick) with a clock
-/// around each phase. There is no MPI, no output and no statistics gathering in the loop: this
-/// is the cost of the core alone.
+/// contacts, first force evaluation), then runs W untimed warm-up steps and N timed steps of
+/// Engine::step_serial (kick_drift, rebuild when needed, compute_forces, kick: the phases of the
+/// driver's step) with a clock at the end of each phase. There is no MPI, no output and no
+/// statistics gathering in the loop: this is the cost of the core alone.
 ///
 /// The timed steps are split into chunks of C steps (default N/20). Besides the totals, the
 /// fastest chunk, with the time of its rebuilds taken out, gives the stepping rate least
@@ -112,15 +112,8 @@ int main(int argc, char** argv) {
     e.compute_forces(0.0, 0);
     const double t_setup = since(t);
 
-    const double dt = scene.model.dt;
     std::int64_t step = 0;
-    for (long long s = 0; s < warmup; ++s) {
-      ++step;
-      const double d2 = e.kick_drift();
-      if (e.needs_rebuild(d2)) e.rebuild();
-      e.compute_forces(dt, step);
-      e.kick();
-    }
+    for (long long s = 0; s < warmup; ++s) e.step_serial(++step);
 
     const std::int64_t rebuilds0 = e.rebuilds();
     double t_drift = 0, t_rebuild = 0, t_forces = 0, t_kick = 0, cheapest_rebuild = 0;
@@ -130,28 +123,32 @@ int main(int argc, char** argv) {
     for (long long s = 0; s < steps; ++s) {
       if (s % chunk == 0) chunks.emplace_back();
       Chunk& ch = chunks.back();
-      ++step;
       const auto a = Clock::now();
-      const double d2 = e.kick_drift();
-      auto b = Clock::now();
-      t_drift += secs(a, b);
-      if (e.needs_rebuild(d2)) {
-        e.rebuild();
-        const auto r = Clock::now();
-        const double tr = secs(b, r);
-        t_rebuild += tr;
-        ch.rebuild += tr;
-        ++ch.rebuilds;
-        cheapest_rebuild = cheapest_rebuild == 0 ? tr : std::min(cheapest_rebuild, tr);
-        b = r;
-      }
-      e.compute_forces(dt, step);
-      const auto c = Clock::now();
-      t_forces += secs(b, c);
-      e.kick();
-      const auto d = Clock::now();
-      t_kick += secs(c, d);
-      ch.wall += secs(a, d);
+      auto last = a;
+      // Each phase's time, from the end of the one before.
+      e.step_serial(++step, [&](bdem::StepPhase phase) {
+        const auto now = Clock::now();
+        const double t = secs(last, now);
+        last = now;
+        switch (phase) {
+          case bdem::StepPhase::Drifted:
+            t_drift += t;
+            break;
+          case bdem::StepPhase::Rebuilt:
+            t_rebuild += t;
+            ch.rebuild += t;
+            ++ch.rebuilds;
+            cheapest_rebuild = cheapest_rebuild == 0 ? t : std::min(cheapest_rebuild, t);
+            break;
+          case bdem::StepPhase::Forces:
+            t_forces += t;
+            break;
+          case bdem::StepPhase::Kicked:
+            t_kick += t;
+            break;
+        }
+      });
+      ch.wall += secs(a, last);
       ++ch.steps;
     }
     const double t_steps = since(t_loop);

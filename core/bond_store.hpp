@@ -9,7 +9,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "core/contact_law.hpp"
+#include "core/laws/cement_bond.hpp"
 #include "core/types.hpp"
 
 namespace bdem {

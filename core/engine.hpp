@@ -11,41 +11,20 @@
 /// The step is split into phases so that a parallel driver can exchange ghosts between them;
 /// the engine itself knows no MPI, files or protocol.
 #include <cstdint>
-#include <stdexcept>
 #include <vector>
 
 #include "core/bond_store.hpp"
 #include "core/cell_list.hpp"
-#include "core/contact_law.hpp"
 #include "core/contact_store.hpp"
+#include "core/errors.hpp"
+#include "core/lanes.hpp"
+#include "core/laws/cement_bond.hpp"
+#include "core/laws/frictional.hpp"
 #include "core/params.hpp"
 #include "core/particle_store.hpp"
 #include "core/walls.hpp"
 
-/// 1 where the build targets a CPU with AVX-512 (F, BW, DQ, VL; the default build compiles for
-/// the build machine, CMake option BDEM_NATIVE): the pair loop then evaluates eight rows at a
-/// time, and the kicks and the drift take eight disks at a time (Engine::simd).
-#if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
-#define BDEM_PAIR_SIMD 1
-#else
-#define BDEM_PAIR_SIMD 0
-#endif
-
 namespace bdem {
-
-/// A numerical check failed: the motion is unstable (non-finite values, or a bond stretched far
-/// beyond anything its law allows). The run stops.
-class InstabilityError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
-
-/// An instability every rank has learnt of at the same step (through a reduction): the run can
-/// stop on all ranks together, with its outputs up to that step written.
-class DivergedError : public InstabilityError {
- public:
-  using InstabilityError::InstabilityError;
-};
 
 /// Model constants of a run, fixed for a stage.
 struct ModelParams {
@@ -84,6 +63,14 @@ struct NetworkBound {
   Gid disk = 0;         ///< the owned disk of that row (the lowest id on a tie)
 };
 
+/// The phases of Engine::step_serial, in order, for a caller that observes them.
+enum class StepPhase {
+  Drifted,  ///< after kick_drift
+  Rebuilt,  ///< after a rebuild (only in a step that needed one)
+  Forces,   ///< after compute_forces, before the second half kick
+  Kicked,   ///< after kick: the step is complete
+};
+
 /// Counts of one rank (owned contacts and bonds); sum them over ranks as integers.
 struct LocalCounts {
   std::int64_t contacts = 0;  ///< pairs carrying force, counted by the owner of the lower id
@@ -108,11 +95,15 @@ class Engine {
   LocalCounts counts;
 
   /// Evaluate the contact laws eight pair-table rows at a time, and kick and drift eight disks at
-  /// a time, where the build has AVX-512 (BDEM_PAIR_SIMD); false: one at a time. Both give the
-  /// same bits (each lane does the scalar code's IEEE operations in its order, and the forces are
-  /// summed onto the disks in the same row order); tests/test_pair_simd.cpp compares them.
+  /// a time, where the build has AVX-512 (BDEM_PAIR_SIMD) or with the portable eight-lane type
+  /// (lane_backend); false: one at a time. All give the same bits: the laws and the half kick are
+  /// written once over a lane type (core/lanes.hpp), and the forces are summed onto the disks in
+  /// the same row order; tests/test_pair_simd.cpp compares them.
   bool simd = true;
-  /// Whether this build has the eight-lane loops.
+  /// The eight-lane type where `simd` is on: Native (AVX-512 where the build has it, else one at
+  /// a time) or Portable (plain arrays lane by lane, any build; for tests).
+  LaneBackend lane_backend = LaneBackend::Native;
+  /// Whether this build has the AVX-512 eight-lane loops.
   static constexpr bool simd_available() { return BDEM_PAIR_SIMD != 0; }
 
   /// Sets the parameters; prepares the contact laws.
@@ -166,6 +157,29 @@ class Engine {
   /// \param step step number stamped on break events
   void compute_forces(double dt_shear, std::int64_t step);
 
+  /// One velocity-Verlet step of an engine that exchanges nothing with other ranks (specimen
+  /// generation, benchmarks, tests; the parallel driver runs the same phases with ghost updates
+  /// between them): kick_drift; rebuild if needs_rebuild; compute_forces(model.dt, step); kick.
+  /// Calls on(phase) after each phase (StepPhase), for a caller that times the phases or sets
+  /// the damping frame before the second half kick.
+  /// \return kick_drift's largest squared drift, m^2 (NaN: a disk has run away; the step goes on)
+  template <class Observer>
+  double step_serial(std::int64_t step, Observer&& on) {
+    const double d2 = kick_drift();
+    on(StepPhase::Drifted);
+    if (needs_rebuild(d2)) {
+      rebuild();
+      on(StepPhase::Rebuilt);
+    }
+    compute_forces(model.dt, step);
+    on(StepPhase::Forces);
+    kick();
+    on(StepPhase::Kicked);
+    return d2;
+  }
+  /// step_serial without an observer.
+  double step_serial(std::int64_t step);
+
   /// Bonds those of the given pairs that are in the pair table; already-known bonds are skipped.
   /// \return number of bonds formed whose lower id is owned.
   std::int64_t form_bonds(const std::vector<PairKey>& keys);
@@ -189,22 +203,32 @@ class Engine {
 
  private:
   struct PairConsts;
+  template <class V>
+  struct RowLanes;
   template <bool kBonds, bool kViscous>
   void pair_forces(double dt_shear, std::int64_t step);
-  /// Evaluates row k's law: stores u_s, F_n, F_s and the force on j, and records a failed bond;
-  /// false for a row that carries no force (apart and unbonded). Sums nothing onto the disks.
+  /// Evaluates rows k.. (lanes `valid`) over lane type V: stores u_s, F_n, F_s and the force on
+  /// j of each, or zeros for a row that carries no force (apart and unbonded), and calls
+  /// hard(RowLanes) for the bonded rows that may fail, which it leaves to the exact law. Sums
+  /// nothing onto the disks. \return the rows that carry force
+  template <class V, bool kBonds, bool kViscous, class Hard>
+  lane::MaskOf<V> pair_lanes(std::size_t k, lane::MaskOf<V> valid, const PairConsts& pc, Hard&& hard);
+  /// The exact bond law of row k, a bond that may fail: stores its columns, records a failure.
+  void bond_row_exact(std::size_t k, const RowLanes<double>& r, const PairConsts& pc);
+  /// Row k at one lane; false for a row that carries no force.
   template <bool kBonds, bool kViscous>
   bool pair_row(std::size_t k, const PairConsts& pc);
-#if BDEM_PAIR_SIMD
-  template <bool kBonds, bool kViscous>
-  void pair_forces_simd(const PairConsts& pc);
   /// pair_row out of line, for the eight-row loop's rare rows (a bond that may fail).
   template <bool kBonds, bool kViscous>
   void pair_row_outline(std::size_t k, const PairConsts& pc);
-#endif
-  template <bool kDamp, bool kFrame, bool kGlobal>
+  /// The pair loop eight rows at a time (lane type V).
+  template <class V, bool kBonds, bool kViscous>
+  void pair_forces_lanes(const PairConsts& pc);
+  /// The drift and first half kick, and the second half kick, over lane type V with damping D
+  /// (core/integrator.hpp).
+  template <class V, class D>
   double kick_drift_loop();
-  template <bool kDamp, bool kFrame, bool kGlobal>
+  template <class V, class D>
   void kick_loop();
   /// Sets every disk's force to its weight and its torque to 0 (ghosts too: the pair loop adds
   /// to both disks of a row; a ghost's sums are partial and never read).

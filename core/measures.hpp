@@ -14,6 +14,8 @@
 
 #include "core/engine.hpp"
 #include "core/exact_sum.hpp"
+#include "core/geometry.hpp"
+#include "core/laws/wall.hpp"
 
 namespace bdem {
 
@@ -25,24 +27,27 @@ inline std::array<ExactSum, 4> love_weber_sums(const Engine& e) {
   const std::size_t n = p.n_owned();
   for (std::size_t k = 0; k < c.size(); ++k) {
     if (c.i[k] >= n || (c.fxj[k] == 0.0 && c.fyj[k] == 0.0)) continue;
-    const double lx = p.x[c.j[k]] - p.x[c.i[k]], ly = p.y[c.j[k]] - p.y[c.i[k]];
-    s[0].add(c.fxj[k] * lx);
-    s[1].add(c.fxj[k] * ly);
-    s[2].add(c.fyj[k] * lx);
-    s[3].add(c.fyj[k] * ly);
+    const Index i = c.i[k], j = c.j[k];
+    const SeparationOf<double> l = separation(p.x[i], p.y[i], p.x[j], p.y[j]);
+    s[0].add(c.fxj[k] * l.dx);
+    s[1].add(c.fxj[k] * l.dy);
+    s[2].add(c.fyj[k] * l.dx);
+    s[3].add(c.fyj[k] * l.dy);
   }
-  for (const auto& w : e.walls)
+  for (const auto& w : e.walls) {
+    const WallLaw law(w, e.model.damping);
     for (const Index k : w.candidates) {
-      const double dist = (p.x[k] - w.px) * w.nx + (p.y[k] - w.py) * w.ny;
+      const double dist = wall_distance(w, p.x[k], p.y[k]);
       const double ov = p.r[k] - dist;
       if (ov <= 0.0) continue;
-      const double f = w.kn * ov;  // elastic part: the dashpot vanishes at equilibrium
+      const double f = law.spring(ov);  // the dashpot vanishes at equilibrium
       const double fx = f * w.nx, fy = f * w.ny, lx = dist * w.nx, ly = dist * w.ny;
       s[0].add(fx * lx);
       s[1].add(fx * ly);
       s[2].add(fy * lx);
       s[3].add(fy * ly);
     }
+  }
   return s;
 }
 

@@ -175,20 +175,14 @@ GeneratedSpecimen generate_ucm(const SpecimenSpec& spec, const ModelParams& mode
     };
     while (top.py > target) {
       top.vy = -std::min(spec.compaction_speed, (top.py - target) / dt);
-      const double d2 = e.kick_drift();
-      if (e.needs_rebuild(d2)) e.rebuild();
-      e.compute_forces(dt, ++g.steps);
-      e.kick();
+      e.step_serial(++g.steps);
       poll_stop();
     }
     top.vy = 0;
     top.py = target;
     // Relax at rest until the packing is in equilibrium.
     for (int s = 1; s <= 200000; ++s) {
-      const double d2 = e.kick_drift();
-      if (e.needs_rebuild(d2)) e.rebuild();
-      e.compute_forces(dt, ++g.steps);
-      e.kick();
+      e.step_serial(++g.steps);
       poll_stop();
       if (s % 500 == 0 && unbalanced(e) < 0.01) break;
     }

@@ -1,6 +1,6 @@
 #pragma once
 /// \file specimen.hpp
-/// Generation of a specimen (core/specimen.hpp). Undercompaction runs bdem's own engine on one
+/// Generation of a specimen (core/grading.hpp). Undercompaction runs bdem's own engine on one
 /// rank; every rank generates the same specimen (same inputs, same serial arithmetic), so the
 /// specimen does not depend on the rank count. Radius expansion places the disks here (the same on
 /// every rank) and grows them in the decomposed step loop (Simulation), which is rank-count
@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "core/engine.hpp"
-#include "core/specimen.hpp"
+#include "core/grading.hpp"
 #include "io/scene.hpp"
 
 namespace bdem {

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "core/engine.hpp"
-#include "core/specimen.hpp"
+#include "core/grading.hpp"
 #include "core/timestep.hpp"
 
 namespace bdem {

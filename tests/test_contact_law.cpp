@@ -3,7 +3,8 @@
 #include <cmath>
 
 #include "core/bond_store.hpp"
-#include "core/contact_law.hpp"
+#include "core/laws/cement_bond.hpp"
+#include "core/laws/frictional.hpp"
 
 using namespace bdem;
 using Catch::Matchers::WithinRel;
@@ -23,18 +24,18 @@ BondLaw study_law() {
 BondLaw::Result at_forces(const BondLaw& law, double fn, double fs, double& us) {
   const double un = fn >= 0 ? fn / law.bond.knc : fn / law.bond.knt;
   us = fs / law.bond.ks;
-  return law(un, us, 0.0, 0.0, 0.0, 0.0, true);
+  return law(PairKinematics{un, 0.0, 0.0}, us, Dashpot{0.0, 0.0}, true);
 }
 }  // namespace
 
 TEST_CASE("unbonded contact: linear normal spring, no force when open", "[law]") {
   const FrictionalLaw f{2.1e8, 6e7, 0.2};
   double us = 0.0;
-  auto r = f(1e-5, us, 0.0, 0.0, true);
+  auto r = f(1e-5, us, PairForce{0.0, 0.0}, true);
   CHECK_THAT(r.fn, WithinRel(2.1e8 * 1e-5, 1e-15));
   CHECK(r.fs == 0.0);
   us = 3e-6;
-  r = f(-1e-6, us, 0.0, 0.0, true);
+  r = f(-1e-6, us, PairForce{0.0, 0.0}, true);
   CHECK(r.fn == 0.0);
   CHECK(r.fs == 0.0);
   CHECK(us == 0.0);  // an opened contact forgets its shear history
@@ -44,10 +45,10 @@ TEST_CASE("unbonded contact: Coulomb slider clips and resets u_s", "[law]") {
   const FrictionalLaw f{2.1e8, 6e7, 0.2};
   const double un = 1e-5, fn = 2.1e8 * un;
   double us = 0.5 * 0.2 * fn / 6e7;  // half the friction limit: sticks
-  auto r = f(un, us, 0.0, 0.0, true);
+  auto r = f(un, us, PairForce{0.0, 0.0}, true);
   CHECK_THAT(r.fs, WithinRel(0.1 * fn, 1e-12));
   us = -3.0 * 0.2 * fn / 6e7;  // three times the limit, negative: slides
-  r = f(un, us, 0.0, 0.0, true);
+  r = f(un, us, PairForce{0.0, 0.0}, true);
   CHECK_THAT(r.fs, WithinRel(-0.2 * fn, 1e-12));
   CHECK_THAT(us, WithinRel(r.fs / 6e7, 1e-12));
 }
@@ -55,23 +56,23 @@ TEST_CASE("unbonded contact: Coulomb slider clips and resets u_s", "[law]") {
 TEST_CASE("unbonded contact: normal dashpot, clipped so the contact never pulls", "[law]") {
   const FrictionalLaw f{2.1e8, 6e7, 0.2};
   double us = 0.0;
-  auto r = f(1e-6, us, -1000.0, 0.0, true);
+  auto r = f(1e-6, us, PairForce{-1000.0, 0.0}, true);
   CHECK(r.fn == 0.0);
-  r = f(1e-6, us, -1000.0, 0.0, false);
+  r = f(1e-6, us, PairForce{-1000.0, 0.0}, false);
   CHECK_THAT(r.fn, WithinRel(2.1e8 * 1e-6 - 1000.0, 1e-12));
 }
 
 TEST_CASE("bond: compression and tension stiffness differ", "[law][bond]") {
   const auto law = study_law();
   double us = 0.0;
-  auto r = law(1e-5, us, 0, 0, 0, 0, true);
+  auto r = law(PairKinematics{1e-5, 0.0, 0.0}, us, Dashpot{0.0, 0.0}, true);
   CHECK(r.broke == BreakMode::None);
   CHECK_THAT(r.force.fn, WithinRel(2.1e8 * 1e-5, 1e-15));
-  r = law(-1e-4, us, 0, 0, 0, 0, true);
+  r = law(PairKinematics{-1e-4, 0.0, 0.0}, us, Dashpot{0.0, 0.0}, true);
   CHECK(r.broke == BreakMode::None);
   CHECK_THAT(r.force.fn, WithinRel(-8e7 * 1e-4, 1e-15));  // tension: no clipping while bonded
   us = 1e-4;
-  r = law(0.0, us, 0, 0, 0, 0, true);
+  r = law(PairKinematics{0.0, 0.0, 0.0}, us, Dashpot{0.0, 0.0}, true);
   CHECK_THAT(r.force.fs, WithinRel(6e7 * 1e-4, 1e-15));  // no slider while bonded
 }
 

@@ -12,7 +12,7 @@ mkdir -p "$work"
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
 "$cmake" --install "$build" --prefix "$prefix" > "$work/install.log"
-for f in bin/bdem lib/libbdem_core.a include/bdem/core/engine.hpp include/bdem/core/contact_law.hpp \
+for f in bin/bdem lib/libbdem_core.a include/bdem/core/engine.hpp include/bdem/core/laws/cement_bond.hpp \
   lib/cmake/bdem/bdemConfig.cmake lib/cmake/bdem/bdemConfigVersion.cmake lib/cmake/bdem/bdemTargets.cmake \
   share/bdem/scenes/default.toml share/bdem/scenes/data/lattice_20x20.csv share/bdem/tools/figures.py \
   share/bdem/tools/bdem_data.py share/bdem/tools/analysis.py share/bdem/tools/plots/common.py \

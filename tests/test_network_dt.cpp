@@ -188,9 +188,7 @@ TEST_CASE(
     const double e0 = energy();
     double ke_max = e0;
     for (int s = 1; s <= 3000; ++s) {
-      if (e.needs_rebuild(e.kick_drift())) e.rebuild();
-      e.compute_forces(e.model.dt, s);
-      e.kick();
+      e.step_serial(s);
       ke_max = std::max(ke_max, energy());
       if (!(ke_max < 1e6 * e0)) break;
     }

@@ -1,16 +1,24 @@
-// The eight-lane loops (Engine::simd, AVX-512 builds: contact laws eight pair-table rows at a
-// time, kick and drift eight disks at a time) against the one-at-a-time loops: two engines on the
-// same disks, one with each, step for step through compression and shear of a bonded packing
-// whose bonds fail in tension and in shear, under each damping case, must hold the same bits in
-// every column of the pair table, in every disk's state, force and torque, and in the break events.
+// The eight-lane loops (Engine::simd: contact laws eight pair-table rows at a time, kick and
+// drift eight disks at a time) against the one-at-a-time loops: engines on the same disks, one
+// with each loop, step for step through compression and shear of a bonded packing whose bonds
+// fail in tension and in shear, under each damping case, must hold the same bits in every column
+// of the pair table, in every disk's state, force and torque, and in the break events. The
+// eight-lane loops run with the portable lane type in every build, and with AVX-512 where the
+// build has it. The lane types' operations are compared with the scalar ones on special values.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <random>
 #include <vector>
 
 #include "core/engine.hpp"
+#include "core/lanes.hpp"
+#if BDEM_PAIR_SIMD
+#include "core/lanes_avx512.hpp"
+#endif
 #include "support.hpp"
 
 using bdem::testing::kPi;
@@ -46,13 +54,17 @@ struct Setup {
   bool prescribed = false;  ///< every 37th disk moves at a prescribed velocity
 };
 
+/// The loops an engine runs.
+enum class Loops { One, Portable, Native };
+
 /// Disks on a jittered lattice with random velocities and spins in a 0.3 m box, bonded where they
 /// touch after a first settling, with strengths low enough that bonds fail in tension and in
 /// shear as the disks move.
-bdem::Engine make_engine(const Setup& s, bool simd) {
+bdem::Engine make_engine(const Setup& s, Loops loops) {
   const double L = 0.3, rmin = 0.0038, density = 2650.0, kn = 2e7;
   bdem::Engine e;
-  e.simd = simd;
+  e.simd = loops != Loops::One;
+  e.lane_backend = loops == Loops::Portable ? bdem::LaneBackend::Portable : bdem::LaneBackend::Native;
   bdem::ModelParams mp;
   mp.material.kn = kn;
   mp.material.ks = 0.4 * kn;
@@ -95,13 +107,6 @@ bdem::Engine make_engine(const Setup& s, bool simd) {
   return e;
 }
 
-void step(bdem::Engine& e, std::int64_t n) {
-  const double d2 = e.kick_drift();
-  if (e.needs_rebuild(d2)) e.rebuild();
-  e.compute_forces(e.model.dt, n);
-  e.kick();
-}
-
 /// What the two loops are compared on after a force evaluation.
 bool same_state(const bdem::Engine& a, const bdem::Engine& b) {
   const auto &ca = a.contacts, &cb = b.contacts;
@@ -142,18 +147,19 @@ void count(const bdem::Engine& e, Coverage& cov) {
   for (const auto& ev : e.events) ++cov.broken[static_cast<int>(ev.mode)];
 }
 
-/// Runs both loops for `steps` steps, bonding the touching pairs after `bond_at`; returns the
-/// first step at which they differ (0: never) and what the rows exercised.
-std::int64_t compare(const Setup& s, int bond_at, int steps, Coverage& cov) {
-  bdem::Engine a = make_engine(s, true), b = make_engine(s, false);
+/// Runs the one-at-a-time loops and the eight-lane loops `eight` for `steps` steps, bonding the
+/// touching pairs after `bond_at`; returns the first step at which they differ (0: never) and
+/// what the rows exercised.
+std::int64_t compare(const Setup& s, Loops eight, int bond_at, int steps, Coverage& cov) {
+  bdem::Engine a = make_engine(s, eight), b = make_engine(s, Loops::One);
   if (!same_state(a, b)) return -1;
   for (std::int64_t n = 1; n <= steps; ++n) {
     if (n == bond_at) {
       a.form_touching_bonds();
       b.form_touching_bonds();
     }
-    step(a, n);
-    step(b, n);
+    a.step_serial(n);
+    b.step_serial(n);
     if (!same_state(a, b)) return n;
     count(a, cov);
   }
@@ -164,10 +170,6 @@ std::int64_t compare(const Setup& s, int bond_at, int steps, Coverage& cov) {
 
 TEST_CASE("the eight-lane loops give the one-at-a-time loops' bits in every column, state, force and break event",
           "[law][simd]") {
-  if (!bdem::Engine::simd_available()) {
-    WARN("this build has no eight-lane loops (no AVX-512): nothing to compare");
-    return;
-  }
   const int steps = 1500;
   // Local damping without dashpots (the study's scenes); gravity, tensile normal forces allowed,
   // local and global damping relative to an affine field and disks of prescribed motion; normal
@@ -178,20 +180,124 @@ TEST_CASE("the eight-lane loops give the one-at-a-time loops' bits in every colu
       {true, 0.0, 7, 0.3, 0.2, 0.0, 100.0, false, false, false},
       {true, 0.0, 9, 0.0, 0.0, 0.0, 0.0, false, true, false},
   };
-  for (const Setup& s : setups) {
-    Coverage cov;
-    const std::int64_t differ = compare(s, 100, steps, cov);
-    CAPTURE(s.clip_normal, s.seed, s.normal_ratio, s.local, s.global, s.frame, s.rotation, cov.apart,
-            cov.friction_stick, cov.friction_slide, cov.bonded_tension, cov.bonded_compression, cov.broken[1],
-            cov.broken[2], cov.broken[3]);
-    CHECK(differ == 0);
-    // Every branch of both laws was taken, by many rows.
-    CHECK(cov.apart > 1000);
-    CHECK(cov.friction_stick > 1000);
-    CHECK(cov.friction_slide > 100);
-    CHECK(cov.bonded_tension > 1000);
-    CHECK(cov.bonded_compression > 1000);
-    CHECK(cov.broken[1] + cov.broken[2] > 0);  // in tension and on the tensile part of the envelope
-    CHECK(cov.broken[3] > 0);                  // in compression and shear
+  std::vector<Loops> eight{Loops::Portable};
+  if (bdem::Engine::simd_available()) {
+    eight.push_back(Loops::Native);
+  } else {
+    WARN("this build has no AVX-512: the eight-lane loops are compared with the portable lane type only");
   }
+  for (const Loops loops : eight)
+    for (const Setup& s : setups) {
+      Coverage cov;
+      const std::int64_t differ = compare(s, loops, 100, steps, cov);
+      CAPTURE(loops == Loops::Native, s.clip_normal, s.seed, s.normal_ratio, s.local, s.global, s.frame, s.rotation,
+              cov.apart, cov.friction_stick, cov.friction_slide, cov.bonded_tension, cov.bonded_compression,
+              cov.broken[1], cov.broken[2], cov.broken[3]);
+      CHECK(differ == 0);
+      // Every branch of both laws was taken, by many rows.
+      CHECK(cov.apart > 1000);
+      CHECK(cov.friction_stick > 1000);
+      CHECK(cov.friction_slide > 100);
+      CHECK(cov.bonded_tension > 1000);
+      CHECK(cov.bonded_compression > 1000);
+      CHECK(cov.broken[1] + cov.broken[2] > 0);  // in tension and on the tensile part of the envelope
+      CHECK(cov.broken[3] > 0);                  // in compression and shear
+    }
+}
+
+namespace {
+
+/// Values where the lane operations could part from the scalar ones: zeros of both signs,
+/// infinities, NaNs of both signs, the smallest subnormal, ordinary numbers.
+const double kSpecial[] = {0.0,
+                           -0.0,
+                           1.0,
+                           -1.0,
+                           2.5,
+                           -3.75e-300,
+                           std::numeric_limits<double>::denorm_min(),
+                           std::numeric_limits<double>::infinity(),
+                           -std::numeric_limits<double>::infinity(),
+                           std::numeric_limits<double>::quiet_NaN(),
+                           -std::numeric_limits<double>::quiet_NaN(),
+                           1e308};
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
+
+/// Every binary operation of the eight-lane type V on every pair of special values (eight pairs
+/// to a vector), lane by lane against the scalar operation; returns the number of differences.
+template <class V>
+int compare_lane_ops() {
+  using L = bdem::lane::Lanes<V>;
+  namespace ln = bdem::lane;
+  std::vector<double> as, bs;
+  for (const double a : kSpecial)
+    for (const double b : kSpecial) {
+      as.push_back(a);
+      bs.push_back(b);
+    }
+  while (as.size() % 8 != 0) {
+    as.push_back(1.0);
+    bs.push_back(2.0);
+  }
+  int bad = 0;
+  // Of two NaN operands, the one whose payload and sign a commutative operation (+, *) passes on
+  // is the compiler's choice, which may swap its operands in the scalar code as in the lanes:
+  // there (`either_nan`) any NaN is the scalar result.
+  const auto compare = [&](const char* what, const V& got, std::size_t k, bool either_nan, auto scalar) {
+    alignas(64) double out[8];
+    L::store(out, bdem::lane::Mask8(true), got);
+    for (std::size_t l = 0; l < 8; ++l) {
+      const double x = as[k + l], y = bs[k + l];
+      if (either_nan && std::isnan(x) && std::isnan(y) && std::isnan(out[l])) continue;
+      if (!same_bits(out[l], scalar(x, y))) {
+        ++bad;
+        UNSCOPED_INFO(what << "(" << x << ", " << y << ")");
+      }
+    }
+  };
+  const auto check = [&](const char* what, const V& got, std::size_t k, auto scalar) {
+    compare(what, got, k, false, scalar);
+  };
+  const auto check_mask = [&](const char* what, bdem::lane::Mask8 got, std::size_t k, auto scalar) {
+    for (std::size_t l = 0; l < 8; ++l)
+      if (((got.bits >> l) & 1u) != (scalar(as[k + l], bs[k + l]) ? 1u : 0u)) {
+        ++bad;
+        UNSCOPED_INFO(what << "(" << as[k + l] << ", " << bs[k + l] << ")");
+      }
+  };
+  for (std::size_t k = 0; k < as.size(); k += 8) {
+    const bdem::lane::Mask8 all(true);
+    const V a = L::load(as.data() + k, all), b = L::load(bs.data() + k, all);
+    compare("+", a + b, k, true, [](double x, double y) { return x + y; });
+    check("-", a - b, k, [](double x, double y) { return x - y; });
+    compare("*", a * b, k, true, [](double x, double y) { return x * y; });
+    check("/", a / b, k, [](double x, double y) { return x / y; });
+    check("neg", -a, k, [](double x, double) { return -x; });
+    check("abs", ln::abs(a), k, [](double x, double) { return std::fabs(x); });
+    check("sqrt", ln::sqrt(a), k, [](double x, double) { return std::sqrt(x); });
+    check("copysign", ln::copysign(a, b), k, [](double x, double y) { return std::copysign(x, y); });
+    check("max", ln::max(a, b), k, [](double x, double y) { return std::max(x, y); });
+    check("min", ln::min(a, b), k, [](double x, double y) { return std::min(x, y); });
+    check("sign", ln::sign(a), k, [](double x, double) { return bdem::lane::sign(x); });
+    check("select(a < b)", ln::select(a < b, a, b), k, [](double x, double y) { return x < y ? x : y; });
+    check_mask("<", a < b, k, [](double x, double y) { return x < y; });
+    check_mask("<=", a <= b, k, [](double x, double y) { return x <= y; });
+    check_mask(">", a > b, k, [](double x, double y) { return x > y; });
+    check_mask(">=", a >= b, k, [](double x, double y) { return x >= y; });
+    check_mask("==", a == b, k, [](double x, double y) { return x == y; });
+    check_mask("!=", a != b, k, [](double x, double y) { return x != y; });
+  }
+  return bad;
+}
+
+}  // namespace
+
+TEST_CASE("each operation of the eight-lane types gives the scalar operation's bits, lane by lane", "[law][simd]") {
+  CHECK(compare_lane_ops<bdem::lane::Portable8>() == 0);
+#if BDEM_PAIR_SIMD
+  CHECK(compare_lane_ops<bdem::lane::Avx8>() == 0);
+#else
+  WARN("this build has no AVX-512: the portable lane type only");
+#endif
 }

@@ -397,9 +397,7 @@ TEST_CASE("local damping measured from the affine field opposes motion relative 
     e.frame.exx = exx;
     e.rebuild();
     e.compute_forces(0.0, 0);
-    e.kick_drift();
-    e.compute_forces(dt, 1);
-    e.kick();
+    e.step_serial(1);
     return std::vector<double>{e.particles.vx[0] + 0.3, e.particles.vx[1] - 0.3};
   };
   const auto aff = step(true), abs = step(false);
@@ -426,12 +424,7 @@ TEST_CASE("global damping slows a free disk by (1 - c dt/2)^2 a step, about exp(
   e.particles.add_owned(1, 0.0, 0.0, r, m, bdem::Motion::Free, 0.5, -0.2, 3.0);
   e.rebuild();
   e.compute_forces(0.0, 0);
-  for (int k = 1; k <= n; ++k) {
-    const double d2 = e.kick_drift();
-    if (e.needs_rebuild(d2)) e.rebuild();
-    e.compute_forces(dt, k);
-    e.kick();
-  }
+  for (int k = 1; k <= n; ++k) e.step_serial(k);
   const double decay = std::pow(1.0 - x, 2 * n);
   const auto& p = e.particles;
   CHECK(p.vx[0] == Approx(0.5 * decay).epsilon(1e-12));

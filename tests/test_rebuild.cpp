@@ -113,12 +113,11 @@ Outcome compress(bool box_frame, const BoxSpeeds& v, double noise, int steps) {
     e.frame.eyy = (W[3].vy - W[2].vy) / (W[3].py - W[2].py);
   };
   for (int n = 1; n <= steps; ++n) {
+    // The frame of the walls as they move, before each half kick.
     set_frame();
-    const double d2 = e.kick_drift();
-    if (e.needs_rebuild(d2)) e.rebuild();
-    e.compute_forces(mp.dt, n);
-    set_frame();
-    e.kick();
+    e.step_serial(n, [&](bdem::StepPhase phase) {
+      if (phase == bdem::StepPhase::Forces) set_frame();
+    });
     out.missed += missed_contacts(e);
     int touching = 0;
     for (std::size_t k = 0; k < e.contacts.size(); ++k) touching += e.contacts.fn[k] != 0.0 ? 1 : 0;

@@ -62,10 +62,7 @@ int main() {
     long touching = 0;
     bool separated = false;
     for (std::int64_t step = 1; step <= 100000 && !separated; ++step) {
-      const double d2 = e.kick_drift();
-      if (e.needs_rebuild(d2)) e.rebuild();
-      e.compute_forces(dt, step);
-      e.kick();
+      e.step_serial(step);
       if (p.fx[1] != 0.0) ++touching;
       separated = touching > 0 && p.fx[1] == 0.0;
     }

@@ -1,5 +1,5 @@
 #pragma once
-/// \file specimen.hpp
+/// \file grading.hpp
 /// Parameters and grading of a generated specimen: by multi-layer undercompaction (UCM), or by
 /// radius expansion in the final box.
 ///
