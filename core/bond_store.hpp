@@ -26,6 +26,12 @@ struct BreakEvent {
   }
 };
 
+/// One entry of the registry: a bond and its state, as it travels between ranks and to files.
+struct BondEntry {
+  PairKey key;
+  BreakMode state = BreakMode::None;  ///< None while intact, else how it failed
+};
+
 class BondStore {
  public:
   std::vector<PairKey> key;      ///< sorted

@@ -41,7 +41,7 @@ int fail_alone(const bdem::Comm& comm, int code, const std::string& msg) {
   if (comm.size() == 1) return fail(comm, code, msg);
   std::fprintf(stderr, "bdem: rank %d: %s\n", comm.rank(), msg.c_str());
   std::fflush(stderr);
-  MPI_Abort(comm.raw(), code);
+  comm.abort(code);
   return code;
 }
 
@@ -84,7 +84,7 @@ int info(const bdem::Comm& comm, const std::string& path, bool verify) {
   }
   try {
     const auto s = bdem::read_snapshot_entry(path, comm);
-    const auto f = bdem::h5::File::open(path, comm.raw());
+    const auto f = bdem::h5::File::open(path, comm);
     const auto sizes = f.attr_ints("sizes");
     if (comm.root())
       fmt::print(

@@ -244,12 +244,8 @@ std::optional<MemoryLimit> available_memory() {
 
 void check_memory(const Scene& s, const MemoryEstimate& e, const Comm& comm) {
   // The ranks of each machine: its first rank compares their share with what it has.
-  MPI_Comm node = MPI_COMM_NULL;
-  MPI_Comm_split_type(comm.raw(), MPI_COMM_TYPE_SHARED, comm.rank(), MPI_INFO_NULL, &node);
-  int local = 1, local_rank = 0;
-  MPI_Comm_size(node, &local);
-  MPI_Comm_rank(node, &local_rank);
-  MPI_Comm_free(&node);
+  const Comm::Node node = comm.node();
+  const int local = node.size, local_rank = node.rank;
   std::optional<MemoryLimit> limit;
   std::string error;
   try {

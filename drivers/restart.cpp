@@ -54,7 +54,7 @@ void Simulation::on_root(const std::function<void()>& f) const {
       kind = 3;
       msg = e.what();
     }
-  MPI_Bcast(&kind, 1, MPI_INT, 0, comm_.raw());
+  kind = comm_.broadcast(kind);
   if (kind == 0) return;
   std::vector<char> text(msg.begin(), msg.end());
   comm_.broadcast(text);

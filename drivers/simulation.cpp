@@ -41,8 +41,7 @@ struct TracePair {
 Simulation::Simulation(Scene scene, const Comm& comm)
     : scene_(std::move(scene)),
       comm_(comm),
-      domain_(comm,
-              DomainOptions{scene_.parallel.repartition, scene_.parallel.imbalance, scene_.parallel.blocks_per_rank}) {}
+      domain_(comm, scene_.parallel) {}  // the [parallel] settings of the decomposition
 
 void Simulation::release_scene_disks() {
   std::vector<ParticleSpec>().swap(scene_.particles);

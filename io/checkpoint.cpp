@@ -142,7 +142,7 @@ void write_checkpoint(const std::string& path, const Engine& e, const Comm& comm
 
   const std::string tmp = path + ".tmp";
   try {
-    auto f = h5::File::create(tmp, comm.raw());
+    auto f = h5::File::create(tmp, comm);
     f.attr("schema", std::string(kSchema));
     f.attr("schema_version", info.schema_version);
     f.attr("bdem_version", info.bdem_version);
@@ -222,13 +222,13 @@ void write_checkpoint(const std::string& path, const Engine& e, const Comm& comm
     if (ec) ok = 0;
     sync_path(std::filesystem::path(path).parent_path().string());
   }
-  MPI_Bcast(&ok, 1, MPI_INT, 0, comm.raw());
+  ok = comm.broadcast(ok);
   if (!ok) throw CheckpointError(fmt::format("checkpoint {}: cannot rename {} to it", path, tmp));
 }
 
 CheckpointInfo read_checkpoint_info(const std::string& path, const Comm& comm) {
   try {
-    auto f = h5::File::open(path, comm.raw());
+    auto f = h5::File::open(path, comm);
     return read_attributes(f);
   } catch (const h5::Error& err) {
     throw CheckpointError(err.what());
@@ -238,7 +238,7 @@ CheckpointInfo read_checkpoint_info(const std::string& path, const Comm& comm) {
 Checkpoint read_checkpoint(const std::string& path, const Comm& comm) {
   Checkpoint c;
   try {
-    auto f = h5::File::open(path, comm.raw());
+    auto f = h5::File::open(path, comm);
     c.info = read_attributes(f);
     std::vector<std::uint64_t> dims;
     const auto id = f.read<std::int64_t>("/particles/id", &dims);

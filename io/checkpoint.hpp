@@ -16,8 +16,8 @@
 #include <vector>
 
 #include "core/engine.hpp"
-#include "io/global_order.hpp"
 #include "parallel/comm.hpp"
+#include "parallel/redistribute.hpp"
 
 namespace bdem {
 
@@ -67,12 +67,6 @@ struct Checkpoint {
   std::vector<WallRecord> walls;  ///< in the engine's wall order
   LocalCounts counts;             ///< totals over ranks
   DriverState driver;
-};
-
-/// One entry of the bond registry.
-struct BondEntry {
-  PairKey key;
-  BreakMode state;
 };
 
 /// The bond registry in global key order, each entry taken from the owner of its lower id (an

@@ -61,10 +61,10 @@ std::uint64_t rows_checksum(const void* data, std::size_t row_bytes, std::uint64
   return sum;
 }
 
-File File::create(const std::string& path, MPI_Comm comm) {
+File File::create(const std::string& path, const Comm& comm) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   Id fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
-  must(H5Pset_fapl_mpio(fapl, comm, MPI_INFO_NULL), "cannot set MPI-IO access");
+  must(H5Pset_fapl_mpio(fapl, comm.raw(), MPI_INFO_NULL), "cannot set MPI-IO access");
   H5Pset_all_coll_metadata_ops(fapl, true);
   H5Pset_coll_metadata_write(fapl, true);
   const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
@@ -72,10 +72,10 @@ File File::create(const std::string& path, MPI_Comm comm) {
   return File(f, comm, path);
 }
 
-File File::open(const std::string& path, MPI_Comm comm) {
+File File::open(const std::string& path, const Comm& comm) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   Id fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
-  must(H5Pset_fapl_mpio(fapl, comm, MPI_INFO_NULL), "cannot set MPI-IO access");
+  must(H5Pset_fapl_mpio(fapl, comm.raw(), MPI_INFO_NULL), "cannot set MPI-IO access");
   const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl);
   if (f < 0) throw Error(fmt::format("{}: not a readable HDF5 file (truncated or damaged?)", path));
   return File(f, comm, path);
@@ -138,8 +138,7 @@ void File::write_raw(const std::string& name, hid_t type, std::size_t elem, cons
   Id dxpl(H5Pcreate(H5P_DATASET_XFER), H5Pclose);
   H5Pset_dxpl_mpio(dxpl, H5FD_MPIO_COLLECTIVE);
   if (total > 0) must(H5Dwrite(ds, type, mspace, fspace, dxpl, data), "cannot write " + name);
-  std::uint64_t sum = rows_checksum(data, width * elem, local_rows, offset);
-  MPI_Allreduce(MPI_IN_PLACE, &sum, 1, MPI_UINT64_T, MPI_SUM, comm_);
+  const std::uint64_t sum = comm_.sum(rows_checksum(data, width * elem, local_rows, offset));
   Id aspace(H5Screate(H5S_SCALAR), H5Sclose);
   Id a(must(H5Acreate2(ds, "checksum", H5T_NATIVE_UINT64, aspace, H5P_DEFAULT, H5P_DEFAULT), "checksum " + name),
        H5Aclose);

@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "parallel/comm.hpp"
+
 namespace bdem::h5 {
 
 class Error : public std::runtime_error {
@@ -55,9 +57,9 @@ inline hid_t native<std::uint8_t>() {
 class File {
  public:
   /// Creates (truncates) a file. Collective.
-  static File create(const std::string& path, MPI_Comm comm);
+  static File create(const std::string& path, const Comm& comm);
   /// Opens a file read-only. Collective. Throws Error if it is not a readable HDF5 file.
-  static File open(const std::string& path, MPI_Comm comm);
+  static File open(const std::string& path, const Comm& comm);
   File(const File&) = delete;
   File& operator=(const File&) = delete;
   File(File&& o) noexcept : id_(o.id_), comm_(o.comm_), path_(std::move(o.path_)) { o.id_ = -1; }
@@ -97,7 +99,7 @@ class File {
   [[nodiscard]] std::vector<std::int64_t> attr_ints(const std::string& name, const std::string& on = "/") const;
 
  private:
-  File(hid_t id, MPI_Comm comm, std::string path) : id_(id), comm_(comm), path_(std::move(path)) {}
+  File(hid_t id, const Comm& comm, std::string path) : id_(id), comm_(comm), path_(std::move(path)) {}
   void write_raw(const std::string& name, hid_t type, std::size_t elem, const void* data, std::uint64_t local_rows,
                  std::uint64_t offset, std::uint64_t total, std::uint64_t cols) const;
   void read_raw(const std::string& name, hid_t type, std::size_t elem, std::vector<char>* out,
@@ -106,7 +108,7 @@ class File {
   template <class T>
   std::vector<T> attr_array(const std::string& name, hid_t type, const std::string& on) const;
   hid_t id_ = -1;
-  MPI_Comm comm_ = MPI_COMM_NULL;
+  Comm comm_;
   std::string path_;
 };
 
@@ -122,10 +124,8 @@ void File::write_rows(const std::string& name, const T* data, std::uint64_t loca
 
 template <class T>
 void File::write_all(const std::string& name, const std::vector<T>& data, std::uint64_t cols) const {
-  int rank = 0;
-  MPI_Comm_rank(comm_, &rank);
   const std::uint64_t rows = cols ? data.size() / cols : data.size();
-  write_rows(name, data.data(), rank == 0 ? rows : 0, 0, rows, cols);
+  write_rows(name, data.data(), comm_.root() ? rows : 0, 0, rows, cols);
 }
 
 template <class T>

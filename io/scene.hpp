@@ -14,6 +14,7 @@
 #include "core/engine.hpp"
 #include "core/specimen.hpp"
 #include "core/timestep.hpp"
+#include "parallel/domain_options.hpp"
 
 namespace bdem {
 
@@ -40,11 +41,9 @@ struct WallSpec {
   bool encloses = true;  ///< every particle centre must lie on the normal's side
 };
 
-/// Domain-decomposition settings; they never change a result, only how fast it comes.
-struct ParallelSettings {
-  bool repartition = true;   ///< re-partition when imbalanced or when the specimen outgrows the grid
-  double imbalance = 1.10;   ///< threshold of max/mean owned particles per rank
-  int blocks_per_rank = 64;  ///< target number of partition blocks per rank
+/// [parallel]: the domain decomposition's settings and the engine's lane width; they never
+/// change a result, only how fast it comes.
+struct ParallelSettings : DomainOptions {
   /// Evaluate the contact laws, kick and drift eight at a time where the build allows
   /// (Engine::simd); false: one at a time. The same bits either way.
   bool simd = true;
@@ -171,9 +170,24 @@ struct Scene {
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides = {},
                  bool allow_unstable_dt = false);
 
-/// Every key the scene format accepts, table by table: "" is the top level, "particles[]" and
-/// "walls[]" the entries of those arrays, any other name a table ("run" is [run]).
+/// Every key the scene format accepts, table by table: "" is the top level, "particles[]",
+/// "walls[]" and "stages[]" the entries of those arrays, any other name a table ("run" is [run]).
 std::vector<std::pair<std::string, std::vector<std::string>>> scene_keys();
+
+/// One key of the scene format as docs/scene-format.md documents it (the row of its table).
+struct SceneKeyDoc {
+  std::string key;
+  std::string type;          ///< keys of the top level: "table" or "array of tables"; else ""
+  std::string unit;          ///< "" for a value without a unit
+  std::string default_text;  ///< the default: a value in TOML syntax, or its rule in words
+  std::string summary;       ///< one line; the docs' description of the key starts with it
+};
+
+/// The keys of scene_keys() with what the docs say of each, table by table, in the same order.
+std::vector<std::pair<std::string, std::vector<SceneKeyDoc>>> scene_key_docs();
+
+/// The name of a stage kind, as a scene writes it ("consolidate").
+const char* stage_kind_name(StageSpec::Kind kind);
 
 /// The engine's wall for a scene's wall (at rest where the scene gives no velocity).
 inline Wall to_wall(const WallSpec& w) {

@@ -161,7 +161,7 @@ SnapshotEntry write_snapshot(const std::string& path, const Engine& e, const Com
 
   const std::string tmp = path + ".tmp";
   {
-    auto f = h5::File::create(tmp, comm.raw());
+    auto f = h5::File::create(tmp, comm);
     f.attr("schema", std::string("bdem-snapshot"));
     f.attr("schema_version", kSnapshotSchemaVersion);
     f.attr("bdem_version", std::string(kVersion));
@@ -266,13 +266,13 @@ SnapshotEntry write_snapshot(const std::string& path, const Engine& e, const Com
     std::filesystem::rename(tmp, path, ec);
     ok = ec ? 0 : 1;
   }
-  MPI_Bcast(&ok, 1, MPI_INT, 0, comm.raw());
+  ok = comm.broadcast(ok);
   if (!ok) throw h5::Error(fmt::format("cannot rename {} to {}", tmp, path));
   return {std::filesystem::path(path).filename().string(), m.step, m.time, pb.total, cb.total, nw};
 }
 
 SnapshotEntry read_snapshot_entry(const std::string& path, const Comm& comm) {
-  auto f = h5::File::open(path, comm.raw());
+  auto f = h5::File::open(path, comm);
   if (!f.has_attr("schema") || f.attr_string("schema") != "bdem-snapshot")
     throw h5::Error(fmt::format("{}: not a bdem snapshot", path));
   const std::int64_t version = f.attr_int("schema_version");

@@ -12,10 +12,6 @@
 namespace bdem {
 
 namespace {
-struct BondEntry {
-  PairKey key;
-  BreakMode state;
-};
 // Block neighbours in the "forward" half: E, NE, N, NW (each unordered block pair once).
 constexpr int kFwd[4][2] = {{1, 0}, {1, 1}, {0, 1}, {-1, 1}};
 }  // namespace
@@ -232,6 +228,8 @@ void Domain::build_ghosts(Engine& e) {
       out[ranks[q]].push_back(p.record(k));
     }
   }
+  send_count_.resize(static_cast<std::size_t>(P));
+  for (int r = 0; r < P; ++r) send_count_[static_cast<std::size_t>(r)] = static_cast<int>(send_[r].size());
   const auto got = comm_.alltoallv(out, &recv_count_);
   for (const auto& q : got) p.add_ghost(q.id, q.x, q.y, q.r, q.m, q.motion, q.vx, q.vy, q.w);
 }
@@ -241,32 +239,18 @@ void Domain::update_ghosts(Engine& e) {
   auto& p = e.particles;
   const int P = comm_.size();
   // Point-to-point with the neighbours of the plan only; ghosts arrive in rank order.
-  std::size_t nsend = 0;
-  for (int r = 0; r < P; ++r) nsend += send_[r].size();
+  std::size_t nsend = 0, nrecv = 0;
+  for (int r = 0; r < P; ++r) {
+    nsend += send_[r].size();
+    nrecv += static_cast<std::size_t>(recv_count_[r]);
+  }
+  if (nrecv != p.n_ghost()) throw std::logic_error("Domain::update_ghosts: ghost count changed");
   out_buf_.resize(nsend);
-  in_buf_.resize(p.n_ghost());
-  std::vector<MPI_Request> req;
-  req.reserve(2 * static_cast<std::size_t>(P));
+  in_buf_.resize(nrecv);
   std::size_t off = 0;
-  constexpr int kTag = 7301;
-  const auto bytes = [](std::size_t n) { return static_cast<int>(n * sizeof(GhostKinematics)); };
-  for (int r = 0; r < P; ++r) {
-    if (recv_count_[r] == 0) continue;
-    req.emplace_back();
-    MPI_Irecv(in_buf_.data() + off, bytes(static_cast<std::size_t>(recv_count_[r])), MPI_BYTE, r, kTag, comm_.raw(),
-              &req.back());
-    off += static_cast<std::size_t>(recv_count_[r]);
-  }
-  if (off != p.n_ghost()) throw std::logic_error("Domain::update_ghosts: ghost count changed");
-  off = 0;
-  for (int r = 0; r < P; ++r) {
-    if (send_[r].empty()) continue;
-    const std::size_t o0 = off;
+  for (int r = 0; r < P; ++r)
     for (const Index k : send_[r]) out_buf_[off++] = {p.x[k], p.y[k], p.vx[k], p.vy[k], p.w[k]};
-    req.emplace_back();
-    MPI_Isend(out_buf_.data() + o0, bytes(off - o0), MPI_BYTE, r, kTag, comm_.raw(), &req.back());
-  }
-  MPI_Waitall(static_cast<int>(req.size()), req.data(), MPI_STATUSES_IGNORE);
+  comm_.exchange(out_buf_, send_count_, in_buf_, recv_count_);
   const std::size_t g0 = p.n_owned();
   for (std::size_t k = 0; k < in_buf_.size(); ++k) {
     p.x[g0 + k] = in_buf_[k].x;
@@ -308,7 +292,8 @@ void Domain::rebuild(Engine& e) {
     e.rebuild();
     return;
   }
-  // One reduction for the imbalance and the specimen's bounding box.
+  // One reduction for the imbalance and the specimen's bounding box: the maxima of n, -xmin,
+  // -ymin, xmax and ymax.
   const auto& p = e.particles;
   const std::size_t n = p.n_owned();
   constexpr double inf = std::numeric_limits<double>::infinity();
@@ -328,7 +313,7 @@ void Domain::rebuild(Engine& e) {
   }
   v[1] = -v[1];
   v[2] = -v[2];
-  MPI_Allreduce(MPI_IN_PLACE, v, 5, MPI_DOUBLE, MPI_MAX, comm_.raw());
+  comm_.max(v, 5);
   if (total_ < 0) {
     std::int64_t t = static_cast<std::int64_t>(n);
     comm_.sum(&t, 1);

@@ -18,14 +18,9 @@
 
 #include "core/engine.hpp"
 #include "parallel/comm.hpp"
+#include "parallel/domain_options.hpp"
 
 namespace bdem {
-
-struct DomainOptions {
-  bool repartition = true;   ///< re-partition when imbalanced or when the specimen outgrows the grid
-  double imbalance = 1.10;   ///< re-partition when max/mean owned particles exceeds this
-  int blocks_per_rank = 64;  ///< target number of blocks per rank (blocks are at least h wide)
-};
 
 class Domain {
  public:
@@ -74,7 +69,7 @@ class Domain {
   double gx1_ = 0, gy1_ = 0;      // grid extent (x0_ + nbx_ bs_, ...)
   // Ghost plan.
   std::vector<std::vector<Index>> send_;  // per rank: owned indices to copy there
-  std::vector<int> recv_count_;
+  std::vector<int> send_count_, recv_count_;
   std::vector<GhostKinematics> out_buf_, in_buf_;
   std::int64_t repartitions_ = 0;
   double imbalance_ = 1.0;

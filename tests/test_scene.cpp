@@ -8,7 +8,9 @@
 #include <fmt/format.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <catch2/catch.hpp>
+#include <cctype>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -860,7 +862,106 @@ std::string section(const std::string& doc, const std::string& heading) {
   return doc.substr(b, e == std::string::npos ? std::string::npos : e - b);
 }
 
+/// The docs' heading of a table of the key table ("" the top level, "run" [run]).
+std::string heading_of(const std::string& table) {
+  return table.empty()            ? "## Top level"
+         : table == "particles[]" ? "### particles"
+         : table == "packing"     ? "### [packing]"
+         : table == "walls[]"     ? "## [[walls]]"
+         : table == "stages[]"    ? "## [[stages]]"
+                                  : fmt::format("## [{}]", table);
+}
+
+/// The cells of a Markdown table row "| a | b | c |", trimmed.
+std::vector<std::string> cells_of(const std::string& row) {
+  std::vector<std::string> out;
+  std::size_t at = row.find('|');
+  while (at != std::string::npos) {
+    const std::size_t next = row.find('|', at + 1);
+    if (next == std::string::npos) break;
+    std::string c = row.substr(at + 1, next - at - 1);
+    const auto b = c.find_first_not_of(' '), e = c.find_last_not_of(' ');
+    out.push_back(b == std::string::npos ? "" : c.substr(b, e - b + 1));
+    at = next;
+  }
+  return out;
+}
+
+/// The rows of the key tables (those whose header starts "| key |") of a section: the key, in
+/// file order, and the row's cells.
+std::vector<std::pair<std::string, std::vector<std::string>>> key_rows(const std::string& text) {
+  std::vector<std::pair<std::string, std::vector<std::string>>> rows;
+  bool in_table = false;
+  for (const auto& l : lines_of(text)) {
+    if (l.rfind("| key |", 0) == 0) {
+      in_table = true;
+      continue;
+    }
+    if (l.rfind("|", 0) != 0) {
+      in_table = false;
+      continue;
+    }
+    const auto c = cells_of(l);
+    if (!in_table || c.empty() || c[0].size() < 3 || c[0].front() != '`' || c[0].back() != '`') continue;
+    rows.emplace_back(c[0].substr(1, c[0].size() - 2), c);
+  }
+  return rows;
+}
+
+/// A default as the docs and the key table write it, made comparable: without backticks or
+/// bold, "–" for none, and a number as its value ("2.1e8", "210000000" and "5,000,000" as
+/// numbers).
+std::string normal_default(std::string d) {
+  std::string o;
+  for (const char c : d)
+    if (c != '`' && c != '*') o += c;
+  std::string digits;
+  for (std::size_t k = 0; k < o.size(); ++k)
+    if (!(o[k] == ',' && k > 0 && k + 1 < o.size() && std::isdigit(static_cast<unsigned char>(o[k - 1])) &&
+          std::isdigit(static_cast<unsigned char>(o[k + 1]))))
+      digits += o[k];
+  char* end = nullptr;
+  const double v = std::strtod(digits.c_str(), &end);
+  if (!digits.empty() && end == digits.c_str() + digits.size()) return fmt::format("{}", v);
+  return o;
+}
+
 }  // namespace
+
+// The key table (io/scene/keys.hpp) is where parsing, the defaults and `bdem check` come from;
+// the docs must say the same, key by key.
+TEST_CASE("scene: the key table and docs/scene-format.md agree: the same keys, units, defaults and summaries",
+          "[scene]") {
+  const std::string doc = slurp(fs::path(BDEM_SOURCE_DIR) / "docs" / "scene-format.md");
+  REQUIRE(!doc.empty());
+  for (const auto& [table, keys] : bdem::scene_key_docs()) {
+    const std::string heading = heading_of(table);
+    INFO("table '" << table << "', heading " << heading);
+    const auto rows = key_rows(section(doc, heading));
+    std::vector<std::string> documented, declared;
+    for (const auto& r : rows) documented.push_back(r.first);
+    for (const auto& k : keys) declared.push_back(k.key);
+    std::sort(documented.begin(), documented.end());
+    std::sort(declared.begin(), declared.end());
+    CHECK(documented == declared);  // every key once (the docs' order is theirs: they group keys)
+    for (const auto& k : keys) {
+      INFO("key " << k.key);
+      const auto row = std::find_if(rows.begin(), rows.end(), [&](const auto& r) { return r.first == k.key; });
+      if (row == rows.end()) continue;
+      const auto& c = row->second;
+      if (table.empty()) {  // | key | type | what |
+        REQUIRE(c.size() == 3);
+        CHECK(c[1] == k.type);
+        CHECK(c[2].rfind(k.summary, 0) == 0);
+        continue;
+      }
+      REQUIRE(c.size() == 5);  // | key | unit | default | valid | what |
+      CHECK(c[1] == (k.unit.empty() ? "–" : k.unit));
+      CHECK(normal_default(c[2]) == normal_default(k.default_text));
+      CHECK(c[4].rfind(k.summary, 0) == 0);
+    }
+  }
+}
 
 TEST_CASE("scene: docs/scene-format.md lists every key, and its complete example passes check", "[scene]") {
   const std::string doc = slurp(fs::path(BDEM_SOURCE_DIR) / "docs" / "scene-format.md");
@@ -882,12 +983,7 @@ TEST_CASE("scene: docs/scene-format.md lists every key, and its complete example
   CHECK(staged_check.code == 0);
 
   for (const auto& [table, keys] : bdem::scene_keys()) {
-    const std::string heading = table.empty()            ? "## Top level"
-                                : table == "particles[]" ? "### particles"
-                                : table == "packing"     ? "### [packing]"
-                                : table == "walls[]"     ? "## [[walls]]"
-                                : table == "stages[]"    ? "## [[stages]]"
-                                                         : fmt::format("## [{}]", table);
+    const std::string heading = heading_of(table);
     const std::string text = section(doc, heading);
     INFO("table '" << table << "', heading " << heading);
     REQUIRE(!text.empty());

@@ -9,6 +9,7 @@
 #include "io/global_order.hpp"
 #include "io/h5.hpp"
 #include "parallel/comm.hpp"
+#include "parallel/redistribute.hpp"
 
 using namespace bdem;
 
@@ -81,7 +82,7 @@ TEST_CASE("an HDF5 table written in blocks by every rank reads back whole, and a
   }
   const std::string path = tmp_file(comm, "table.h5");
   {
-    auto f = h5::File::create(path, comm.raw());
+    auto f = h5::File::create(path, comm);
     f.group("/t");
     f.write_rows("/t/id", ids.data(), ids.size(), b.offset, b.total);
     f.write_rows("/t/pairs", pairs.data(), ids.size(), b.offset, b.total, 2);
@@ -93,7 +94,7 @@ TEST_CASE("an HDF5 table written in blocks by every rank reads back whole, and a
   std::sort(sorted.begin(), sorted.end(), [](const Row& x, const Row& y) { return x.id < y.id; });
   std::uint64_t offset_pairs = 0;
   {
-    auto f = h5::File::open(path, comm.raw());
+    auto f = h5::File::open(path, comm);
     std::vector<std::uint64_t> dims;
     const auto id = f.read<std::int64_t>("/t/id", &dims);
     CHECK(dims == std::vector<std::uint64_t>{rows.size()});
@@ -127,7 +128,7 @@ TEST_CASE("an HDF5 table written in blocks by every rank reads back whole, and a
   comm.barrier();
   bool caught = false;
   try {
-    auto f = h5::File::open(path, comm.raw());
+    auto f = h5::File::open(path, comm);
     (void)f.read<double>("/t/pairs");
   } catch (const h5::Error& e) {
     caught = std::string(e.what()).find("fails its checksum") != std::string::npos;

@@ -1,0 +1,428 @@
+// The test programme: [[stages]], each of one kind, and [start].
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+
+#include "io/scene/loader.hpp"
+
+namespace bdem::scene_io {
+
+namespace {
+
+using Kind = StageSpec::Kind;
+
+constexpr KindMask bit(Kind k) { return 1u << static_cast<unsigned>(k); }
+/// The kinds whose walls are servo-controlled.
+constexpr KindMask kServo = bit(Kind::Consolidate) | bit(Kind::Isotropic) | bit(Kind::Biaxial);
+
+/// Default ramp of a biaxial stage's axial speed, in axial strain (at most half the stage).
+constexpr double kRampStrain = 0.01;
+/// A shear's servo must follow the specimen as it dilates and as bonds fail: the full gain, and
+/// a looser stress tolerance for what counts as quasi-static (docs/scene-format.md, "Stress
+/// control").
+constexpr double kBiaxialServoGain = 1.0;
+constexpr double kBiaxialStressTol = 0.02;
+
+/// What the stages' defaults and checks need beyond the stage.
+struct StageContext {
+  const Loader& l;
+  bool damping_local_given = false;  ///< the scene gives [damping] local
+  int box_walls = 0;                 ///< walls with normal +x, -x, +y or -y
+  double rt_so_far = 0;              ///< N, the bonds' strength in force (a bond stage without Rt keeps it)
+};
+
+/// One kind of stage: its name, whether its walls are servo-controlled, the checks of its own
+/// keys (before they are read and after), and what a stage of it does, in words.
+struct StageKind {
+  Kind kind;
+  const char* name;
+  void (*before)(const Tab&, StageSpec&, StageContext&);
+  void (*after)(const Tab&, StageSpec&, StageContext&);
+  std::string (*summary)(const StageSpec&);
+  /// A key of other kinds that this kind refuses with a reason of its own, and the reason.
+  const char* refused = nullptr;
+  const char* because = nullptr;
+  [[nodiscard]] bool servo() const { return (kServo & bit(kind)) != 0; }
+};
+
+void nothing(const Tab&, StageSpec&, StageContext&) {}
+
+void consolidate_before(const Tab& t, StageSpec&, StageContext&) {
+  if (t.has("stress") && (t.has("stress_x") || t.has("stress_y")))
+    t.fail("stress", "give stress (all walls) or stress_x and stress_y, not both");
+  if (!t.has("stress") && !(t.has("stress_x") && t.has("stress_y")))
+    t.missing("stress", "give the target stress (Pa) of all walls, or stress_x and stress_y");
+}
+
+void bond_after(const Tab& t, StageSpec& g, StageContext& c) {
+  if (g.Rt < 0 && !(c.rt_so_far > 0))
+    t.missing("Rt", "a bond stage needs a tensile strength: give Rt here, in an earlier bond stage or in [bond]");
+  if (g.Rt > 0) c.rt_so_far = g.Rt;
+}
+
+void biaxial_before(const Tab& t, StageSpec&, StageContext&) {
+  if (t.has("strain_rate") == t.has("inertial"))
+    t.fail(t.value(), "strain_rate", "give exactly one of strain_rate (1/s) or inertial (the inertial number)");
+}
+
+const std::vector<StageKind>& stage_kinds() {
+  static const std::vector<StageKind> kinds = {
+      {Kind::Consolidate, "consolidate", consolidate_before, nothing,
+       [](const StageSpec& g) { return fmt::format("walls to {} Pa (x) and {} Pa (y)", g.stress_x, g.stress_y); }},
+      {Kind::Bond, "bond", nothing, bond_after,
+       [](const StageSpec& g) {
+         return g.Rt > 0 ? fmt::format("every contact, Rt {} N, Rs {} N", g.Rt, g.Rs) : std::string("every contact");
+       }},
+      {Kind::Isotropic, "isotropic", nothing, nothing,
+       [](const StageSpec& g) { return fmt::format("pressures {} Pa", fmt::join(g.pressures, ", ")); }},
+      {Kind::Biaxial, "biaxial", biaxial_before, nothing,
+       [](const StageSpec& g) {
+         std::string what = fmt::format("sigma_2 {} Pa, {} to axial strain {}", g.confining,
+                                        g.strain_rate > 0 ? fmt::format("strain rate {} 1/s", g.strain_rate)
+                                                          : fmt::format("inertial number {}", g.inertial),
+                                        g.axial_strain);
+         if (g.ramp_strain > 0) what += fmt::format(", speed ramped up over axial strain {}", g.ramp_strain);
+         return what;
+       },
+       // A biaxial stage ends at its strain, not at an equilibrium: balance_tol would do nothing.
+       // Its stress_tol, unbalanced_tol and check_every say what quasi-static means for the stage.
+       "balance_tol",
+       "it ends at its axial_strain, without an equilibrium check (balance_tol belongs to consolidate and isotropic "
+       "stages)"},
+      {Kind::Run, "run", nothing, nothing, [](const StageSpec& g) { return fmt::format("{} steps", g.steps); }},
+  };
+  return kinds;
+}
+
+const StageKind& stage_kind(Kind k) { return stage_kinds()[static_cast<std::size_t>(k)]; }
+
+std::vector<std::string> kind_words() {
+  std::vector<std::string> w;
+  for (const auto& k : stage_kinds()) w.emplace_back(k.name);
+  return w;
+}
+
+std::vector<std::pair<std::string, Kind>> kind_choices() {
+  std::vector<std::pair<std::string, Kind>> c;
+  for (const auto& k : stage_kinds()) c.emplace_back(k.name, k.kind);
+  return c;
+}
+
+/// isotropic: the pressures, in order, each > 0.
+void read_pressures(const Tab& t, StageSpec& g, StageContext&) {
+  const auto* ps = t.array("pressures");
+  if (!ps || ps->empty()) t.missing("pressures", "give the target pressures in order, e.g. [25e3, 37.5e3]");
+  for (const auto& v : *ps) {
+    const double x = t.number(v, "pressures");
+    if (!(x > 0)) t.fail(v, "pressures", fmt::format("expected positive pressures (Pa), got {}", x));
+    g.pressures.push_back(x);
+  }
+}
+
+using KG = Keys<StageSpec, StageContext>;
+
+bool biaxial(const StageSpec& g) { return g.kind == Kind::Biaxial; }
+
+const Table<StageSpec, StageContext>& stage_table() {
+  const KindMask consolidate = bit(Kind::Consolidate), biax = bit(Kind::Biaxial), bond = bit(Kind::Bond);
+  static const Table<StageSpec, StageContext> t(
+      "stages[]",
+      {KG::word(
+           "kind", "what the stage does", kind_choices(), [](auto& g) -> auto& { return g.kind; })
+           .required("give kind = " + quoted_alternatives(kind_words())),
+       KG::string(
+           "name", "name used in messages", [](auto& g) -> auto& { return g.name; })
+           .default_rule("the kind",
+                         [](const StageSpec& g, const StageContext&) { return std::string(kind_name(g.kind)); }),
+       // consolidate: `stress` is the target of both pairs of walls, which stress_x and stress_y replace.
+       KG::number(
+           "stress", kPositive, "Pa", "consolidate: target stress of all four walls",
+           [](auto& g) -> auto& { return g.stress_x; })
+           .for_kinds(consolidate)
+           .no_default()
+           .then_check([](const Tab& t, StageSpec& g, StageContext&) {
+             if (t.has("stress")) g.stress_y = g.stress_x;
+           }),
+       KG::number(
+           "stress_x", kPositive, "Pa", "consolidate: target of the side walls",
+           [](auto& g) -> auto& { return g.stress_x; })
+           .for_kinds(consolidate)
+           .default_is("`stress`"),
+       KG::number(
+           "stress_y", kPositive, "Pa", "consolidate: target of the bottom and top walls",
+           [](auto& g) -> auto& { return g.stress_y; })
+           .for_kinds(consolidate)
+           .default_is("`stress`"),
+       KG::custom("pressures", ValueKind::Array, "Pa", "isotropic: targets in order", read_pressures)
+           .for_kinds(bit(Kind::Isotropic))
+           .required("give the target pressures in order, e.g. [25e3, 37.5e3]"),
+       KG::number(
+           "confining", kPositive, "Pa", "biaxial: sigma_2 held by the servo-controlled side walls",
+           [](auto& g) -> auto& { return g.confining; })
+           .for_kinds(biax)
+           .required("give the confining stress sigma_2 (Pa)"),
+       KG::number(
+           "strain_rate", kPositive, "1/s", "biaxial: axial strain rate",
+           [](auto& g) -> auto& { return g.strain_rate; })
+           .for_kinds(biax)
+           .no_default(),
+       KG::number(
+           "inertial", open_closed(0, 1), "", "biaxial: instead of `strain_rate`, the inertial number",
+           [](auto& g) -> auto& { return g.inertial; })
+           .for_kinds(biax)
+           .no_default(),
+       KG::number(
+           "axial_strain", open_closed(0, 0.9), "", "biaxial: the stage ends at this axial strain",
+           [](auto& g) -> auto& { return g.axial_strain; })
+           .for_kinds(biax)
+           .required("give the axial strain at which to stop, e.g. 0.16"),
+       KG::integer(
+           "steps", 1, kMaxSteps, "steps", "run: steps with the walls at rest",
+           [](auto& g) -> auto& { return g.steps; })
+           .for_kinds(bit(Kind::Run))
+           .required("give the number of steps to run"),
+       KG::number(
+           "Rt", kPositive, "N", "bond: tensile strength of the bonds formed", [](auto& g) -> auto& { return g.Rt; })
+           .for_kinds(bond)
+           .default_is("`bond.Rt`"),
+       KG::number(
+           "Rs", kPositive, "N", "bond: shear strength", [](auto& g) -> auto& { return g.Rs; })
+           .for_kinds(bond)
+           .default_rule(fmt::format("{} `Rt`", kRsPerRt),
+                         [](const StageSpec& g, const StageContext&) { return g.Rt > 0 ? kRsPerRt * g.Rt : -1.0; }),
+       KG::number(
+           "stress_tol", open_closed(0, 1), "", "equilibrium (consolidate, isotropic)",
+           [](auto& g) -> auto& { return g.stress_tol; })
+           .for_kinds(kServo)
+           .default_rule(
+               fmt::format("{}; biaxial {}", StageSpec{}.stress_tol, kBiaxialStressTol),
+               [](const StageSpec& g, const StageContext&) { return biaxial(g) ? kBiaxialStressTol : g.stress_tol; }),
+       KG::number(
+           "unbalanced_tol", open_closed(0, 1), "", "equilibrium (consolidate, isotropic)",
+           [](auto& g) -> auto& { return g.unbalanced_tol; })
+           .for_kinds(kServo),
+       KG::number(
+           "servo_gain", open_closed(0, 1), "", "servo gain", [](auto& g) -> auto& { return g.servo_gain; })
+           .for_kinds(kServo)
+           .default_rule(
+               fmt::format("{}; biaxial {:.1f}", StageSpec{}.servo_gain, kBiaxialServoGain),
+               [](const StageSpec& g, const StageContext&) { return biaxial(g) ? kBiaxialServoGain : g.servo_gain; }),
+       KG::number(
+           "max_wall_speed", kNonNegative, "m/s", "cap of a servo wall's speed",
+           [](auto& g) -> auto& { return g.max_wall_speed; })
+           .for_kinds(kServo)
+           .default_is("1e-4 d_min per step"),
+       KG::integer(
+           "check_every", 1, kMaxSteps, "steps", "interval of the equilibrium checks",
+           [](auto& g) -> auto& { return g.check_every; })
+           .for_kinds(kServo),
+       KG::integer(
+           "max_steps", 1, kMaxSteps, "steps", "step budget of the stage",
+           [](auto& g) -> auto& { return g.max_steps; }),
+       KG::boolean(
+           "zero_strain", "measure strains from the start of this stage",
+           [](auto& g) -> auto& { return g.zero_strain; })
+           .default_rule("`true` for biaxial, else `false`",
+                         [](const StageSpec& g, const StageContext&) { return biaxial(g); }),
+       // Quasi-static stages damp with Cundall's local damping: the scene's [damping] local if it
+       // gives one, else the stage's own default; a bond or run stage keeps the scene's damping.
+       KG::number(
+           "local_damping", closed_open(0, 1), "", "Cundall's local damping during the stage",
+           [](auto& g) -> auto& { return g.local_damping; })
+           .default_rule(
+               fmt::format("`damping.local` if given, else {} (run: `damping.local`)", StageSpec{}.local_damping),
+               [](const StageSpec& g, const StageContext& c) {
+                 const double scene = c.l.s.model.damping.local_alpha;
+                 return stage_kind(g.kind).servo() && !c.damping_local_given ? g.local_damping : scene;
+               }),
+       KG::number(
+           "friction", kNonNegative, "", "friction coefficient of unbonded (and broken) contacts during the stage",
+           [](auto& g) -> auto& { return g.friction; })
+           .default_rule("`material.mu`",
+                         [](const StageSpec&, const StageContext& c) { return c.l.s.model.material.mu; }),
+       KG::boolean(
+           "rotation", "false: no disk turns during the stage", [](auto& g) -> auto& { return g.rotation; }),
+       KG::word(
+           "damping_frame", "the velocity local damping opposes", {{"affine", true}, {"absolute", false}},
+           [](auto& g) -> auto& { return g.affine_damping; })
+           .default_rule(
+               "`\"affine\"` for biaxial, else `\"absolute\"`",
+               [](const StageSpec& g, const StageContext&) { return std::string(biaxial(g) ? "affine" : "absolute"); })
+           .then_check([](const Tab& t, StageSpec& g, StageContext& c) {
+             if (g.affine_damping && c.box_walls < 4)
+               t.fail("damping_frame",
+                      "\"affine\" measures velocities from the deformation of a box of four walls ([box] or "
+                      "[[walls]]), which this scene lacks");
+           }),
+       KG::number(
+           "ramp_strain", closed(0, 1), "", "biaxial: the axial walls' speed grows linearly from 0 to full",
+           [](auto& g) -> auto& { return g.ramp_strain; })
+           .for_kinds(biax)
+           .default_rule(
+               fmt::format("{} (at most half of `axial_strain`)", kRampStrain),
+               [](const StageSpec& g, const StageContext&) { return std::min(kRampStrain, 0.5 * g.axial_strain); })
+           .then_check([](const Tab& t, StageSpec& g, StageContext&) {
+             if (g.ramp_strain >= g.axial_strain)
+               t.fail("ramp_strain", fmt::format("the ramp ({}) must end before the stage does (axial_strain = {})",
+                                                 g.ramp_strain, g.axial_strain));
+           }),
+       KG::number(
+           "balance_tol", open_closed(0, 1), "", "equilibrium (consolidate, isotropic)",
+           [](auto& g) -> auto& { return g.balance_tol; })
+           .for_kinds(bit(Kind::Consolidate) | bit(Kind::Isotropic)),
+       KG::number(
+           "global_damping", kNonNegative, "1/s", "global damping during the stage",
+           [](auto& g) -> auto& { return g.global_damping; })
+           .default_rule("`damping.global`",
+                         [](const StageSpec&, const StageContext& c) { return c.l.s.model.damping.global_rate; })
+           .then_check([](const Tab& t, StageSpec& g, StageContext& c) {
+             if (t.has("global_damping") && g.global_damping * c.l.s.model.dt >= 1.0)
+               t.fail("global_damping", c.l.too_much_global(g.global_damping));
+           }),
+       KG::word(
+           "servo_walls", "how the servo moves the walls", {{"pair", true}, {"each", false}},
+           [](auto& g) -> auto& { return g.paired_walls; })
+           .for_kinds(kServo)
+           .default_rule("`\"pair\"` for biaxial, else `\"each\"`", [](const StageSpec& g, const StageContext&) {
+             return std::string(biaxial(g) ? "pair" : "each");
+           })});
+  return t;
+}
+
+/// Keys of other kinds are refused, so that a misplaced key is not silently ignored.
+void refuse_other_kinds(const Tab& t, const StageSpec& g) {
+  const StageKind& kind = stage_kind(g.kind);
+  for (const auto& k : stage_table().keys()) {
+    const std::string& name = k.info.name;
+    if ((k.info.kinds & bit(g.kind)) || !t.has(name)) continue;
+    const bool own_reason = kind.refused && name == kind.refused;
+    t.fail(name, fmt::format("not a key of a stage of kind {}{}", show_str(kind.name),
+                             own_reason ? std::string(": ") + kind.because : std::string()));
+  }
+}
+
+/// Keys that several kinds take are read first, then the stage's own kind's.
+bool shared_key(const Key<StageSpec, StageContext>& k) { return std::popcount(k.info.kinds) > 1; }
+
+StageSpec read_stage(const Tab& t, StageContext& c) {
+  const auto& table = stage_table();
+  StageSpec g;
+  g.where = t.at();
+  table.read(t, g, c, [](const auto& k) { return k.info.name == "kind" || k.info.name == "name"; });
+  refuse_other_kinds(t, g);
+  const StageKind& kind = stage_kind(g.kind);
+  if (kind.servo() && c.box_walls < 4)
+    t.fail(t.value(), "kind",
+           fmt::format("a {} stage needs a box of four walls with normals +x, -x, +y and -y ([box] or [[walls]])",
+                       kind.name));
+  table.read(t, g, c, [](const auto& k) { return shared_key(k) && k.info.name != "kind" && k.info.name != "name"; });
+  const auto own = [&](const Key<StageSpec, StageContext>& k) { return k.info.kinds == bit(g.kind); };
+  table.require(t, own);
+  kind.before(t, g, c);
+  table.read(t, g, c, own);
+  kind.after(t, g, c);
+  return g;
+}
+
+/// [start] as given: the run folder and the stage's name.
+struct StartKeys {
+  std::string from, after;
+};
+
+const Table<StartKeys, Loader>& start_table() {
+  using K = Keys<StartKeys, Loader>;
+  static const Table<StartKeys, Loader> t(
+      "start",
+      {K::string(
+           "from", "the output folder of the other run", [](auto& k) -> auto& { return k.from; })
+           .required("give from = \"RUN_FOLDER\": the output folder of a run of the same preparation"),
+       K::string(
+           "after", "the stage of this scene whose end the run starts from", [](auto& k) -> auto& { return k.after; })
+           .required("give after = \"STAGE_NAME\": the stage whose end the run starts from")});
+  return t;
+}
+
+}  // namespace
+
+const TableInfo& stages_info() { return stage_table().info(); }
+const TableInfo& start_info() { return start_table().info(); }
+
+const char* kind_name(Kind kind) { return stage_kind(kind).name; }
+
+std::string stage_summary(const StageSpec& g) { return stage_kind(g.kind).summary(g); }
+
+StagePreview preview_stages(const Tab& top) {
+  StagePreview p;
+  const auto* stages = top.get("stages");
+  if (!stages || !stages->is_array()) return p;
+  const auto has_kind = [](const toml::value& e, Kind k) {
+    return e.is_table() && e.as_table().count("kind") && e.as_table().at("kind").is_string() &&
+           e.as_table().at("kind").as_string().str == kind_name(k);
+  };
+  for (const auto& e : stages->as_array()) p.forms_bonds = p.forms_bonds || has_kind(e, Kind::Bond);
+  if (!p.forms_bonds) return p;
+  std::size_t index = 0;
+  for (const auto& e : stages->as_array()) {
+    const toml::value* rt = e.is_table() && e.as_table().count("Rt") ? &e.as_table().at("Rt") : nullptr;
+    double v = 0;
+    if (rt && rt->is_floating())
+      v = rt->as_floating();
+    else if (rt && rt->is_integer() && !integer_out_of_range(*rt))
+      v = static_cast<double>(rt->as_integer());
+    if (v > p.rt_max) {
+      p.rt_max = v;
+      p.rt_at = rt;
+      p.rt_stage = index;
+    }
+    ++index;
+  }
+  return p;
+}
+
+void read_stages(Loader& l) {
+  const auto* arr = l.top.array("stages");
+  if (!arr) return;
+  StageContext c{l};
+  c.damping_local_given = l.top.has("damping") && l.top.table("damping")->has("local");
+  // Servo and strain-controlled stages need the box of four walls (normals +x, -x, +y, -y).
+  for (const auto& w : l.s.walls)
+    if ((std::fabs(w.nx) == 1.0 && w.ny == 0.0) || (w.nx == 0.0 && std::fabs(w.ny) == 1.0)) ++c.box_walls;
+  c.rt_so_far = l.s.model.bond.Rt;
+  std::size_t k = 0;
+  for (const auto& e : *arr) {
+    const Tab t(l.src, e, fmt::format("stages[{}]", k++));
+    l.s.stages.push_back(read_stage(t, c));
+  }
+}
+
+void read_start(Loader& l) {
+  const auto t = l.top.table("start");
+  if (!t) return;
+  const Scene& s = l.s;
+  if (s.stages.empty())
+    throw SceneError(fmt::format("{}: [start]: continues a programme of [[stages]], which this scene lacks", t->at()));
+  StartKeys k;
+  start_table().read(*t, k, l);
+  if (k.from.empty()) t->fail("from", "expected the path of a run folder, got an empty string");
+  std::vector<std::size_t> named;
+  for (std::size_t i = 0; i < s.stages.size(); ++i)
+    if (s.stages[i].name == k.after) named.push_back(i);
+  if (named.empty()) t->fail("after", fmt::format("no stage of this scene is named {}", show_str(k.after)));
+  if (named.size() > 1)
+    t->fail("after", fmt::format("{} stages are named {}: give the stage to start after a name of its own",
+                                 named.size(), show_str(k.after)));
+  if (named.front() + 1 == s.stages.size())
+    t->fail("after", fmt::format("{} is the last stage: nothing would be left to run", show_str(k.after)));
+  const std::filesystem::path p(k.from);
+  l.s.start = StartSpec{(p.is_absolute() ? p : l.dir / p).lexically_normal().string(), named.front()};
+}
+
+}  // namespace bdem::scene_io
+
+namespace bdem {
+
+const char* stage_kind_name(StageSpec::Kind kind) { return scene_io::kind_name(kind); }
+
+}  // namespace bdem
