@@ -27,6 +27,10 @@ class MpiSession {
 
 /// A communicator of ranks. Every MPI call of bdem is made here (parallel/comm.cpp); the rest
 /// of the code communicates through these collectives, which are no-ops on one rank.
+///
+/// A collective must be called by every rank of the communicator, in the same order, with the
+/// same count where it takes one; each returns on every rank (\post) the same result, but for
+/// the ones whose result is per rank (exscan_sum, alltoallv, exchange, gather).
 class Comm {
  public:
   explicit Comm(MPI_Comm c = MPI_COMM_WORLD);
@@ -37,28 +41,31 @@ class Comm {
   /// The MPI handle, for libraries that take one (parallel HDF5).
   [[nodiscard]] MPI_Comm raw() const { return comm_; }
 
-  /// Exact sums over ranks, in place. \pre called by every rank with the same count.
+  /// Exact sums over ranks, in place. \pre collective, the same count on every rank.
+  /// \post values[k] is the exact sum of every rank's values[k], on every rank.
   void sum(ExactSum* values, int count) const;
-  /// Integer sums over ranks, in place.
+  /// Integer sums over ranks, in place. \pre collective, the same count on every rank.
   void sum(std::int64_t* values, int count) const;
-  /// Sum over ranks modulo 2^64 (a checksum's).
+  /// Sum over ranks modulo 2^64 (a checksum's). \pre collective.
   [[nodiscard]] std::uint64_t sum(std::uint64_t v) const;
-  /// Sum of `v` over the ranks before this one: 0 on rank 0 (an offset in a table of blocks).
+  /// Sum of `v` over the ranks before this one (an offset in a table of blocks).
+  /// \pre collective. \post 0 on rank 0.
   [[nodiscard]] std::uint64_t exscan_sum(std::uint64_t v) const;
-  /// Minimum over ranks.
+  /// Minimum over ranks. \pre collective.
   [[nodiscard]] std::uint64_t min(std::uint64_t v) const;
-  /// Maximum over ranks.
+  /// Maximum over ranks. \pre collective.
   [[nodiscard]] std::uint64_t max(std::uint64_t v) const;
-  /// Maximum over ranks (exact for doubles: max is associative).
+  /// Maximum over ranks (exact for doubles: max is associative). \pre collective.
   [[nodiscard]] double max(double v) const;
-  /// Element-wise maximum over ranks, in place. \pre called by every rank with the same count.
+  /// Element-wise maximum over ranks, in place. \pre collective, the same count on every rank.
   void max(double* values, int count) const;
-  /// True on every rank if it is true on any rank.
+  /// True on every rank if it is true on any rank. \pre collective.
   [[nodiscard]] bool any(bool v) const;
-  /// Bitwise OR over ranks.
+  /// Bitwise OR over ranks. \pre collective.
   [[nodiscard]] int any_bits(int bits) const;
-  /// Rank 0's `v` on every rank.
+  /// Rank 0's `v` on every rank. \pre collective.
   [[nodiscard]] int broadcast(int v) const;
+  /// \pre collective. \post every rank has reached it.
   void barrier() const;
   /// Ends every rank of the job with exit code `code`: for an error that struck one rank only,
   /// so that the others do not wait for it in a collective. Not collective.
@@ -83,15 +90,16 @@ class Comm {
   /// rank order. Only the ranks with a non-zero count are contacted.
   /// \pre recv.size() is the sum of recv_counts; each rank's recv_counts[r] equals rank r's
   /// send_counts for it; every rank of the plan calls it.
+  /// \post `recv` holds what the ranks sent here, in rank order.
   template <class T>
   void exchange(const std::vector<T>& send, const std::vector<int>& send_counts, std::vector<T>& recv,
                 const std::vector<int>& recv_counts) const;
 
-  /// Gathers records on rank 0 in rank order (empty elsewhere). Collective.
+  /// Gathers records on rank 0 in rank order. \pre collective. \post empty but on rank 0.
   template <class T>
   std::vector<T> gather(const std::vector<T>& mine) const;
 
-  /// Broadcasts a vector from rank 0. Collective.
+  /// Broadcasts a vector from rank 0. \pre collective. \post `v` is rank 0's on every rank.
   template <class T>
   void broadcast(std::vector<T>& v) const;
 
