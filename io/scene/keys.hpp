@@ -201,11 +201,18 @@ class Table {
   TableInfo info_;
 };
 
+/// The member `m` of the part of a T that `part` gives (a function from the T to a struct in
+/// it), as a key's field: `member_of(material, &MaterialParams::kn)`.
+template <class P, class M>
+constexpr auto member_of(P part, M m) {
+  return [ part, m ](auto& t) -> auto& { return std::invoke(m, part(t)); };
+}
+
 /// Builds the declarations of a table whose values go into a T (see Key).
 ///
-/// `field` is a function from the T to the field that holds the key's value:
-/// `[](auto& s) -> auto& { return s.model.material.density; }` (a pair of numbers:
-/// `[](auto& w) { return std::tie(w.px, w.py); }`).
+/// `field` gives, of the T, the field that holds the key's value: a member of the T
+/// (`&ParticleSpec::x`), a member of a part of it (member_of), or a function from the T to the
+/// field (a pair of numbers: `[](auto& w) { return std::tie(w.px, w.py); }`).
 template <class T, class C>
 struct Keys {
   using K = Key<T, C>;
@@ -214,8 +221,8 @@ struct Keys {
   static K number(std::string name, NumberRange range, std::string unit, std::string summary, F field) {
     K k = base(std::move(name), ValueKind::Number, std::move(unit), std::move(summary));
     k.range = range;
-    k.get = [field](const T& t) { return Value(static_cast<double>(field(t))); };
-    k.set = [field](T& t, const Value& v) { field(t) = std::get<double>(v); };
+    k.get = [field](const T& t) { return Value(static_cast<double>(std::invoke(field, t))); };
+    k.set = [field](T& t, const Value& v) { std::invoke(field, t) = std::get<double>(v); };
     return k;
   }
   template <class F>
@@ -224,31 +231,27 @@ struct Keys {
     K k = base(std::move(name), ValueKind::Integer, std::move(unit), std::move(summary));
     k.min = min;
     k.max = max;
-    using V = std::remove_cvref_t<decltype(field(std::declval<T&>()))>;
-    k.get = [field](const T& t) { return Value(static_cast<std::int64_t>(field(t))); };
-    k.set = [field](T& t, const Value& v) { field(t) = static_cast<V>(std::get<std::int64_t>(v)); };
+    bind_integer(k, field);
     return k;
   }
   template <class F>
   static K id(std::string name, std::string summary, F field) {
     K k = base(std::move(name), ValueKind::Id, "", std::move(summary));
-    using V = std::remove_cvref_t<decltype(field(std::declval<T&>()))>;
-    k.get = [field](const T& t) { return Value(static_cast<std::int64_t>(field(t))); };
-    k.set = [field](T& t, const Value& v) { field(t) = static_cast<V>(std::get<std::int64_t>(v)); };
+    bind_integer(k, field);
     return k;
   }
   template <class F>
   static K boolean(std::string name, std::string summary, F field) {
     K k = base(std::move(name), ValueKind::Boolean, "", std::move(summary));
-    k.get = [field](const T& t) { return Value(static_cast<bool>(field(t))); };
-    k.set = [field](T& t, const Value& v) { field(t) = std::get<bool>(v); };
+    k.get = [field](const T& t) { return Value(static_cast<bool>(std::invoke(field, t))); };
+    k.set = [field](T& t, const Value& v) { std::invoke(field, t) = std::get<bool>(v); };
     return k;
   }
   template <class F>
   static K string(std::string name, std::string summary, F field) {
     K k = base(std::move(name), ValueKind::String, "", std::move(summary));
-    k.get = [field](const T& t) { return Value(std::string(field(t))); };
-    k.set = [field](T& t, const Value& v) { field(t) = std::get<std::string>(v); };
+    k.get = [field](const T& t) { return Value(std::string(std::invoke(field, t))); };
+    k.set = [field](T& t, const Value& v) { std::invoke(field, t) = std::get<std::string>(v); };
     return k;
   }
   /// `field` returns a tuple of references to two doubles (std::tie).
@@ -256,29 +259,29 @@ struct Keys {
   static K vec2(std::string name, std::string unit, std::string summary, F field) {
     K k = base(std::move(name), ValueKind::Vec2, std::move(unit), std::move(summary));
     k.get = [field](const T& t) {
-      const auto [x, y] = field(t);
+      const auto [x, y] = std::invoke(field, t);
       return Value(std::pair<double, double>(x, y));
     };
     k.set = [field](T& t, const Value& v) {
       const auto& [x, y] = std::get<std::pair<double, double>>(v);
-      field(t) = std::tie(x, y);
+      std::invoke(field, t) = std::tie(x, y);
     };
     return k;
   }
   /// One of `choices` (word, the field's value for it); the default is the word of the value
   /// the field holds (the first such word).
-  template <class F, class V = std::remove_cvref_t<decltype(std::declval<F>()(std::declval<T&>()))>>
+  template <class F, class V = std::remove_cvref_t<std::invoke_result_t<F, T&>>>
   static K word(std::string name, std::string summary, std::vector<std::pair<std::string, V>> choices, F field) {
     K k = base(std::move(name), ValueKind::Word, "", std::move(summary));
     for (const auto& c : choices) k.words.push_back(c.first);
     k.get = [field, choices](const T& t) {
       for (const auto& [w, v] : choices)
-        if (field(t) == v) return Value(w);
+        if (std::invoke(field, t) == v) return Value(w);
       throw std::logic_error("scene key: a value without a word");
     };
     k.set = [field, choices](T& t, const Value& v) {
       for (const auto& [w, x] : choices)
-        if (w == std::get<std::string>(v)) field(t) = x;
+        if (w == std::get<std::string>(v)) std::invoke(field, t) = x;
     };
     return k;
   }
@@ -306,6 +309,13 @@ struct Keys {
   }
 
  private:
+  /// The key's value is the integer field `field` returns (of whatever integer type).
+  template <class F>
+  static void bind_integer(K& k, F field) {
+    using V = std::remove_cvref_t<std::invoke_result_t<F, T&>>;
+    k.get = [field](const T& t) { return Value(static_cast<std::int64_t>(std::invoke(field, t))); };
+    k.set = [field](T& t, const Value& v) { std::invoke(field, t) = static_cast<V>(std::get<std::int64_t>(v)); };
+  }
   static K base(std::string name, ValueKind kind, std::string unit, std::string summary) {
     K k;
     k.info.name = std::move(name);

@@ -12,6 +12,11 @@ namespace {
 
 using K = Keys<Scene, Loader>;
 
+// The parts of the scene that the keys below fill.
+constexpr auto bond = [](auto& s) -> auto& { return s.model.bond; };
+constexpr auto damping = [](auto& s) -> auto& { return s.model.damping; };
+constexpr auto material = [](auto& s) -> auto& { return s.model.material; };
+
 /// The glued-rod stiffnesses (the defaults of MaterialParams and BondParams) divided by the
 /// 0.05 m bond length (docs/physics.md §4).
 void use_rod_per_length(ModelParams& m) {
@@ -69,84 +74,60 @@ const Table<Scene, Loader>& material_table() {
                  [](Scene& s, const std::string& w) {
                    if (w == "rod_per_length") use_rod_per_length(s.model);
                  }),
-       K::number(
-           "density", kPositive, "kg/m^3", "disk density", [](auto& s) -> auto& { return s.model.material.density; })
+       K::number("density", kPositive, "kg/m^3", "disk density", member_of(material, &MaterialParams::density)).list(),
+       K::number("thickness", kPositive, "m", "length of the cylinder each disk is the cross-section of",
+                 member_of(material, &MaterialParams::thickness))
            .list(),
-       K::number(
-           "thickness", kPositive, "m", "length of the cylinder each disk is the cross-section of",
-           [](auto& s) -> auto& { return s.model.material.thickness; })
-           .list(),
-       K::number(
-           "kn", kPositive, "N/m", "normal stiffness of an unbonded contact",
-           [](auto& s) -> auto& { return s.model.material.kn; })
+       K::number("kn", kPositive, "N/m", "normal stiffness of an unbonded contact",
+                 member_of(material, &MaterialParams::kn))
            .list("{:.4g}"),
-       K::number(
-           "ks", kPositive, "N/m", "tangential stiffness of an unbonded contact",
-           [](auto& s) -> auto& { return s.model.material.ks; })
+       K::number("ks", kPositive, "N/m", "tangential stiffness of an unbonded contact",
+                 member_of(material, &MaterialParams::ks))
            .list("{:.4g}"),
-       K::number(
-           "mu", kNonNegative, "", "friction coefficient of unbonded and broken contacts",
-           [](auto& s) -> auto& { return s.model.material.mu; })
+       K::number("mu", kNonNegative, "", "friction coefficient of unbonded and broken contacts",
+                 member_of(material, &MaterialParams::mu))
            .list()});
   return t;
 }
 
 const Table<Scene, Loader>& damping_table() {
-  static const Table<Scene, Loader> t("damping",
-                                      {K::number(
-                                           "local", closed_open(0, 1), "", "Cundall's local non-viscous damping",
-                                           [](auto& s) -> auto& { return s.model.damping.local_alpha; })
-                                           .list(),
-                                       K::number(
-                                           "global", kNonNegative, "1/s", "global (mass-proportional viscous) damping",
-                                           [](auto& s) -> auto& { return s.model.damping.global_rate; })
-                                           .list(),
-                                       K::number(
-                                           "normal", closed_open(0, 1), "", "normal dashpot",
-                                           [](auto& s) -> auto& { return s.model.damping.normal_ratio; })
-                                           .list(),
-                                       K::number(
-                                           "shear", closed_open(0, 1), "", "shear dashpot",
-                                           [](auto& s) -> auto& { return s.model.damping.shear_ratio; })
-                                           .list(),
-                                       K::boolean(
-                                           "clip_normal", "an unbonded contact never pulls",
-                                           [](auto& s) -> auto& { return s.model.damping.clip_normal; })
-                                           .list()});
+  static const Table<Scene, Loader> t(
+      "damping",
+      {K::number("local", closed_open(0, 1), "", "Cundall's local non-viscous damping",
+                 member_of(damping, &DampingParams::local_alpha))
+           .list(),
+       K::number("global", kNonNegative, "1/s", "global (mass-proportional viscous) damping",
+                 member_of(damping, &DampingParams::global_rate))
+           .list(),
+       K::number("normal", closed_open(0, 1), "", "normal dashpot", member_of(damping, &DampingParams::normal_ratio))
+           .list(),
+       K::number("shear", closed_open(0, 1), "", "shear dashpot", member_of(damping, &DampingParams::shear_ratio))
+           .list(),
+       K::boolean("clip_normal", "an unbonded contact never pulls", member_of(damping, &DampingParams::clip_normal))
+           .list()});
   return t;
 }
 
 const Table<Scene, Loader>& bond_table() {
   static const Table<Scene, Loader> t(
-      "bond", {K::number(
-                   "knc", kPositive, "N/m", "normal stiffness of an intact bond in compression",
-                   [](auto& s) -> auto& { return s.model.bond.knc; })
-                   .list("{:.4g}"),
-               K::number(
-                   "knt", kPositive, "N/m", "normal stiffness of an intact bond in tension",
-                   [](auto& s) -> auto& { return s.model.bond.knt; })
-                   .list("{:.4g}"),
-               K::number(
-                   "ks", kPositive, "N/m", "shear stiffness of an intact bond",
-                   [](auto& s) -> auto& { return s.model.bond.ks; })
-                   .list("{:.4g}"),
-               K::number(
-                   "Rt", kNonNegative, "N", "tensile strength", [](auto& s) -> auto& { return s.model.bond.Rt; })
-                   .list("{:.6g}"),
-               K::number(
-                   "Rs", kNonNegative, "N", "shear strength at zero normal force",
-                   [](auto& s) -> auto& { return s.model.bond.Rs; })
-                   .default_rule(fmt::format("{} `Rt`", kRsPerRt),
-                                 [](const Scene& s, const Loader&) { return kRsPerRt * s.model.bond.Rt; })
-                   .list("{:.6g}"),
-               K::number(
-                   "n", open_closed(0, 1), "", "exponent of the peak shear strength",
-                   [](auto& s) -> auto& { return s.model.bond.n; })
-                   .list(),
-               K::boolean(
-                   "all_contacts", "bond every pair of disks that overlap",
-                   [](auto& s) -> auto& { return s.bond_all_contacts; }),
-               K::by_section("pairs", ValueKind::Array, "", "bonds to form").default_is("`[]`")});
+      "bond",
+      {K::number("knc", kPositive, "N/m", "normal stiffness of an intact bond in compression",
+                 member_of(bond, &BondParams::knc))
+           .list("{:.4g}"),
+       K::number("knt", kPositive, "N/m", "normal stiffness of an intact bond in tension",
+                 member_of(bond, &BondParams::knt))
+           .list("{:.4g}"),
+       K::number("ks", kPositive, "N/m", "shear stiffness of an intact bond", member_of(bond, &BondParams::ks))
+           .list("{:.4g}"),
+       K::number("Rt", kNonNegative, "N", "tensile strength", member_of(bond, &BondParams::Rt)).list("{:.6g}"),
+       K::number("Rs", kNonNegative, "N", "shear strength at zero normal force", member_of(bond, &BondParams::Rs))
+           .default_rule(fmt::format("{} `Rt`", kRsPerRt),
+                         [](const Scene& s, const Loader&) { return kRsPerRt * s.model.bond.Rt; })
+           .list("{:.6g}"),
+       K::number("n", open_closed(0, 1), "", "exponent of the peak shear strength", member_of(bond, &BondParams::n))
+           .list(),
+       K::boolean("all_contacts", "bond every pair of disks that overlap", &Scene::bond_all_contacts),
+       K::by_section("pairs", ValueKind::Array, "", "bonds to form").default_is("`[]`")});
   return t;
 }
 

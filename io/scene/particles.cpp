@@ -23,37 +23,26 @@ constexpr const char* kParticleNeeds = "every particle needs id, x, y and r";
 
 const Table<ParticleSpec, Loader>& particle_table() {
   static const Table<ParticleSpec, Loader> t(
-      "particles[]", {KP::id(
-                          "id", "global particle id", [](auto& p) -> auto& { return p.id; })
-                          .required(kParticleNeeds),
-                      KP::number(
-                          "x", kAnyNumber, "m", "centre", [](auto& p) -> auto& { return p.x; })
-                          .required(kParticleNeeds),
-                      KP::number(
-                          "y", kAnyNumber, "m", "centre", [](auto& p) -> auto& { return p.y; })
-                          .required(kParticleNeeds),
-                      KP::number(
-                          "r", kPositive, "m", "radius", [](auto& p) -> auto& { return p.r; })
-                          .required(kParticleNeeds)
-                          .then_check([](const Tab& t, ParticleSpec& p, Loader& l) {
-                            if (auto bad = mass_problem(l.s.model.material, p.r)) t.fail("r", *bad);
-                          }),
-                      KP::number(
-                          "vx", kAnyNumber, "m/s", "initial velocity", [](auto& p) -> auto& { return p.vx; }),
-                      KP::number(
-                          "vy", kAnyNumber, "m/s", "initial velocity", [](auto& p) -> auto& { return p.vy; }),
-                      KP::number(
-                          "omega", kAnyNumber, "rad/s", "initial spin", [](auto& p) -> auto& { return p.w; }),
-                      KP::word(
-                          "motion", "`free`: integrated from its forces",
-                          {{"free", Motion::Free}, {"fixed", Motion::Prescribed}, {"prescribed", Motion::Prescribed}},
-                          [](auto& p) -> auto& { return p.motion; })
-                          .then_check([](const Tab& t, ParticleSpec&, Loader&) {
-                            if (t.has("motion") && t.get("motion")->as_string().str == "fixed")
-                              for (const char* v : {"vx", "vy", "omega"})
-                                if (t.has(v))
-                                  t.fail(v, "a fixed particle cannot have a velocity; use motion = \"prescribed\"");
-                          })});
+      "particles[]",
+      {KP::id("id", "global particle id", &ParticleSpec::id).required(kParticleNeeds),
+       KP::number("x", kAnyNumber, "m", "centre", &ParticleSpec::x).required(kParticleNeeds),
+       KP::number("y", kAnyNumber, "m", "centre", &ParticleSpec::y).required(kParticleNeeds),
+       KP::number("r", kPositive, "m", "radius", &ParticleSpec::r)
+           .required(kParticleNeeds)
+           .then_check([](const Tab& t, ParticleSpec& p, Loader& l) {
+             if (auto bad = mass_problem(l.s.model.material, p.r)) t.fail("r", *bad);
+           }),
+       KP::number("vx", kAnyNumber, "m/s", "initial velocity", &ParticleSpec::vx),
+       KP::number("vy", kAnyNumber, "m/s", "initial velocity", &ParticleSpec::vy),
+       KP::number("omega", kAnyNumber, "rad/s", "initial spin", &ParticleSpec::w),
+       KP::word("motion", "`free`: integrated from its forces",
+                {{"free", Motion::Free}, {"fixed", Motion::Prescribed}, {"prescribed", Motion::Prescribed}},
+                &ParticleSpec::motion)
+           .then_check([](const Tab& t, ParticleSpec&, Loader&) {
+             if (t.has("motion") && t.get("motion")->as_string().str == "fixed")
+               for (const char* v : {"vx", "vy", "omega"})
+                 if (t.has(v)) t.fail(v, "a fixed particle cannot have a velocity; use motion = \"prescribed\"");
+           })});
   return t;
 }
 

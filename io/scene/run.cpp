@@ -27,6 +27,10 @@ struct RunContext {
 using KR = Keys<Scene, RunContext>;
 using KS = Keys<Scene, Loader>;
 
+// The parts of the scene that the keys below fill.
+constexpr auto checkpointing = [](auto& s) -> auto& { return s.checkpoint; };
+constexpr auto parallel = [](auto& s) -> auto& { return s.parallel; };
+
 /// The critical time step from the lightest disk and the stiffest springs (the bonds' where
 /// bonds may form); refused at [run] when it is not a positive finite number.
 void find_critical_step(const Tab& t, Scene& s, RunContext& c) {
@@ -129,9 +133,8 @@ const Table<Scene, RunContext>& run_table() {
       {KR::vec2("gravity", "m/s^2", "body force per unit mass",
                 [](auto& s) { return std::tie(s.model.gx, s.model.gy); }),
        KR::custom("dt", ValueKind::Number, "s", "time step", read_dt).no_default().either("dt_factor"),
-       KR::number(
-           "dt_factor", open_closed(0, 1), "", "when `dt` is not given, `dt = dt_factor * critical step`",
-           [](auto& s) -> auto& { return s.dt_factor; })
+       KR::number("dt_factor", open_closed(0, 1), "", "when `dt` is not given, `dt = dt_factor * critical step`",
+                  &Scene::dt_factor)
            .then_check([](const Tab&, Scene& s, RunContext&) {
              if (!s.dt_given) s.model.dt = s.dt_factor * s.critical.dt;
            }),
@@ -139,32 +142,23 @@ const Table<Scene, RunContext>& run_table() {
        KR::custom("duration", ValueKind::Number, "s", "simulated time", read_duration).no_default(),
        KR::custom("skin", ValueKind::Number, "m", "neighbour-list margin", read_skin)
            .default_is(fmt::format("{} r_min", kSkinPerRmin)),
-       KR::word(
-           "rebuild_frame", "what a disk's drift since the last neighbour-list rebuild is measured from",
-           {{"box", true}, {"absolute", false}}, [](auto& s) -> auto& { return s.rebuild_box; })});
+       KR::word("rebuild_frame", "what a disk's drift since the last neighbour-list rebuild is measured from",
+                {{"box", true}, {"absolute", false}}, &Scene::rebuild_box)});
   return t;
 }
 
 const Table<Scene, Loader>& output_table() {
   static const Table<Scene, Loader> t(
       "output",
-      {KS::integer(
-           "every", 1, kMaxSteps, "steps", "interval of the rows of `history.csv`",
-           [](auto& s) -> auto& { return s.output_every; }),
-       KS::integer(
-           "trace_every", 1, kMaxSteps, "steps", "interval of the rows of `particles.csv` and `pairs.csv`",
-           [](auto& s) -> auto& { return s.trace_every; })
+      {KS::integer("every", 1, kMaxSteps, "steps", "interval of the rows of `history.csv`", &Scene::output_every),
+       KS::integer("trace_every", 1, kMaxSteps, "steps", "interval of the rows of `particles.csv` and `pairs.csv`",
+                   &Scene::trace_every)
            .default_is("`every`"),
        KS::by_section("trace_particles", ValueKind::Array, "", "disks written to `particles.csv`").default_is("`[]`"),
        KS::by_section("trace_pairs", ValueKind::Array, "", "pairs written to `pairs.csv`").default_is("`[]`"),
-       KS::boolean(
-           "final_state", "write `final.csv`", [](auto& s) -> auto& { return s.final_state; }),
-       KS::integer(
-           "snapshot_every", 0, kMaxSteps, "steps", "write an HDF5 snapshot",
-           [](auto& s) -> auto& { return s.snapshot_every; }),
-       KS::boolean(
-           "snapshot_stage_end", "write a snapshot at the end of every stage",
-           [](auto& s) -> auto& { return s.snapshot_stage_end; }),
+       KS::boolean("final_state", "write `final.csv`", &Scene::final_state),
+       KS::integer("snapshot_every", 0, kMaxSteps, "steps", "write an HDF5 snapshot", &Scene::snapshot_every),
+       KS::boolean("snapshot_stage_end", "write a snapshot at the end of every stage", &Scene::snapshot_stage_end),
        KS::by_section("snapshot_strains", ValueKind::Array, "", "write a snapshot where a biaxial stage first reaches")
            .default_is("`[]`")});
   return t;
@@ -173,17 +167,14 @@ const Table<Scene, Loader>& output_table() {
 const Table<Scene, Loader>& checkpoint_table() {
   static const Table<Scene, Loader> t(
       "checkpoint",
-      {KS::integer(
-           "every", 0, kMaxSteps, "steps", "a checkpoint every this many steps",
-           [](auto& s) -> auto& { return s.checkpoint.every; }),
-       KS::number(
-           "seconds", kNonNegative, "s", "a checkpoint when this much wall time has passed since the last one",
-           [](auto& s) -> auto& { return s.checkpoint.seconds; }),
-       KS::boolean(
-           "stage_end", "a checkpoint at the end of every stage",
-           [](auto& s) -> auto& { return s.checkpoint.stage_end; }),
-       KS::integer(
-           "keep", 1, 1000000, "", "the newest checkpoints kept", [](auto& s) -> auto& { return s.checkpoint.keep; })});
+      {KS::integer("every", 0, kMaxSteps, "steps", "a checkpoint every this many steps",
+                   member_of(checkpointing, &Scene::Checkpointing::every)),
+       KS::number("seconds", kNonNegative, "s", "a checkpoint when this much wall time has passed since the last one",
+                  member_of(checkpointing, &Scene::Checkpointing::seconds)),
+       KS::boolean("stage_end", "a checkpoint at the end of every stage",
+                   member_of(checkpointing, &Scene::Checkpointing::stage_end)),
+       KS::integer("keep", 1, 1000000, "", "the newest checkpoints kept",
+                   member_of(checkpointing, &Scene::Checkpointing::keep))});
   return t;
 }
 
@@ -244,20 +235,16 @@ const TableInfo& checkpoint_info() { return checkpoint_table().info(); }
 const Table<Scene, Loader>& parallel_table() {
   static const Table<Scene, Loader> t(
       "parallel",
-      {KS::boolean(
-           "repartition", "re-partition when the load is imbalanced or the specimen outgrows the grid",
-           [](auto& s) -> auto& { return s.parallel.repartition; })
+      {KS::boolean("repartition", "re-partition when the load is imbalanced or the specimen outgrows the grid",
+                   member_of(parallel, &ParallelSettings::repartition))
            .list(),
-       KS::number(
-           "imbalance", closed(1.0, 1e9), "", "re-partition when max/mean owned particles per rank exceeds this",
-           [](auto& s) -> auto& { return s.parallel.imbalance; })
+       KS::number("imbalance", closed(1.0, 1e9), "", "re-partition when max/mean owned particles per rank exceeds this",
+                  member_of(parallel, &ParallelSettings::imbalance))
            .list(),
-       KS::integer(
-           "blocks_per_rank", 1, std::int64_t{1} << 20, "", "target number of partition blocks per rank",
-           [](auto& s) -> auto& { return s.parallel.blocks_per_rank; })
+       KS::integer("blocks_per_rank", 1, std::int64_t{1} << 20, "", "target number of partition blocks per rank",
+                   member_of(parallel, &ParallelSettings::blocks_per_rank))
            .list(),
-       KS::boolean(
-           "simd", "where the build has AVX-512", [](auto& s) -> auto& { return s.parallel.simd; })});
+       KS::boolean("simd", "where the build has AVX-512", member_of(parallel, &ParallelSettings::simd))});
   return t;
 }
 

@@ -129,124 +129,91 @@ const Table<StageSpec, StageContext>& stage_table() {
   const KindMask consolidate = bit(Kind::Consolidate), biax = bit(Kind::Biaxial), bond = bit(Kind::Bond);
   static const Table<StageSpec, StageContext> t(
       "stages[]",
-      {KG::word(
-           "kind", "what the stage does", kind_choices(), [](auto& g) -> auto& { return g.kind; })
+      {KG::word("kind", "what the stage does", kind_choices(), &StageSpec::kind)
            .required("give kind = " + quoted_alternatives(kind_words())),
-       KG::string(
-           "name", "name used in messages", [](auto& g) -> auto& { return g.name; })
+       KG::string("name", "name used in messages", &StageSpec::name)
            .default_rule("the kind",
                          [](const StageSpec& g, const StageContext&) { return std::string(kind_name(g.kind)); }),
        // consolidate: `stress` is the target of both pairs of walls, which stress_x and stress_y replace.
-       KG::number(
-           "stress", kPositive, "Pa", "consolidate: target stress of all four walls",
-           [](auto& g) -> auto& { return g.stress_x; })
+       KG::number("stress", kPositive, "Pa", "consolidate: target stress of all four walls", &StageSpec::stress_x)
            .for_kinds(consolidate)
            .no_default()
            .then_check([](const Tab& t, StageSpec& g, StageContext&) {
              if (t.has("stress")) g.stress_y = g.stress_x;
            }),
-       KG::number(
-           "stress_x", kPositive, "Pa", "consolidate: target of the side walls",
-           [](auto& g) -> auto& { return g.stress_x; })
+       KG::number("stress_x", kPositive, "Pa", "consolidate: target of the side walls", &StageSpec::stress_x)
            .for_kinds(consolidate)
            .default_is("`stress`"),
-       KG::number(
-           "stress_y", kPositive, "Pa", "consolidate: target of the bottom and top walls",
-           [](auto& g) -> auto& { return g.stress_y; })
+       KG::number("stress_y", kPositive, "Pa", "consolidate: target of the bottom and top walls", &StageSpec::stress_y)
            .for_kinds(consolidate)
            .default_is("`stress`"),
        KG::custom("pressures", ValueKind::Array, "Pa", "isotropic: targets in order", read_pressures)
            .for_kinds(bit(Kind::Isotropic))
            .required("give the target pressures in order, e.g. [25e3, 37.5e3]"),
-       KG::number(
-           "confining", kPositive, "Pa", "biaxial: sigma_2 held by the servo-controlled side walls",
-           [](auto& g) -> auto& { return g.confining; })
+       KG::number("confining", kPositive, "Pa", "biaxial: sigma_2 held by the servo-controlled side walls",
+                  &StageSpec::confining)
            .for_kinds(biax)
            .required("give the confining stress sigma_2 (Pa)"),
-       KG::number(
-           "strain_rate", kPositive, "1/s", "biaxial: axial strain rate",
-           [](auto& g) -> auto& { return g.strain_rate; })
+       KG::number("strain_rate", kPositive, "1/s", "biaxial: axial strain rate", &StageSpec::strain_rate)
            .for_kinds(biax)
            .no_default(),
-       KG::number(
-           "inertial", open_closed(0, 1), "", "biaxial: instead of `strain_rate`, the inertial number",
-           [](auto& g) -> auto& { return g.inertial; })
+       KG::number("inertial", open_closed(0, 1), "", "biaxial: instead of `strain_rate`, the inertial number",
+                  &StageSpec::inertial)
            .for_kinds(biax)
            .no_default(),
-       KG::number(
-           "axial_strain", open_closed(0, 0.9), "", "biaxial: the stage ends at this axial strain",
-           [](auto& g) -> auto& { return g.axial_strain; })
+       KG::number("axial_strain", open_closed(0, 0.9), "", "biaxial: the stage ends at this axial strain",
+                  &StageSpec::axial_strain)
            .for_kinds(biax)
            .required("give the axial strain at which to stop, e.g. 0.16"),
-       KG::integer(
-           "steps", 1, kMaxSteps, "steps", "run: steps with the walls at rest",
-           [](auto& g) -> auto& { return g.steps; })
+       KG::integer("steps", 1, kMaxSteps, "steps", "run: steps with the walls at rest", &StageSpec::steps)
            .for_kinds(bit(Kind::Run))
            .required("give the number of steps to run"),
-       KG::number(
-           "Rt", kPositive, "N", "bond: tensile strength of the bonds formed", [](auto& g) -> auto& { return g.Rt; })
+       KG::number("Rt", kPositive, "N", "bond: tensile strength of the bonds formed", &StageSpec::Rt)
            .for_kinds(bond)
            .default_is("`bond.Rt`"),
-       KG::number(
-           "Rs", kPositive, "N", "bond: shear strength", [](auto& g) -> auto& { return g.Rs; })
+       KG::number("Rs", kPositive, "N", "bond: shear strength", &StageSpec::Rs)
            .for_kinds(bond)
            .default_rule(fmt::format("{} `Rt`", kRsPerRt),
                          [](const StageSpec& g, const StageContext&) { return g.Rt > 0 ? kRsPerRt * g.Rt : -1.0; }),
-       KG::number(
-           "stress_tol", open_closed(0, 1), "", "equilibrium (consolidate, isotropic)",
-           [](auto& g) -> auto& { return g.stress_tol; })
+       KG::number("stress_tol", open_closed(0, 1), "", "equilibrium (consolidate, isotropic)", &StageSpec::stress_tol)
            .for_kinds(kServo)
            .default_rule(
                fmt::format("{}; biaxial {}", StageSpec{}.stress_tol, kBiaxialStressTol),
                [](const StageSpec& g, const StageContext&) { return biaxial(g) ? kBiaxialStressTol : g.stress_tol; }),
-       KG::number(
-           "unbalanced_tol", open_closed(0, 1), "", "equilibrium (consolidate, isotropic)",
-           [](auto& g) -> auto& { return g.unbalanced_tol; })
+       KG::number("unbalanced_tol", open_closed(0, 1), "", "equilibrium (consolidate, isotropic)",
+                  &StageSpec::unbalanced_tol)
            .for_kinds(kServo),
-       KG::number(
-           "servo_gain", open_closed(0, 1), "", "servo gain", [](auto& g) -> auto& { return g.servo_gain; })
+       KG::number("servo_gain", open_closed(0, 1), "", "servo gain", &StageSpec::servo_gain)
            .for_kinds(kServo)
            .default_rule(
                fmt::format("{}; biaxial {:.1f}", StageSpec{}.servo_gain, kBiaxialServoGain),
                [](const StageSpec& g, const StageContext&) { return biaxial(g) ? kBiaxialServoGain : g.servo_gain; }),
-       KG::number(
-           "max_wall_speed", kNonNegative, "m/s", "cap of a servo wall's speed",
-           [](auto& g) -> auto& { return g.max_wall_speed; })
+       KG::number("max_wall_speed", kNonNegative, "m/s", "cap of a servo wall's speed", &StageSpec::max_wall_speed)
            .for_kinds(kServo)
            .default_is("1e-4 d_min per step"),
-       KG::integer(
-           "check_every", 1, kMaxSteps, "steps", "interval of the equilibrium checks",
-           [](auto& g) -> auto& { return g.check_every; })
+       KG::integer("check_every", 1, kMaxSteps, "steps", "interval of the equilibrium checks", &StageSpec::check_every)
            .for_kinds(kServo),
-       KG::integer(
-           "max_steps", 1, kMaxSteps, "steps", "step budget of the stage",
-           [](auto& g) -> auto& { return g.max_steps; }),
-       KG::boolean(
-           "zero_strain", "measure strains from the start of this stage",
-           [](auto& g) -> auto& { return g.zero_strain; })
+       KG::integer("max_steps", 1, kMaxSteps, "steps", "step budget of the stage", &StageSpec::max_steps),
+       KG::boolean("zero_strain", "measure strains from the start of this stage", &StageSpec::zero_strain)
            .default_rule("`true` for biaxial, else `false`",
                          [](const StageSpec& g, const StageContext&) { return biaxial(g); }),
        // Quasi-static stages damp with Cundall's local damping: the scene's [damping] local if it
        // gives one, else the stage's own default; a bond or run stage keeps the scene's damping.
-       KG::number(
-           "local_damping", closed_open(0, 1), "", "Cundall's local damping during the stage",
-           [](auto& g) -> auto& { return g.local_damping; })
+       KG::number("local_damping", closed_open(0, 1), "", "Cundall's local damping during the stage",
+                  &StageSpec::local_damping)
            .default_rule(
                fmt::format("`damping.local` if given, else {} (run: `damping.local`)", StageSpec{}.local_damping),
                [](const StageSpec& g, const StageContext& c) {
                  const double scene = c.l.s.model.damping.local_alpha;
                  return stage_kind(g.kind).servo() && !c.damping_local_given ? g.local_damping : scene;
                }),
-       KG::number(
-           "friction", kNonNegative, "", "friction coefficient of unbonded (and broken) contacts during the stage",
-           [](auto& g) -> auto& { return g.friction; })
+       KG::number("friction", kNonNegative, "",
+                  "friction coefficient of unbonded (and broken) contacts during the stage", &StageSpec::friction)
            .default_rule("`material.mu`",
                          [](const StageSpec&, const StageContext& c) { return c.l.s.model.material.mu; }),
-       KG::boolean(
-           "rotation", "false: no disk turns during the stage", [](auto& g) -> auto& { return g.rotation; }),
-       KG::word(
-           "damping_frame", "the velocity local damping opposes", {{"affine", true}, {"absolute", false}},
-           [](auto& g) -> auto& { return g.affine_damping; })
+       KG::boolean("rotation", "false: no disk turns during the stage", &StageSpec::rotation),
+       KG::word("damping_frame", "the velocity local damping opposes", {{"affine", true}, {"absolute", false}},
+                &StageSpec::affine_damping)
            .default_rule(
                "`\"affine\"` for biaxial, else `\"absolute\"`",
                [](const StageSpec& g, const StageContext&) { return std::string(biaxial(g) ? "affine" : "absolute"); })
@@ -256,9 +223,8 @@ const Table<StageSpec, StageContext>& stage_table() {
                       "\"affine\" measures velocities from the deformation of a box of four walls ([box] or "
                       "[[walls]]), which this scene lacks");
            }),
-       KG::number(
-           "ramp_strain", closed(0, 1), "", "biaxial: the axial walls' speed grows linearly from 0 to full",
-           [](auto& g) -> auto& { return g.ramp_strain; })
+       KG::number("ramp_strain", closed(0, 1), "", "biaxial: the axial walls' speed grows linearly from 0 to full",
+                  &StageSpec::ramp_strain)
            .for_kinds(biax)
            .default_rule(
                fmt::format("{} (at most half of `axial_strain`)", kRampStrain),
@@ -268,22 +234,17 @@ const Table<StageSpec, StageContext>& stage_table() {
                t.fail("ramp_strain", fmt::format("the ramp ({}) must end before the stage does (axial_strain = {})",
                                                  g.ramp_strain, g.axial_strain));
            }),
-       KG::number(
-           "balance_tol", open_closed(0, 1), "", "equilibrium (consolidate, isotropic)",
-           [](auto& g) -> auto& { return g.balance_tol; })
+       KG::number("balance_tol", open_closed(0, 1), "", "equilibrium (consolidate, isotropic)", &StageSpec::balance_tol)
            .for_kinds(bit(Kind::Consolidate) | bit(Kind::Isotropic)),
-       KG::number(
-           "global_damping", kNonNegative, "1/s", "global damping during the stage",
-           [](auto& g) -> auto& { return g.global_damping; })
+       KG::number("global_damping", kNonNegative, "1/s", "global damping during the stage", &StageSpec::global_damping)
            .default_rule("`damping.global`",
                          [](const StageSpec&, const StageContext& c) { return c.l.s.model.damping.global_rate; })
            .then_check([](const Tab& t, StageSpec& g, StageContext& c) {
              if (t.has("global_damping") && g.global_damping * c.l.s.model.dt >= 1.0)
                t.fail("global_damping", c.l.too_much_global(g.global_damping));
            }),
-       KG::word(
-           "servo_walls", "how the servo moves the walls", {{"pair", true}, {"each", false}},
-           [](auto& g) -> auto& { return g.paired_walls; })
+       KG::word("servo_walls", "how the servo moves the walls", {{"pair", true}, {"each", false}},
+                &StageSpec::paired_walls)
            .for_kinds(kServo)
            .default_rule("`\"pair\"` for biaxial, else `\"each\"`", [](const StageSpec& g, const StageContext&) {
              return std::string(biaxial(g) ? "pair" : "each");
@@ -334,13 +295,10 @@ struct StartKeys {
 const Table<StartKeys, Loader>& start_table() {
   using K = Keys<StartKeys, Loader>;
   static const Table<StartKeys, Loader> t(
-      "start",
-      {K::string(
-           "from", "the output folder of the other run", [](auto& k) -> auto& { return k.from; })
-           .required("give from = \"RUN_FOLDER\": the output folder of a run of the same preparation"),
-       K::string(
-           "after", "the stage of this scene whose end the run starts from", [](auto& k) -> auto& { return k.after; })
-           .required("give after = \"STAGE_NAME\": the stage whose end the run starts from")});
+      "start", {K::string("from", "the output folder of the other run", &StartKeys::from)
+                    .required("give from = \"RUN_FOLDER\": the output folder of a run of the same preparation"),
+                K::string("after", "the stage of this scene whose end the run starts from", &StartKeys::after)
+                    .required("give after = \"STAGE_NAME\": the stage whose end the run starts from")});
   return t;
 }
 

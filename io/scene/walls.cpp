@@ -32,19 +32,20 @@ using KS = Keys<SpecimenKeys, Loader>;
 using KB = Keys<BoxKeys, Loader>;
 using KW = Keys<WallSpec, WallContext>;
 
+// The parts of the scene that the keys below fill.
+constexpr auto spec = [](auto& k) -> auto& { return k.spec; };
+
 /// The default stiffness of a wall: the material's.
 double material_kn(const Loader& l) { return l.s.model.material.kn; }
 
 const Table<SpecimenKeys, Loader>& specimen_table() {
   static const Table<SpecimenKeys, Loader> t(
       "specimen",
-      {KS::integer(
-           "count", 1, std::int64_t{1} << 31, "", "number of disks", [](auto& k) -> auto& { return k.spec.count; })
+      {KS::integer("count", 1, std::int64_t{1} << 31, "", "number of disks", member_of(spec, &SpecimenSpec::count))
            .required("give the number of disks to generate"),
-       KS::word(
-           "method", "how the specimen is made",
-           {{"undercompaction", SpecimenMethod::Undercompaction}, {"expansion", SpecimenMethod::Expansion}},
-           [](auto& k) -> auto& { return k.spec.method; })
+       KS::word("method", "how the specimen is made",
+                {{"undercompaction", SpecimenMethod::Undercompaction}, {"expansion", SpecimenMethod::Expansion}},
+                member_of(spec, &SpecimenSpec::method))
            .then_check([](const Tab& t, SpecimenKeys& k, Loader&) {
              const bool expansion = k.spec.method == SpecimenMethod::Expansion;
              if (expansion && t.has("undercompaction"))
@@ -52,48 +53,35 @@ const Table<SpecimenKeys, Loader>& specimen_table() {
              if (!expansion && t.has("start_fraction"))
                t.fail("start_fraction", "start_fraction applies to method = \"expansion\" only");
            }),
-       KS::number(
-           "start_fraction", closed_open(0.05, 0.6), "", "area fraction of the disks as placed",
-           [](auto& k) -> auto& { return k.spec.start_fraction; }),
-       KS::number(
-           "d_min", kPositive, "m", "smallest diameter", [](auto& k) -> auto& { return k.spec.d_min; })
+       KS::number("start_fraction", closed_open(0.05, 0.6), "", "area fraction of the disks as placed",
+                  member_of(spec, &SpecimenSpec::start_fraction)),
+       KS::number("d_min", kPositive, "m", "smallest diameter", member_of(spec, &SpecimenSpec::d_min))
            .then_check([](const Tab& t, SpecimenKeys& k, Loader& l) {
              if (auto bad = mass_problem(l.s.model.material, 0.5 * k.spec.d_min)) t.fail("d_min", *bad);
            }),
-       KS::number(
-           "d_max", kPositive, "m", "largest diameter", [](auto& k) -> auto& { return k.spec.d_max; })
+       KS::number("d_max", kPositive, "m", "largest diameter", member_of(spec, &SpecimenSpec::d_max))
            .default_rule(fmt::format("{} (`d_min` if larger)", SpecimenSpec{}.d_max),
                          [](const SpecimenKeys& k, const Loader&) { return std::max(k.spec.d_max, k.spec.d_min); })
            .then_check([](const Tab& t, SpecimenKeys& k, Loader&) {
              if (k.spec.d_max < k.spec.d_min)
                t.fail("d_max", fmt::format("expected d_max >= d_min = {}, got {}", k.spec.d_min, k.spec.d_max));
            }),
-       KS::integer(
-           "seed", 0, std::numeric_limits<std::int64_t>::max(), "", "random seed",
-           [](auto& k) -> auto& { return k.spec.seed; }),
-       KS::number(
-           "width", kPositive, "m", "box width", [](auto& k) -> auto& { return k.spec.width; })
-           .default_is("square box"),
-       KS::number(
-           "void_ratio", closed(0.05, 10.0), "", "target planar void ratio of the box",
-           [](auto& k) -> auto& { return k.spec.void_ratio; }),
-       KS::integer(
-           "layers", 1, 1000, "", "number of layers", [](auto& k) -> auto& { return k.spec.layers; }),
-       KS::number(
-           "undercompaction", closed_open(0, 1), "", "undercompaction of the bottom layer",
-           [](auto& k) -> auto& { return k.spec.undercompaction; }),
-       KS::number(
-           "compaction_speed", kPositive, "m/s", "speed of the compacting top wall",
-           [](auto& k) -> auto& { return k.spec.compaction_speed; }),
-       KS::number(
-           "friction", closed(0, 1e3), "", "friction coefficient during the generation",
-           [](auto& k) -> auto& { return k.spec.friction; })
+       KS::integer("seed", 0, std::numeric_limits<std::int64_t>::max(), "", "random seed",
+                   member_of(spec, &SpecimenSpec::seed)),
+       KS::number("width", kPositive, "m", "box width", member_of(spec, &SpecimenSpec::width)).default_is("square box"),
+       KS::number("void_ratio", closed(0.05, 10.0), "", "target planar void ratio of the box",
+                  member_of(spec, &SpecimenSpec::void_ratio)),
+       KS::integer("layers", 1, 1000, "", "number of layers", member_of(spec, &SpecimenSpec::layers)),
+       KS::number("undercompaction", closed_open(0, 1), "", "undercompaction of the bottom layer",
+                  member_of(spec, &SpecimenSpec::undercompaction)),
+       KS::number("compaction_speed", kPositive, "m/s", "speed of the compacting top wall",
+                  member_of(spec, &SpecimenSpec::compaction_speed)),
+       KS::number("friction", closed(0, 1e3), "", "friction coefficient during the generation",
+                  member_of(spec, &SpecimenSpec::friction))
            .default_is("`material.mu`"),
-       KS::boolean(
-           "rotation", "false: disks do not turn during the generation",
-           [](auto& k) -> auto& { return k.spec.rotation; }),
-       KS::number(
-           "kn", kPositive, "N/m", "stiffness of the box walls", [](auto& k) -> auto& { return k.kn; })
+       KS::boolean("rotation", "false: disks do not turn during the generation",
+                   member_of(spec, &SpecimenSpec::rotation)),
+       KS::number("kn", kPositive, "N/m", "stiffness of the box walls", &SpecimenKeys::kn)
            .default_rule("`material.kn`", [](const SpecimenKeys&, const Loader& l) { return material_kn(l); })});
   return t;
 }
@@ -101,18 +89,11 @@ const Table<SpecimenKeys, Loader>& specimen_table() {
 const Table<BoxKeys, Loader>& box_table() {
   constexpr const char* kNeeds = "a box needs xmin, xmax, ymin and ymax (m)";
   static const Table<BoxKeys, Loader> t(
-      "box", {KB::number(
-                  "xmin", kAnyNumber, "m", "left side", [](auto& b) -> auto& { return b.xmin; })
-                  .required(kNeeds),
-              KB::number(
-                  "xmax", kAnyNumber, "m", "right side", [](auto& b) -> auto& { return b.xmax; })
-                  .required(kNeeds),
-              KB::number(
-                  "ymin", kAnyNumber, "m", "bottom side", [](auto& b) -> auto& { return b.ymin; })
-                  .required(kNeeds),
+      "box", {KB::number("xmin", kAnyNumber, "m", "left side", &BoxKeys::xmin).required(kNeeds),
+              KB::number("xmax", kAnyNumber, "m", "right side", &BoxKeys::xmax).required(kNeeds),
+              KB::number("ymin", kAnyNumber, "m", "bottom side", &BoxKeys::ymin).required(kNeeds),
               // Once the four sides are read, the rectangle they make.
-              KB::number(
-                  "ymax", kAnyNumber, "m", "top side", [](auto& b) -> auto& { return b.ymax; })
+              KB::number("ymax", kAnyNumber, "m", "top side", &BoxKeys::ymax)
                   .required(kNeeds)
                   .then_check([](const Tab& t, BoxKeys& b, Loader&) {
                     if (!(b.xmax > b.xmin))
@@ -120,8 +101,7 @@ const Table<BoxKeys, Loader>& box_table() {
                     if (!(b.ymax > b.ymin))
                       t.fail("ymax", fmt::format("expected ymax > ymin = {}, got {}", b.ymin, b.ymax));
                   }),
-              KB::number(
-                  "kn", kPositive, "N/m", "normal stiffness of the four walls", [](auto& b) -> auto& { return b.kn; })
+              KB::number("kn", kPositive, "N/m", "normal stiffness of the four walls", &BoxKeys::kn)
                   .default_rule("`material.kn`", [](const BoxKeys&, const Loader& l) { return material_kn(l); })});
   return t;
 }
@@ -143,8 +123,7 @@ void check_encloses(const Tab& t, const WallSpec& w, const Loader& l) {
 const Table<WallSpec, WallContext>& wall_table() {
   static const Table<WallSpec, WallContext> t(
       "walls[]",
-      {KW::string(
-           "name", "name used in outputs", [](auto& w) -> auto& { return w.name; })
+      {KW::string("name", "name used in outputs", &WallSpec::name)
            .default_rule("`\"wallK\"`",
                          [](const WallSpec&, const WallContext& c) { return fmt::format("wall{}", c.index); })
            .then_check([](const Tab& t, WallSpec& w, WallContext& c) {
@@ -166,12 +145,10 @@ const Table<WallSpec, WallContext>& wall_table() {
              w.ny /= len;
            }),
        KW::vec2("velocity", "m/s", "constant velocity of the wall", [](auto& w) { return std::tie(w.vx, w.vy); }),
-       KW::number(
-           "kn", kPositive, "N/m", "normal stiffness of disk–wall contacts", [](auto& w) -> auto& { return w.kn; })
+       KW::number("kn", kPositive, "N/m", "normal stiffness of disk–wall contacts", &WallSpec::kn)
            .default_rule("`material.kn`", [](const WallSpec&, const WallContext& c) { return material_kn(c.l); }),
-       KW::boolean(
-           "encloses", "every disk centre must lie strictly on the normal's side of the wall",
-           [](auto& w) -> auto& { return w.encloses; })
+       KW::boolean("encloses", "every disk centre must lie strictly on the normal's side of the wall",
+                   &WallSpec::encloses)
            .then_check([](const Tab& t, WallSpec& w, WallContext& c) {
              if (w.encloses) check_encloses(t, w, c.l);
            })});
