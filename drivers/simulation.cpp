@@ -655,12 +655,11 @@ void Simulation::record_stage(std::size_t index, const StageSpec& g, double targ
   const double n = static_cast<double>(std::max<std::int64_t>(st.free_disks, 1));
   const double m =
       bonds_formed_ > 0 ? 1.0 - static_cast<double>(st.bonds_intact) / static_cast<double>(bonds_formed_) : 0.0;
-  static const char* kind_names[] = {"consolidate", "bond", "isotropic", "biaxial", "run"};
-  stages_.row(fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}", index + 1, kind_names[static_cast<int>(g.kind)],
-                          target, 0.5 * (b.syy() + b.sxx()), 0.5 * (b.syy() - b.sxx()),
-                          (area - solid_area_) / solid_area_, (area0 - area) / area0,
-                          2.0 * static_cast<double>(st.contacts) / n, 2.0 * static_cast<double>(st.bonds_intact) / n, m,
-                          st.broken[1], st.broken[2], st.broken[3], step_) +
+  stages_.row(fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}", index + 1, stage_kind_name(g.kind), target,
+                          0.5 * (b.syy() + b.sxx()), 0.5 * (b.syy() - b.sxx()), (area - solid_area_) / solid_area_,
+                          (area0 - area) / area0, 2.0 * static_cast<double>(st.contacts) / n,
+                          2.0 * static_cast<double>(st.bonds_intact) / n, m, st.broken[1], st.broken[2], st.broken[3],
+                          step_) +
               (shear ? fmt::format(",{},{},{},{},{},{},{},{}", shear->unbalanced_mean(), shear->ke_ratio_mean(),
                                    shear->servo_rms(), shear->servo_max, shear->drift_rms(), shear->drift_max,
                                    shear->centre_max, shear->cm_max)
