@@ -165,40 +165,53 @@ def run_one(bdem, work, name, text):
     return name, f"exit {r.returncode} in {time.time() - t0:.0f} s"
 
 
-def measure(work, name):
+def ms(v, f="{:.1f}"):
+    """The mean ± sample standard deviation of v (one value as it is, none as a dash)."""
+    if not v:
+        return "–"
+    if len(v) == 1:
+        return f.format(v[0])
+    return (f + " ± " + f).format(statistics.mean(v), statistics.stdev(v))
+
+
+def biaxial_stage(work, name):
+    """A finished run's history rows of its last (biaxial) stage, its stages.csv rows, and q
+    smoothed over WINDOW of axial strain (a 5,000-disk specimen's q fluctuates by several per cent
+    from row to row; its largest fluctuation is no strength); None if the run has not finished."""
     d = os.path.join(work, name)
     if not os.path.exists(os.path.join(d, "summary.json")):
         return None
     h = np.genfromtxt(os.path.join(d, "history.csv"), delimiter=",", names=True)
     st = np.atleast_1d(np.genfromtxt(os.path.join(d, "stages.csv"), delimiter=",", names=True, dtype=None,
                                      encoding=None))
+    h = h[(h["step"] > st["steps"][-2]) & (h["step"] <= st["steps"][-1])]
+    eps = h["eps_a"]
+    smooth = np.array([h["q"][np.abs(eps - e) <= WINDOW / 2].mean() for e in eps])
+    return h, st, smooth
+
+
+def measure(work, name):
+    got = biaxial_stage(work, name)
+    if got is None:
+        return None
+    h, st, smooth = got
     b = st[-1]
-    mb = (h["step"] > st["steps"][-2]) & (h["step"] <= b["steps"])
-    eps, q = h["eps_a"][mb], h["q"][mb]
-    # The peak of the curve smoothed over WINDOW of axial strain (a 5,000-disk specimen's q
-    # fluctuates by several per cent from row to row; the largest fluctuation is no strength), and
-    # the mean over the residual window RESIDUAL.
-    smooth = np.array([q[np.abs(eps - e) <= WINDOW / 2].mean() for e in eps])
+    eps, q = h["eps_a"], h["q"]
+    # The peak of the smoothed curve, and the mean over the residual window RESIDUAL.
     ok = (eps >= WINDOW / 2) & (eps <= eps[-1] - WINDOW / 2)
     k = np.flatnonzero(ok)[np.argmax(smooth[ok])]
     res = (eps >= RESIDUAL[0]) & (eps <= RESIDUAL[1])
-    with open(os.path.join(d, "summary.json")) as f:
+    with open(os.path.join(work, name, "summary.json")) as f:
         summ = json.load(f)
-    p_smooth = h["p"][mb][np.abs(eps - eps[k]) <= WINDOW / 2].mean()
+    p_smooth = h["p"][np.abs(eps - eps[k]) <= WINDOW / 2].mean()
     return {"peak": smooth[k] / 1e3, "at": 100 * eps[k], "res": q[res].mean() / 1e3, "p_peak": p_smooth / 1e3,
-            "p_res": h["p"][mb][res].mean() / 1e3, "ev16": 100 * h["eps_v"][mb][-1],
+            "p_res": h["p"][res].mean() / 1e3, "ev16": 100 * h["eps_v"][-1],
             "unb": b["unbalanced_mean"], "ke": b["ke_ratio_mean"], "servo": 100 * b["servo_rms"],
             "servo_max": 100 * b["servo_max"], "drift": 100 * b["drift_rms"], "m": b["m"],
             "steps": int(b["steps"] - st["steps"][-2]), "wall": summ["wall_seconds"]}
 
 
 def table(work, seeds):
-    def ms(v, f="{:.1f}"):
-        if not v:
-            return "–"
-        if len(v) == 1:
-            return f.format(v[0])
-        return (f + " ± " + f).format(statistics.mean(v), statistics.stdev(v))
     lines = []
     for rt in (0, 20):
         lines.append(f"\nR_t = {rt} kN/m, sigma_3 = 100 kPa (mean ± standard deviation over the seeds; n seeds)\n")
@@ -218,16 +231,11 @@ def table(work, seeds):
 
 def curves(work, name):
     """eps_a (%), q (kPa) smoothed over WINDOW, eps_v (%) of a finished run's biaxial stage, or None."""
-    d = os.path.join(work, name)
-    if not os.path.exists(os.path.join(d, "summary.json")):
+    got = biaxial_stage(work, name)
+    if got is None:
         return None
-    h = np.genfromtxt(os.path.join(d, "history.csv"), delimiter=",", names=True)
-    st = np.atleast_1d(np.genfromtxt(os.path.join(d, "stages.csv"), delimiter=",", names=True, dtype=None,
-                                     encoding=None))
-    mb = (h["step"] > st["steps"][-2]) & (h["step"] <= st[-1]["steps"])
-    eps, q = h["eps_a"][mb], h["q"][mb]
-    smooth = np.array([q[np.abs(eps - e) <= WINDOW / 2].mean() for e in eps])
-    return 100 * eps, smooth / 1e3, 100 * h["eps_v"][mb]
+    h, _, smooth = got
+    return 100 * h["eps_a"], smooth / 1e3, 100 * h["eps_v"]
 
 
 GRID = np.linspace(0.5, 15.5, 151)  # axial strain (%) on which the seeds' curves are averaged
@@ -307,12 +315,6 @@ def figure_programme(work, seeds, inertial, path):
 
 
 def programme_table(work, seeds, inertial):
-    def ms(v, f="{:.1f}"):
-        if not v:
-            return "–"
-        if len(v) == 1:
-            return f.format(v[0])
-        return (f + " ± " + f).format(statistics.mean(v), statistics.stdev(v))
     lines = [f"\nThe programme at I = {inertial} (mean ± standard deviation over the seeds; n seeds)\n",
              "| R_t (kN/m) | sigma_3 (kPa) | n | peak q (kPa) | at eps_a (%) | q over 10-16 % (kPa) | "
              "eps_v at 16 % (%) | m at 16 % | unbalanced | KE ratio | servo rms / max (%) | drift rms (%) | "
@@ -373,18 +375,18 @@ def main():
     seeds = [int(s) for s in a.seeds.split(",")]
     os.makedirs(a.work, exist_ok=True)
     if not a.table:
-        todo = runs(a.work, seeds, a.count) if not a.programme else programme_runs(a.work, seeds, a.count,
+        plan = runs(a.work, seeds, a.count) if not a.programme else programme_runs(a.work, seeds, a.count,
                                                                                      a.programme)
         if a.only and not a.programme:
             keep = set(a.only.split(","))
-            todo = [r for r in todo if not r[0].startswith("biax") or r[0].split("_", 3)[3] in keep]
+            plan = [r for r in plan if not r[0].startswith("biax") or r[0].split("_", 3)[3] in keep]
         if not a.programme:
             rts = {f"rt{r}" for r in a.rt.split(",")}
-            todo = [r for r in todo if r[0].startswith("prep") or r[0].split("_")[1] in rts]
+            plan = [r for r in plan if r[0].startswith("prep") or r[0].split("_")[1] in rts]
         done = {}
         with cf.ThreadPoolExecutor(a.jobs) as pool:
             pending = {}
-            queue = list(todo)
+            queue = list(plan)
             while queue or pending:
                 for r in list(queue):
                     if len(pending) >= a.jobs:
