@@ -168,21 +168,18 @@ void Simulation::snapshot(std::int64_t stage) {
   m.stage = scene_.stages.empty() || stage >= static_cast<std::int64_t>(scene_.stages.size())
                 ? "run"
                 : scene_.stages[static_cast<std::size_t>(stage)].name;
-  if (has_box_) {
-    if (!box_every_step_) box_state_ = measure_box();
-    const BoxState& b = box_state_;
+  if (boundary_) {
+    if (!box_every_step_) boundary_->measure();
+    const Boundary& b = *boundary_;
     m.has_box = true;
-    const double area = b.lx * b.ly, area0 = lx0_ * ly0_;
-    m.eps_a = (ly0_ - b.ly) / ly0_;
+    const double area = b.area(), area0 = lx0_ * ly0_;
+    m.eps_a = (ly0_ - b.height()) / ly0_;
     m.eps_v = (area0 - area) / area0;
     m.e = (area - solid_area_) / solid_area_;
-    m.p = 0.5 * (b.syy() + b.sxx());
-    m.q = 0.5 * (b.syy() - b.sxx());
-    const auto& W = engine_.walls;
-    m.box[0] = W[static_cast<std::size_t>(box_.left)].px;
-    m.box[1] = W[static_cast<std::size_t>(box_.bottom)].py;
-    m.box[2] = W[static_cast<std::size_t>(box_.right)].px;
-    m.box[3] = W[static_cast<std::size_t>(box_.top)].py;
+    m.p = b.p();
+    m.q = b.q();
+    const auto extent = b.extent();
+    std::copy(extent.begin(), extent.end(), m.box);
   }
   const fs::path dir = fs::path(out_dir_) / "snapshots";
   on_root([&] { fs::create_directories(dir); });
@@ -335,7 +332,7 @@ void Simulation::restore(const Checkpoint& ck) {
   resumed_started_ = cursor_.started;
   if (strains != scene_.snapshot_strains) {
     // The list changed (--force): the strains the current stage has passed are done.
-    const double eps_a = ly0_ > 0 ? (ly0_ - box_state_.ly) / ly0_ : 0.0;
+    const double eps_a = boundary_ && ly0_ > 0 ? (ly0_ - boundary_->height()) / ly0_ : 0.0;
     next_snapshot_strain_ = 0;
     while (next_snapshot_strain_ < scene_.snapshot_strains.size() &&
            eps_a >= scene_.snapshot_strains[next_snapshot_strain_])
@@ -362,12 +359,18 @@ void Simulation::archive(StateArchive& a, std::vector<double>* snapshot_strains)
   std::vector<double> strains = scene_.snapshot_strains;
   a.field("snapshot_strains", strains);
   if (snapshot_strains) *snapshot_strains = strains;
-  box_state_.archive(a, "box.");
+  // The boundary's measured state and its servo's. A run without a box keeps the box's fields
+  // (at rest), so that every checkpoint has the same fields.
+  if (boundary_) {
+    boundary_->archive(a);
+  } else {
+    WallBoundary none(engine_, comm_, scene_.model, WallBox{});
+    none.archive(a);
+  }
   a.field("strain_reference.lx", lx0_);
   a.field("strain_reference.ly", ly0_);
   a.field("strain_rate", strain_rate_);
   a.field("dt_bound_min", dt_bound_min_);
-  servo_.archive(a, "servo.");
   shear_.archive(a, "shear.");
   if (!a.reading()) {
     ModelParams m = engine_.model;
@@ -375,33 +378,9 @@ void Simulation::archive(StateArchive& a, std::vector<double>* snapshot_strains)
   }
 }
 
-void BoxState::archive(StateArchive& a, const std::string& prefix) {
-  a.field(prefix + "valid", valid);
-  a.field(prefix + "lx", lx);
-  a.field(prefix + "ly", ly);
-  static const char* const kWalls[4] = {"left", "right", "bottom", "top"};
-  for (int k = 0; k < 4; ++k) {
-    const std::string w = prefix + kWalls[k] + ".";
-    a.field(w + "sigma", sigma[k]);
-    a.field(w + "contacts", contacts[k]);
-    a.field(w + "gap", gap[k]);
-    a.field(w + "dashpot", dashpot[k]);
-    a.field(w + "contact_speed", contact_speed[k]);
-  }
-}
-
 void ServoPair::archive(StateArchive& a, const std::string& prefix) {
   a.field(prefix + "integral", integral);
   a.field(prefix + "proportional", proportional);
-}
-
-void BoxServo::archive(StateArchive& a, const std::string& prefix) {
-  left.archive(a, prefix + "left.");
-  right.archive(a, prefix + "right.");
-  bottom.archive(a, prefix + "bottom.");
-  top.archive(a, prefix + "top.");
-  sides.archive(a, prefix + "sides.");
-  platens.archive(a, prefix + "platens.");
 }
 
 void ShearStats::archive(StateArchive& a, const std::string& prefix) {

@@ -101,10 +101,10 @@ void Simulation::setup() {
   engine_.compute_forces(0.0, 0);
   bonds_formed_ = engine_.counts.bonds_formed;
   comm_.sum(&bonds_formed_, 1);
-  if (has_box_) {
-    box_state_ = measure_box();
-    lx0_ = box_state_.lx;
-    ly0_ = box_state_.ly;
+  if (boundary_) {
+    boundary_->measure();
+    lx0_ = boundary_->width();
+    ly0_ = boundary_->height();
   }
 }
 
@@ -209,8 +209,8 @@ void Simulation::grow_specimen(const std::vector<double>& full_radius) {
   for (const auto& v : solid) solid_v.push_back(v.value());
   specimen_.void_ratio = band_void_ratios(specimen_.width, specimen_.height, solid_v, specimen_.layer_void_ratio);
   specimen_.coordination = 2.0 * static_cast<double>(gather_stats(false).contacts) / static_cast<double>(spec.count);
-  const BoxState b = measure_box();
-  const double sigma = 0.5 * (b.sxx() + b.syy());
+  if (boundary_) boundary_->measure();
+  const double sigma = boundary_ ? 0.5 * (boundary_->sxx() + boundary_->syy()) : 0.0;
   if (sigma > 5e6)
     throw SceneError(
         fmt::format("specimen: the target void ratio {} is too dense for these {} disks at the generation's "
@@ -232,14 +232,14 @@ void Simulation::partition_over(std::vector<double> x, std::vector<double> y, do
 }
 
 void Simulation::derive_run_constants(const DiskSums& disks) {
-  box_ = find_wall_box(engine_.walls);
-  has_box_ = box_.complete();
+  const WallBox box = find_wall_box(engine_.walls);
+  if (box.complete()) boundary_ = std::make_unique<WallBoundary>(engine_, comm_, scene_.model, box);
   // Walls that move with the specimen need not trigger rebuilds (from the next rebuild on).
-  engine_.set_rebuild_box(scene_.rebuild_box ? box_ : WallBox{}, disks.r_max);
+  engine_.set_rebuild_box(scene_.rebuild_box ? box : WallBox{}, disks.r_max);
   engine_.simd = scene_.parallel.simd;
   // The wall measurements are a collective reduction: every step only where they are used every
   // step (servo-controlled stages, and the macroscopic state stamped on breakage rows).
-  box_every_step_ = has_box_ && (!scene_.stages.empty() || scene_.bonds_possible);
+  box_every_step_ = boundary_ && (!scene_.stages.empty() || scene_.bonds_possible);
   solid_area_ = disks.area.value();
   d_mean_ = disks.diameter.value() / static_cast<double>(disks.n);
   d_min_ = disks.d_min;
@@ -303,14 +303,13 @@ Stats Simulation::gather_stats(bool network) {
     const double id = nb.omega2 == w2 ? -static_cast<double>(nb.disk) : -std::numeric_limits<double>::infinity();
     st.bound_disk = static_cast<Gid>(-comm_.max(id));
   }
-  if (has_box_) {
-    if (!box_every_step_) box_state_ = measure_box();
-    const BoxState& b = box_state_;
-    const double vol = b.lx * b.ly * scene_.model.material.thickness;
+  if (boundary_) {
+    if (!box_every_step_) boundary_->measure();
+    const double vol = boundary_->area() * scene_.model.material.thickness;
     st.lw[0] = lw[0].value() / vol;
     st.lw[1] = lw[3].value() / vol;
     st.lw[2] = 0.5 * (lw[1].value() + lw[2].value()) / vol;
-    const DampingFrame field = box_affine_field(engine_.walls, box_);
+    const DampingFrame field = boundary_->affine_field();
     AffineEnergySums es = affine_energy_sums(engine_, field);
     std::array<ExactSum, 7> all;
     auto fields = es.fields();
@@ -329,13 +328,13 @@ std::string Simulation::history_row(std::int64_t step, const Stats& st) {
       fmt::format("{},{},{},{},{},{},{},{},{},{},{},{}", step, static_cast<double>(step) * scene_.model.dt, st.ke,
                   st.contacts, st.bonds_intact, broken, st.broken[1], st.broken[2], st.broken[3], st.unbalanced,
                   st.overlap_max, std::isfinite(st.dt_bound) ? fmt::format("{}", st.dt_bound) : std::string());
-  if (has_box_) {
-    const BoxState& b = box_state_;
-    const double eps_a = (ly0_ - b.ly) / ly0_;
-    const double area = b.lx * b.ly, area0 = lx0_ * ly0_;
+  if (boundary_) {
+    const Boundary& b = *boundary_;
+    const double eps_a = (ly0_ - b.height()) / ly0_;
+    const double area = b.area(), area0 = lx0_ * ly0_;
     const double eps_v = (area0 - area) / area0;
     const double e = (area - solid_area_) / solid_area_;
-    const double p = 0.5 * (b.syy() + b.sxx()), q = 0.5 * (b.syy() - b.sxx());
+    const double p = b.p(), q = b.q();
     const double n = static_cast<double>(std::max<std::int64_t>(st.free_disks, 1));
     const double m =
         bonds_formed_ > 0 ? 1.0 - static_cast<double>(st.bonds_intact) / static_cast<double>(bonds_formed_) : 0.0;
@@ -415,7 +414,7 @@ void Simulation::flush_events() {
   for (const auto& r : all) {
     const auto& ev = r.ev;
     // Without a box of walls there is no axial strain or wall stress: the fields are empty.
-    const std::string macro = has_box_ ? fmt::format("{},{},{}", r.eps_a, r.p, r.q) : std::string(",,");
+    const std::string macro = boundary_ ? fmt::format("{},{},{}", r.eps_a, r.p, r.q) : std::string(",,");
     breakage_.row(fmt::format("{},{},{},{},{},{},{},{},{}", ev.step, macro, ev.key.lo, ev.key.hi, ev.x, ev.y,
                               static_cast<int>(ev.mode), ev.fn, ev.fs));
   }
@@ -436,85 +435,9 @@ void Simulation::write_final_state(const std::string& path) {
                       q.tq));
 }
 
-BoxState Simulation::measure_box() {
-  BoxState b;
-  if (!has_box_) return b;
-  const int idx[4] = {box_.left, box_.right, box_.bottom, box_.top};
-  // Exact sums of the forces the particles exert on each wall, reduced over ranks before they
-  // are rounded, so that the result does not depend on the decomposition.
-  // With a normal dashpot the servo needs the walls' dashpot sums as well.
-  const bool viscous = scene_.model.damping.normal_ratio > 0.0;
-  ExactSum f[16];
-  std::int64_t contacts[4];
-  double neg_gap[4];
-  for (int k = 0; k < 4; ++k) {
-    const auto& w = engine_.walls[static_cast<std::size_t>(idx[k])];
-    f[2 * k] = w.force_x;
-    f[2 * k + 1] = w.force_y;
-    f[8 + k] = w.dashpot;
-    f[12 + k] = w.contact_speed;
-    contacts[k] = w.contacts;
-    neg_gap[k] = -w.min_gap;
-  }
-  comm_.sum(f, 16);
-  comm_.sum(contacts, 4);
-  // The gaps only steer a wall that touches nothing (Simulation::servo): reduced only then.
-  if (contacts[0] == 0 || contacts[1] == 0 || contacts[2] == 0 || contacts[3] == 0) comm_.max(neg_gap, 4);
-  const auto& W = engine_.walls;
-  b.valid = true;
-  b.lx = W[static_cast<std::size_t>(box_.right)].px - W[static_cast<std::size_t>(box_.left)].px;
-  b.ly = W[static_cast<std::size_t>(box_.top)].py - W[static_cast<std::size_t>(box_.bottom)].py;
-  const double t = scene_.model.material.thickness;
-  for (int k = 0; k < 4; ++k) {
-    const auto& w = W[static_cast<std::size_t>(idx[k])];
-    // Outward push on the wall, -(F . n) with n the inward unit normal (+-x or +-y exactly).
-    const double push = w.nx != 0.0 ? -w.nx * f[2 * k].value() : -w.ny * f[2 * k + 1].value();
-    b.sigma[k] = push / ((k < 2 ? b.ly : b.lx) * t);
-    b.contacts[k] = contacts[k];
-    b.gap[k] = -neg_gap[k];
-    b.dashpot[k] = viscous ? f[8 + k].value() : 0.0;
-    b.contact_speed[k] = contacts[k] > 0 ? f[12 + k].value() / static_cast<double>(contacts[k]) : 0.0;
-  }
-  return b;
-}
-
-void Simulation::servo(const BoxState& b, const double target[2], const bool active[2], bool paired, double gain,
-                       double vmax) {
-  const double t = scene_.model.material.thickness, dt = scene_.model.dt;
-  auto reading = [&](int k, int wall) {
-    return ServoWallReading{b.sigma[k],   b.contacts[k], engine_.walls[static_cast<std::size_t>(wall)].kn,
-                            b.dashpot[k], b.gap[k],      b.contact_speed[k]};
-  };
-  // Each wall moves at u along its inward normal; the two walls of a pair by opposite velocities,
-  // exactly, so that the pair's centre stays put.
-  auto move = [&](int wall, double u) {
-    auto& w = engine_.walls[static_cast<std::size_t>(wall)];
-    w.vx = u * w.nx;
-    w.vy = u * w.ny;
-  };
-  auto axis = [&](ServoPair& pair, ServoPair& one, ServoPair& two, int k1, int w1, int w2, double target, double len) {
-    const ServoWallReading a = reading(k1, w1), c = reading(k1 + 1, w2);
-    if (paired) {
-      const double u = pair.speed(a, c, target, len, t, gain, vmax, dt);
-      move(w1, u);
-      move(w2, u);
-    } else {
-      move(w1, one.speed(a, a, target, len, t, gain, vmax, dt));
-      move(w2, two.speed(c, c, target, len, t, gain, vmax, dt));
-    }
-  };
-  if (active[0]) axis(servo_.sides, servo_.left, servo_.right, 0, box_.left, box_.right, target[0], b.ly);
-  if (active[1]) axis(servo_.platens, servo_.bottom, servo_.top, 2, box_.bottom, box_.top, target[1], b.lx);
-}
-
-void Simulation::stop_walls() {
-  servo_.reset();
-  for (auto& w : engine_.walls) w.vx = w.vy = 0.0;
-}
-
 void Simulation::set_damping_frame() {
-  if (affine_damping_ && has_box_)
-    engine_.frame = box_affine_field(engine_.walls, box_);
+  if (affine_damping_ && boundary_)
+    engine_.frame = boundary_->affine_field();
   else
     engine_.frame.on = false;
 }
@@ -540,11 +463,10 @@ void Simulation::advance() {
         fmt::format("a disk moved more than half the neighbour skin ({:.4g} m) in one step, so contacts "
                     "may have been missed: the motion has exploded or dt is too large",
                     0.5 * scene_.model.skin));
-  if (box_every_step_) box_state_ = measure_box();
+  if (box_every_step_) boundary_->measure();
   if (!engine_.events.empty()) {
-    const BoxState& b = box_state_;
-    const double eps_a = has_box_ ? (ly0_ - b.ly) / ly0_ : 0.0;
-    const double p = 0.5 * (b.syy() + b.sxx()), q = 0.5 * (b.syy() - b.sxx());
+    const double eps_a = boundary_ ? (ly0_ - boundary_->height()) / ly0_ : 0.0;
+    const double p = boundary_ ? boundary_->p() : 0.0, q = boundary_ ? boundary_->q() : 0.0;
     for (const auto& ev : engine_.events) pending_events_.push_back({ev, eps_a, p, q});
   }
   if (step_ % scene_.output_every == 0) {
@@ -630,9 +552,9 @@ void Simulation::show_progress() {
   progress_step_ = step_;
   std::string where = fmt::format("step {}", step_);
   std::string left;
-  if (has_box_) {
-    const BoxState& b = box_state_;
-    const double eps_a = (ly0_ - b.ly) / ly0_;
+  if (boundary_) {
+    const Boundary& b = *boundary_;
+    const double eps_a = (ly0_ - b.height()) / ly0_;
     where += fmt::format(", p {:.4g} kPa, q {:.4g} kPa, eps_a {:.4f}", 0.5e-3 * (b.syy() + b.sxx()),
                          0.5e-3 * (b.syy() - b.sxx()), eps_a);
     if (strain_rate_ > 0 && progress_target_strain_ > eps_a && rate > 0)
@@ -650,16 +572,16 @@ void Simulation::record_stage(std::size_t index, const StageSpec& g, double targ
   // The end of every stage is also a row of history.csv (unless it falls on the interval).
   if (step_ % scene_.output_every != 0 && step_ != last_history_step_) write_history(step_, st);
   if (!comm_.root() || !stages_.open()) return;
-  const BoxState& b = box_state_;
-  const double area = b.lx * b.ly, area0 = lx0_ * ly0_;
+  // Without a boundary the macroscopic columns are those of an empty box at rest.
+  const double area = boundary_ ? boundary_->area() : 0.0, area0 = lx0_ * ly0_;
+  const double p = boundary_ ? boundary_->p() : 0.0, q = boundary_ ? boundary_->q() : 0.0;
   const double n = static_cast<double>(std::max<std::int64_t>(st.free_disks, 1));
   const double m =
       bonds_formed_ > 0 ? 1.0 - static_cast<double>(st.bonds_intact) / static_cast<double>(bonds_formed_) : 0.0;
-  stages_.row(fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}", index + 1, stage_kind_name(g.kind), target,
-                          0.5 * (b.syy() + b.sxx()), 0.5 * (b.syy() - b.sxx()), (area - solid_area_) / solid_area_,
-                          (area0 - area) / area0, 2.0 * static_cast<double>(st.contacts) / n,
-                          2.0 * static_cast<double>(st.bonds_intact) / n, m, st.broken[1], st.broken[2], st.broken[3],
-                          step_) +
+  stages_.row(fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}", index + 1, g.kind_name(), target, p, q,
+                          (area - solid_area_) / solid_area_, (area0 - area) / area0,
+                          2.0 * static_cast<double>(st.contacts) / n, 2.0 * static_cast<double>(st.bonds_intact) / n, m,
+                          st.broken[1], st.broken[2], st.broken[3], step_) +
               (shear ? fmt::format(",{},{},{},{},{},{},{},{}", shear->unbalanced_mean(), shear->ke_ratio_mean(),
                                    shear->servo_rms(), shear->servo_max, shear->drift_rms(), shear->drift_max,
                                    shear->centre_max, shear->cm_max)
@@ -668,15 +590,13 @@ void Simulation::record_stage(std::size_t index, const StageSpec& g, double targ
 }
 
 double Simulation::stress_mismatch(const Stats& st) const {
-  const BoxState& b = box_state_;
+  const Boundary& b = *boundary_;
   return std::max(std::fabs(st.lw[0] - b.sxx()) / std::fabs(b.sxx()),
                   std::fabs(st.lw[1] - b.syy()) / std::fabs(b.syy()));
 }
 
-void Simulation::stage_failed(const StageSpec& g, double target, const BoxState& b, double unbalanced,
-                              double mismatch) {
-  double worst = 0;
-  for (int k = 0; k < 4; ++k) worst = std::max(worst, std::fabs(b.sigma[k] - target) / target);
+void Simulation::stage_failed(const StageSpec& g, double target, double unbalanced, double mismatch) {
+  const double worst = boundary_->largest_stress_error(target);
   throw StageError(
       fmt::format("{}: stage '{}' did not reach equilibrium at {:.6g} Pa within {} steps (stress error "
                   "{:.3g} %, contact stress off the wall stress by {:.3g} %, unbalanced-force ratio {:.3g}); "
@@ -707,7 +627,7 @@ void Simulation::report_shear(const StageSpec& g) const {
 class SimulationStage final : public StageContext {
  public:
   SimulationStage(Simulation& s, std::size_t index, const StageSpec& g, bool resume)
-      : StageContext(s.scene_, g, index, resume, s.engine_, s.box_, s.box_state_, s.cursor_, s.shear_), s_(s) {}
+      : StageContext(s.scene_, g, index, resume, s.engine_, s.boundary_.get(), s.cursor_, s.shear_), s_(s) {}
 
   [[nodiscard]] double wall_speed_cap() const override {
     return stage.max_wall_speed > 0 ? stage.max_wall_speed : 1e-4 * s_.d_min_ / s_.scene_.model.dt;
@@ -720,10 +640,6 @@ class SimulationStage final : public StageContext {
   void set_strain_rate(double rate) override { s_.strain_rate_ = rate; }
   [[nodiscard]] double strain_rate() const override { return s_.strain_rate_; }
   void step() override { s_.advance(); }
-  void servo(const double target[2], const bool active[2], bool paired, double gain, double vmax) override {
-    s_.servo(s_.box_state_, target, active, paired, gain, vmax);
-  }
-  void stop_walls() override { s_.stop_walls(); }
   Stats stats() override { return s_.gather_stats(false); }
   [[nodiscard]] double stress_mismatch(const Stats& st) const override { return s_.stress_mismatch(st); }
   void poll() override { s_.poll(); }
@@ -749,7 +665,7 @@ class SimulationStage final : public StageContext {
     if (s_.scene_.checkpoint.stage_end) s_.checkpoint();
   }
   [[noreturn]] void failed(double target, double unbalanced, double mismatch) override {
-    s_.stage_failed(stage, target, s_.box_state_, unbalanced, mismatch);
+    s_.stage_failed(stage, target, unbalanced, mismatch);
   }
   void report_shear() override { s_.report_shear(stage); }
 
@@ -759,7 +675,8 @@ class SimulationStage final : public StageContext {
 
 void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
   progress_stage_ = fmt::format("stage {}/{} {}", index + 1, scene_.stages.size(), g.name);
-  progress_target_strain_ = g.kind == StageSpec::Kind::Biaxial ? g.axial_strain : 0.0;
+  const auto* biaxial = g.as<stage::Biaxial>();
+  progress_target_strain_ = biaxial ? biaxial->axial_strain : 0.0;
   if (engine_.model.damping.local_alpha != g.local_damping || engine_.model.damping.global_rate != g.global_damping ||
       engine_.model.material.mu != g.friction || engine_.model.rotation != g.rotation) {
     engine_.model.damping.local_alpha = g.local_damping;
@@ -777,9 +694,9 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
     cursor_ = StageCursor{};
     cursor_.stage = static_cast<std::int64_t>(index);
     cursor_.started = true;
-    if (g.zero_strain && has_box_) {
-      lx0_ = box_state_.lx;
-      ly0_ = box_state_.ly;
+    if (g.zero_strain && boundary_) {
+      lx0_ = boundary_->width();
+      ly0_ = boundary_->height();
     }
   }
   SimulationStage stage(*this, index, g, resume);
@@ -879,7 +796,7 @@ void Simulation::run(const RunOptions& opt) {
                                      "unbalanced",
                                      "overlap_max",
                                      "dt_bound"};
-    if (has_box_)
+    if (boundary_)
       for (const char* c : {"eps_a", "eps_v", "e", "sxx", "syy", "sxy", "wall_sxx", "wall_syy", "p", "q", "C", "Cb",
                             "m", "inertial", "ke_affine", "ke_mean", "ke_fluct", "ke_ratio"})
         cols.emplace_back(c);

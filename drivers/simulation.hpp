@@ -9,12 +9,14 @@
 #include <filesystem>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <string>
 #include <unordered_map>
 #include <vector>
 
 #include "core/engine.hpp"
 #include "core/measures.hpp"
+#include "drivers/boundary.hpp"
 #include "drivers/run_state.hpp"
 #include "drivers/servo.hpp"
 #include "drivers/specimen.hpp"
@@ -70,23 +72,6 @@ class InterruptedAlone : public Interrupted {
 class StageError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
-};
-
-/// State of the box of four walls, reduced over ranks (identical on every rank).
-struct BoxState {
-  bool valid = false;
-  double lx = 0, ly = 0;           ///< width and height inside the walls, m
-  double sigma[4] = {0, 0, 0, 0};  ///< normal stress on left, right, bottom, top, Pa (> 0 compression)
-  std::int64_t contacts[4] = {0, 0, 0, 0};
-  double gap[4] = {0, 0, 0, 0};  ///< smallest gap between each wall and a disk, m (< 0: overlap)
-  /// Sum of the normal dashpot coefficients of each wall's contacts, N s/m (Wall::dashpot).
-  double dashpot[4] = {0, 0, 0, 0};
-  /// Mean velocity of each wall's contacts along its inward normal, m/s (Wall::contact_speed).
-  double contact_speed[4] = {0, 0, 0, 0};
-  /// Saves or restores every field, named PREFIX + field (walls by name).
-  void archive(StateArchive& a, const std::string& prefix);
-  [[nodiscard]] double sxx() const { return 0.5 * (sigma[0] + sigma[1]); }
-  [[nodiscard]] double syy() const { return 0.5 * (sigma[2] + sigma[3]); }
 };
 
 /// Global statistics of one output step (identical on every rank, whatever the rank count).
@@ -147,16 +132,6 @@ struct ShearStats {
   }
 };
 
-/// The stress controllers of a box: each wall's on its own (ServoWalls "each"), and each pair's.
-struct BoxServo {
-  ServoPair left, right, bottom, top;  ///< each wall on its own
-  ServoPair sides, platens;            ///< left and right together; bottom and top together
-  void reset() {
-    for (ServoPair* s : {&left, &right, &bottom, &top, &sides, &platens}) s->reset();
-  }
-  void archive(StateArchive& a, const std::string& prefix);
-};
-
 /// Sums over the radii of every disk of a run (exact: the same in any order, on any rank).
 struct DiskSums {
   ExactSum area, diameter;  ///< sum of pi r^2 and of 2 r
@@ -199,14 +174,8 @@ class Simulation {
   Stats gather_stats(bool network = true);
   /// One time step, with its outputs at their intervals. Collective.
   void advance();
-  BoxState measure_box();
-  /// Sets the engine's damping frame from the box walls' current positions and velocities.
+  /// Sets the engine's damping frame from the boundary's current deformation (affine damping).
   void set_damping_frame();
-  /// Moves the walls of each active axis (x: left and right, y: bottom and top) so that their
-  /// stress meets the axis' target: as a pair about its centre (paired) or each wall on its own
-  /// (ServoPair); the other walls keep their velocity.
-  void servo(const BoxState& b, const double target[2], const bool active[2], bool paired, double gain, double vmax);
-  void stop_walls();
   void run_stage(std::size_t index, const StageSpec& g, bool resume);
   /// End of a step loop's iteration: timed and periodic checkpoints, and a stop request. Collective (every rank reaches
   /// it at the same step).
@@ -275,8 +244,7 @@ class Simulation {
   /// The larger relative difference between the contacts' (Love-Weber) and the walls' normal
   /// stresses, xx and yy (needs a box of walls).
   [[nodiscard]] double stress_mismatch(const Stats& st) const;
-  [[noreturn]] void stage_failed(const StageSpec& g, double target, const BoxState& b, double unbalanced,
-                                 double mismatch);
+  [[noreturn]] void stage_failed(const StageSpec& g, double target, double unbalanced, double mismatch);
   std::string history_row(std::int64_t step, const Stats& st);
   void show_progress();
   /// The progress line of a specimen generation: `where` it is, `steps` its steps so far.
@@ -310,19 +278,17 @@ class Simulation {
   std::int64_t step_ = 0;
   std::int64_t last_history_step_ = -1;
   bool traces_ = false;
-  WallBox box_;
-  bool has_box_ = false;
+  /// The specimen's boundary (the box of four walls), or null for a scene without one.
+  std::unique_ptr<Boundary> boundary_;
   bool box_every_step_ = false;
   bool affine_damping_ = false;  ///< the stage's local damping is measured from the box's deformation
   bool overlap_warned_ = false;  ///< the overlap warning has been printed
   bool bound_warned_ = false;    ///< the network time-step warning has been printed
   double dt_bound_min_ = std::numeric_limits<double>::infinity();  ///< smallest Stats::dt_bound seen, s
-  BoxState box_state_;
-  double solid_area_ = 0;          ///< sum of disk areas, m^2
-  double d_mean_ = 0, d_min_ = 0;  ///< mean and smallest diameter, m
-  double lx0_ = 0, ly0_ = 0;       ///< box size at the strain reference, m
-  double strain_rate_ = 0;         ///< current axial strain rate (biaxial), 1/s
-  BoxServo servo_;                 ///< the walls' stress controllers
+  double solid_area_ = 0;                                          ///< sum of disk areas, m^2
+  double d_mean_ = 0, d_min_ = 0;                                  ///< mean and smallest diameter, m
+  double lx0_ = 0, ly0_ = 0;                                       ///< box size at the strain reference, m
+  double strain_rate_ = 0;                                         ///< current axial strain rate (biaxial), 1/s
   ShearStats shear_;               ///< the current biaxial stage's quasi-static measures
   std::int64_t bonds_formed_ = 0;  ///< N_0 over all ranks
 

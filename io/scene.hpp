@@ -8,7 +8,9 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include "core/engine.hpp"
@@ -49,23 +51,57 @@ struct ParallelSettings : DomainOptions {
   bool simd = true;
 };
 
-/// One load stage of the test programme (docs/physics.md §6), run in scene order.
-struct StageSpec {
-  enum class Kind { Consolidate, Bond, Isotropic, Biaxial, Run };
-  Kind kind = Kind::Run;
-  std::string name;                   ///< for messages and stages.csv; defaults to the kind
-  std::string where;                  ///< FILE:LINE of the stage, for messages
-  double stress_x = 0, stress_y = 0;  ///< consolidate: targets of the side and top/bottom walls, Pa
-  std::vector<double> pressures;      ///< isotropic: targets in order (loading, unloading, reloading), Pa
-  double confining = 0;               ///< biaxial: sigma_2 held by the side walls, Pa
-  double strain_rate = 0;             ///< biaxial: axial strain rate, 1/s (0: from inertial)
-  double inertial = 0;                ///< biaxial: target inertial number I = eps_dot d sqrt(rho/p)
-  double axial_strain = 0;            ///< biaxial: the stage ends at this axial strain
-  /// biaxial: axial strain over which the axial walls' speed grows linearly from 0 to full (0: full
-  /// speed from the first step)
+/// The kinds of load stage (docs/physics.md §6), each with only its own keys. A kind is one
+/// alternative of StageSpec::Params: its struct here (with `name`, the word a scene writes, and
+/// `servo`, whether the box's walls are servo-controlled), its keys in io/scene/stages.cpp and its
+/// loop in drivers/stages/<name>.cpp.
+namespace stage {
+/// Consolidation: every wall servo-controlled to its target until equilibrium.
+struct Consolidate {
+  static constexpr const char* name = "consolidate";
+  static constexpr bool servo = true;
+  double stress_x = 0, stress_y = 0;  ///< targets of the side and of the bottom and top walls, Pa
+};
+/// Bonding: every touching pair bonded at once.
+struct Bond {
+  static constexpr const char* name = "bond";
+  static constexpr bool servo = false;
+  double Rt = -1, Rs = -1;  ///< strengths of the bonds formed, N; < 0 keeps [bond]'s
+};
+/// Isotropic compression: equilibrium at each pressure in turn.
+struct Isotropic {
+  static constexpr const char* name = "isotropic";
+  static constexpr bool servo = true;
+  std::vector<double> pressures;  ///< targets in order (loading, unloading, reloading), Pa
+};
+/// Biaxial compression: the platens close at a constant axial strain rate while the side walls
+/// hold the confining stress.
+struct Biaxial {
+  static constexpr const char* name = "biaxial";
+  static constexpr bool servo = true;
+  double confining = 0;     ///< sigma_2 held by the side walls, Pa
+  double strain_rate = 0;   ///< axial strain rate, 1/s (0: from inertial)
+  double inertial = 0;      ///< target inertial number I = eps_dot d sqrt(rho/p)
+  double axial_strain = 0;  ///< the stage ends at this axial strain
+  /// axial strain over which the axial walls' speed grows linearly from 0 to full (0: full speed
+  /// from the first step)
   double ramp_strain = 0;
-  std::int64_t steps = 0;   ///< run: number of steps with the walls at rest
-  double Rt = -1, Rs = -1;  ///< bond: strengths (N); < 0 keeps [bond]'s
+};
+/// A fixed number of steps with the walls as they are.
+struct Run {
+  static constexpr const char* name = "run";
+  static constexpr bool servo = false;
+  std::int64_t steps = 0;  ///< number of steps
+};
+}  // namespace stage
+
+/// One load stage of the test programme (docs/physics.md §6), run in scene order: its kind with
+/// the kind's own keys (`params`), and the keys every kind, or several, share.
+struct StageSpec {
+  using Params = std::variant<stage::Consolidate, stage::Bond, stage::Isotropic, stage::Biaxial, stage::Run>;
+  Params params = stage::Run{};
+  std::string name;   ///< for messages and stages.csv; defaults to the kind
+  std::string where;  ///< FILE:LINE of the stage, for messages
   // Equilibrium and servo control (consolidate, isotropic; the servo also in biaxial).
   /// |sigma_wall - target| / target at equilibrium; biaxial: the largest rms error of the side
   /// walls' stress over the stage that counts as quasi-static (default 0.02)
@@ -91,6 +127,20 @@ struct StageSpec {
   /// The servo moves each pair of facing walls together about its fixed centre (true; default for
   /// biaxial stages) or each wall on its own (false; drivers/servo.hpp).
   bool paired_walls = false;
+
+  /// The kind's parameters if the stage is of kind K, else null.
+  template <class K>
+  [[nodiscard]] const K* as() const {
+    return std::get_if<K>(&params);
+  }
+  /// The word a scene writes for the stage's kind ("consolidate").
+  [[nodiscard]] const char* kind_name() const {
+    return std::visit([](const auto& k) { return std::remove_cvref_t<decltype(k)>::name; }, params);
+  }
+  /// The stage's walls are servo-controlled.
+  [[nodiscard]] bool servo() const {
+    return std::visit([](const auto& k) { return std::remove_cvref_t<decltype(k)>::servo; }, params);
+  }
 };
 
 /// [start]: a run that begins at the end of a stage of another run of the same preparation (the
@@ -185,9 +235,6 @@ struct SceneKeyDoc {
 
 /// The keys of scene_keys() with what the docs say of each, table by table, in the same order.
 std::vector<std::pair<std::string, std::vector<SceneKeyDoc>>> scene_key_docs();
-
-/// The name of a stage kind, as a scene writes it ("consolidate").
-const char* stage_kind_name(StageSpec::Kind kind);
 
 /// The engine's wall for a scene's wall (at rest where the scene gives no velocity).
 inline Wall to_wall(const WallSpec& w) {

@@ -338,7 +338,7 @@ TEST_CASE("scene: a biaxial stage refuses the equilibrium key it would not use, 
   const bdem::Scene d = load("defaults", boxed);
   CHECK(d.stages[0].servo_gain == 1.0);
   CHECK(d.stages[0].paired_walls);
-  CHECK(d.stages[0].ramp_strain == 0.005);
+  CHECK(std::get<bdem::stage::Biaxial>(d.stages[0].params).ramp_strain == 0.005);
   CHECK(d.stages[0].stress_tol == 0.02);
 }
 

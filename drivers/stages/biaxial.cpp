@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "drivers/boundary.hpp"
 #include "drivers/simulation.hpp"
 #include "drivers/stages/stage.hpp"
 
@@ -17,39 +18,34 @@ namespace {
 /// Specimen-scale inertial number (strain rate x larger side x sqrt(rho / confining)) above which
 /// a biaxial stage warns that it is not quasi-static at the specimen's scale.
 constexpr double kBoxInertialWarn = 0.2;
-
-double centre_x(const Engine& e, const WallBox& w) {
-  return 0.5 * (e.walls[static_cast<std::size_t>(w.left)].px + e.walls[static_cast<std::size_t>(w.right)].px);
-}
-double centre_y(const Engine& e, const WallBox& w) {
-  return 0.5 * (e.walls[static_cast<std::size_t>(w.bottom)].py + e.walls[static_cast<std::size_t>(w.top)].py);
-}
 }  // namespace
 
-void run_biaxial(StageContext& c) {
+void run_stage(StageContext& c, const stage::Biaxial& k) {
   const StageSpec& g = c.stage;
   const Scene& scene = c.scene;
   StageCursor& cur = c.cursor;
   ShearStats& shear = c.shear;
+  Boundary& box = c.boundary();
   const double rho = scene.model.material.density;
   if (!c.resume) {
-    c.set_strain_rate(g.strain_rate > 0 ? g.strain_rate : g.inertial / (c.d_mean() * std::sqrt(rho / g.confining)));
-    cur.start_height = c.box.ly;
+    c.set_strain_rate(k.strain_rate > 0 ? k.strain_rate : k.inertial / (c.d_mean() * std::sqrt(rho / k.confining)));
+    cur.start_height = box.height();
     // The side walls must keep up with the dilation the shearing drives: cap at four times the
     // lateral speed of an isochoric deformation unless the stage sets its own cap.
     cur.side_speed_cap =
-        g.max_wall_speed > 0 ? g.max_wall_speed : std::max(c.wall_speed_cap(), 4.0 * c.strain_rate() * c.box.lx);
+        g.max_wall_speed > 0 ? g.max_wall_speed : std::max(c.wall_speed_cap(), 4.0 * c.strain_rate() * box.width());
     shear = ShearStats{};
-    shear.x0 = centre_x(c.engine, c.walls);
-    shear.y0 = centre_y(c.engine, c.walls);
+    const auto centre = box.centre();
+    shear.x0 = centre[0];
+    shear.y0 = centre[1];
   }
   const double rate = c.strain_rate();
   // The inertial number I is the grains' measure of a quasi-static shear; at the specimen's
   // scale the same rate gives I L / d_mean. Beyond about 0.2 the specimen's own inertia
   // shows: the side walls' stress overshoots the confining while the walls speed up, and the
   // peak rises with the size (benchmarks/RESULTS.md, "The 1,000,000-disk bonded biaxial test").
-  const double box_side = std::max(c.box.lx, c.box.ly);
-  const double box_inertial = rate * box_side * std::sqrt(rho / g.confining);
+  const double box_side = std::max(box.width(), box.height());
+  const double box_inertial = rate * box_side * std::sqrt(rho / k.confining);
   if (c.root() && box_inertial > kBoxInertialWarn)
     std::fprintf(stderr,
                  "bdem: warning: %s: stage '%s': the shear is not quasi-static at the specimen's scale: "
@@ -62,23 +58,18 @@ void run_biaxial(StageContext& c) {
   const double v = 0.5 * rate * cur.start_height;
   // Ramp: the speed grows linearly over ramp_steps steps, in which the walls cover ramp_strain
   // (half of what they would at full speed), so that the stage does not start with a jolt.
-  const double ramp_steps = 2.0 * g.ramp_strain / (rate * scene.model.dt);
-  auto& top = c.engine.walls[static_cast<std::size_t>(c.walls.top)];
-  auto& bottom = c.engine.walls[static_cast<std::size_t>(c.walls.bottom)];
-  const double target[2] = {g.confining, 0};
+  const double ramp_steps = 2.0 * k.ramp_strain / (rate * scene.model.dt);
+  const double target[2] = {k.confining, 0};
   const bool sides[2] = {true, false};
   const double ly0 = c.ly0();
-  const double h_end = ly0 * (1.0 - g.axial_strain);
+  const double h_end = ly0 * (1.0 - k.axial_strain);
   for (std::int64_t n = cur.steps + 1;; ++n) {
-    top.vx = bottom.vx = 0.0;
-    const double vn = static_cast<double>(n) < ramp_steps ? v * (static_cast<double>(n) / ramp_steps) : v;
-    top.vy = -vn;
-    bottom.vy = vn;
-    c.servo(target, sides, g.paired_walls, g.servo_gain, cur.side_speed_cap);
+    box.close_platens(static_cast<double>(n) < ramp_steps ? v * (static_cast<double>(n) / ramp_steps) : v);
+    box.servo(target, sides, g.paired_walls, g.servo_gain, cur.side_speed_cap);
     c.step();
     cur.steps = n;
     // Quasi-static measures: the side walls' stress error every step, the rest at each check.
-    const double error = std::fabs(c.box.sxx() - g.confining) / g.confining;
+    const double error = std::fabs(box.sxx() - k.confining) / k.confining;
     shear.servo_max = std::max(shear.servo_max, error);
     if (static_cast<double>(n) >= ramp_steps) {
       ++shear.steps;
@@ -89,7 +80,7 @@ void run_biaxial(StageContext& c) {
         shear.unbalanced += st.unbalanced;
         const double ratio = st.ke_ratio();
         shear.ke_ratio += std::isnan(ratio) ? 0.0 : ratio;
-        const double eps_a = (ly0 - c.box.ly) / ly0;
+        const double eps_a = (ly0 - box.height()) / ly0;
         if (shear.samples == 1) {
           shear.cm0 = shear.cm_last = st.energy.cx;
           shear.eps_last = eps_a;
@@ -103,24 +94,25 @@ void run_biaxial(StageContext& c) {
           shear.eps_last = eps_a;
         }
         shear.cm_max = std::max(shear.cm_max, std::fabs(st.energy.cx - shear.cm0) / c.d_mean());
-        const double cx = centre_x(c.engine, c.walls), cy = centre_y(c.engine, c.walls);
-        shear.centre_max = std::max(shear.centre_max, std::hypot(cx - shear.x0, cy - shear.y0) / c.d_mean());
+        const auto centre = box.centre();
+        shear.centre_max =
+            std::max(shear.centre_max, std::hypot(centre[0] - shear.x0, centre[1] - shear.y0) / c.d_mean());
       }
     }
-    const double eps_a = (ly0 - c.box.ly) / ly0;
+    const double eps_a = (ly0 - box.height()) / ly0;
     while (c.snapshot_strain_passed(eps_a)) c.snapshot();
-    if (c.box.ly <= h_end) break;
+    if (box.height() <= h_end) break;
     if (n >= g.max_steps) {
-      c.stop_walls();
+      box.stop();
       throw StageError(fmt::format(
           "{}: stage '{}' reached axial strain {:.4g} of {:.4g} within its max_steps = {}; state saved in {}; raise "
           "max_steps or the strain rate",
-          g.where, g.name, -(c.box.ly - ly0) / ly0, g.axial_strain, g.max_steps, c.out_dir()));
+          g.where, g.name, -(box.height() - ly0) / ly0, k.axial_strain, g.max_steps, c.out_dir()));
     }
     c.poll();
   }
-  c.stop_walls();
-  c.record(g.confining, &shear);
+  box.stop();
+  c.record(k.confining, &shear);
   c.report_shear();
   c.set_strain_rate(0);
   c.reached(static_cast<std::int64_t>(c.index) + 1, 0);

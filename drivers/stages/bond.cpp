@@ -5,12 +5,11 @@
 
 namespace bdem {
 
-void run_bond(StageContext& c) {
-  const StageSpec& g = c.stage;
+void run_stage(StageContext& c, const stage::Bond& k) {
   Engine& e = c.engine;
-  if (g.Rt > 0) {
-    e.model.bond.Rt = g.Rt;
-    e.model.bond.Rs = g.Rs;
+  if (k.Rt > 0) {
+    e.model.bond.Rt = k.Rt;
+    e.model.bond.Rs = k.Rs;
     e.configure(e.model);
   }
   e.form_touching_bonds();

@@ -4,9 +4,9 @@
 
 namespace bdem {
 
-void run_consolidate(StageContext& c) {
-  const double target[2] = {c.stage.stress_x, c.stage.stress_y};
-  equilibrate(c, target, c.stage.stress_y, static_cast<std::int64_t>(c.index) + 1, 0);
+void run_stage(StageContext& c, const stage::Consolidate& k) {
+  const double target[2] = {k.stress_x, k.stress_y};
+  equilibrate(c, target, k.stress_y, static_cast<std::int64_t>(c.index) + 1, 0);
 }
 
 }  // namespace bdem

@@ -5,8 +5,8 @@
 
 namespace bdem {
 
-void run_isotropic(StageContext& c) {
-  const auto& pressures = c.stage.pressures;
+void run_stage(StageContext& c, const stage::Isotropic& k) {
+  const auto& pressures = k.pressures;
   const auto index = static_cast<std::int64_t>(c.index);
   for (auto i = static_cast<std::size_t>(c.cursor.pressure); i < pressures.size(); ++i) {
     const double p = pressures[i];

@@ -1,3 +1,6 @@
+#include <stdexcept>
+#include <variant>
+
 #include "drivers/stages/stage.hpp"
 
 namespace bdem {
@@ -11,20 +14,13 @@ void StageCursor::archive(StateArchive& a) {
   a.field("cursor.side_speed_cap", side_speed_cap);
 }
 
+Boundary& StageContext::boundary() const {
+  if (!boundary_) throw std::logic_error("a stage that needs a boundary in a scene without one");
+  return *boundary_;
+}
+
 void run_stage_kind(StageContext& c) {
-  using K = StageSpec::Kind;
-  switch (c.stage.kind) {
-    case K::Consolidate:
-      return run_consolidate(c);
-    case K::Bond:
-      return run_bond(c);
-    case K::Isotropic:
-      return run_isotropic(c);
-    case K::Biaxial:
-      return run_biaxial(c);
-    case K::Run:
-      return run_steps(c);
-  }
+  std::visit([&c](const auto& kind) { run_stage(c, kind); }, c.stage.params);
 }
 
 }  // namespace bdem

@@ -4,8 +4,8 @@
 
 namespace bdem {
 
-void run_steps(StageContext& c) {
-  const std::int64_t steps = c.stage.steps;
+void run_stage(StageContext& c, const stage::Run& k) {
+  const std::int64_t steps = k.steps;
   for (std::int64_t n = c.cursor.steps + 1; n <= steps; ++n) {
     c.step();
     c.cursor.steps = n;

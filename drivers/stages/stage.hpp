@@ -3,7 +3,8 @@
 /// The protocol's stages, one file each (drivers/stages/<kind>.cpp): a stage kind is a function
 /// over a StageContext, which is all of the run a stage sees (the engine, the wall box's state,
 /// the protocol cursor, and the run's step, servo, statistics and records as calls). A new kind is
-/// its file, its case in run_stage_kind (protocol.cpp) and its keys in the scene.
+/// its parameters' struct, an alternative of StageSpec::Params (io/scene.hpp), its keys and rules
+/// (io/scene/stages.cpp), its run_stage overload declared here and defined in its file.
 ///
 /// Sign conventions: stresses are > 0 in compression, Pa; the axial strain eps_a = (ly0 - ly) / ly0
 /// (> 0 shortening) from the strain reference ly0; wall speeds in m/s along +x, +y.
@@ -16,7 +17,7 @@
 
 namespace bdem {
 
-struct BoxState;
+class Boundary;
 struct ShearStats;
 struct Stats;
 
@@ -37,16 +38,15 @@ struct StageCursor {
 class StageContext {
  public:
   StageContext(const Scene& scene, const StageSpec& stage, std::size_t index, bool resume, Engine& engine,
-               const WallBox& walls, const BoxState& box, StageCursor& cursor, ShearStats& shear)
+               Boundary* boundary, StageCursor& cursor, ShearStats& shear)
       : scene(scene),
         stage(stage),
         index(index),
         resume(resume),
         engine(engine),
-        walls(walls),
-        box(box),
         cursor(cursor),
-        shear(shear) {}
+        shear(shear),
+        boundary_(boundary) {}
   StageContext(const StageContext&) = delete;
   StageContext& operator=(const StageContext&) = delete;
   virtual ~StageContext() = default;
@@ -56,8 +56,6 @@ class StageContext {
   const std::size_t index;  ///< of the stage in scene.stages
   const bool resume;        ///< continued from a checkpoint inside this stage (its set-up has run)
   Engine& engine;
-  const WallBox& walls;  ///< which of engine.walls are the box's left, right, bottom and top
-  const BoxState& box;   ///< the box's stresses and sizes, measured after every step
   StageCursor& cursor;
   ShearStats& shear;  ///< a biaxial stage's quasi-static measures
 
@@ -72,12 +70,13 @@ class StageContext {
   virtual void set_strain_rate(double rate) = 0;
   [[nodiscard]] virtual double strain_rate() const = 0;
 
+  /// The specimen's boundary: its sizes and stresses, measured after every step, and its servo.
+  /// \throws std::logic_error in a scene without one (the scene's checks refuse a stage that
+  ///         needs it there)
+  [[nodiscard]] Boundary& boundary() const;
+
   /// One time step with its outputs at their intervals (history, snapshots, checkpoints due).
   virtual void step() = 0;
-  /// Sets the walls of each active axis (x: left and right, y: bottom and top) moving towards
-  /// `target` (Pa; x, y), as a pair about the axis' centre (paired) or each on its own.
-  virtual void servo(const double target[2], const bool active[2], bool paired, double gain, double vmax) = 0;
-  virtual void stop_walls() = 0;
   /// The run's statistics now, without the contact network's time-step bound.
   virtual Stats stats() = 0;
   /// The larger relative difference of the contacts' and the walls' normal stresses, xx and yy.
@@ -98,17 +97,21 @@ class StageContext {
   [[noreturn]] virtual void failed(double target, double unbalanced, double mismatch) = 0;
   /// A biaxial stage's quasi-static measures on the terminal (a warning when out of its tolerances).
   virtual void report_shear() = 0;
+
+ private:
+  Boundary* boundary_;
 };
 
 /// Runs the stage `c.stage` from `c.cursor` to its end. Collective.
 void run_stage_kind(StageContext& c);
 
-// One function per kind (drivers/stages/<kind>.cpp).
-void run_consolidate(StageContext& c);
-void run_bond(StageContext& c);
-void run_isotropic(StageContext& c);
-void run_biaxial(StageContext& c);
-void run_steps(StageContext& c);
+/// The loop of one kind of stage (drivers/stages/<kind>.cpp), `kind` the stage's parameters of
+/// that kind (c.stage.params): one overload per alternative of StageSpec::Params.
+void run_stage(StageContext& c, const stage::Consolidate& kind);
+void run_stage(StageContext& c, const stage::Bond& kind);
+void run_stage(StageContext& c, const stage::Isotropic& kind);
+void run_stage(StageContext& c, const stage::Biaxial& kind);
+void run_stage(StageContext& c, const stage::Run& kind);
 
 /// Consolidation and isotropic compression: servo every wall towards `target` (x, y; Pa) until
 /// the stresses, the unbalanced-force ratio and the contacts' stress meet the stage's tolerances

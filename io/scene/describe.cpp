@@ -60,7 +60,7 @@ std::string describe(const Scene& s) {
   } else {
     for (std::size_t k = 0; k < s.stages.size(); ++k) {
       const auto& g = s.stages[k];
-      line(fmt::format("stage {:<10} {} '{}': {}", k + 1, kind_name(g.kind), g.name, stage_summary(g)));
+      line(fmt::format("stage {:<10} {} '{}': {}", k + 1, g.kind_name(), g.name, stage_summary(g)));
     }
   }
   line(fmt::format("skin             {:.6g} m", m.skin));

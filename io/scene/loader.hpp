@@ -129,8 +129,7 @@ const TableInfo& checkpoint_info();
 const TableInfo& stages_info();
 const TableInfo& start_info();
 
-/// Stage kinds (stages.cpp): the name of a kind, and what a stage does in words (bdem check).
-const char* kind_name(StageSpec::Kind kind);
+/// What a stage does, in words (bdem check; stages.cpp).
 std::string stage_summary(const StageSpec& g);
 
 }  // namespace bdem::scene_io

@@ -4,6 +4,9 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <type_traits>
+#include <utility>
+#include <variant>
 
 #include "io/scene/loader.hpp"
 
@@ -11,11 +14,38 @@ namespace bdem::scene_io {
 
 namespace {
 
-using Kind = StageSpec::Kind;
+using Params = StageSpec::Params;
 
-constexpr KindMask bit(Kind k) { return 1u << static_cast<unsigned>(k); }
+/// The index of kind K among StageSpec::Params' alternatives.
+template <class K, std::size_t I = 0>
+constexpr std::size_t index_of() {
+  if constexpr (std::is_same_v<std::variant_alternative_t<I, Params>, K>)
+    return I;
+  else
+    return index_of<K, I + 1>();
+}
+/// The keys' mask of one kind, of several, and of the stage's own kind.
+template <class... K>
+constexpr KindMask bits = ((1u << index_of<K>()) | ...);
+KindMask bit_of(const StageSpec& g) { return 1u << g.params.index(); }
 /// The kinds whose walls are servo-controlled.
-constexpr KindMask kServo = bit(Kind::Consolidate) | bit(Kind::Isotropic) | bit(Kind::Biaxial);
+constexpr KindMask kServo = []<std::size_t... I>(std::index_sequence<I...>) {
+  return ((std::variant_alternative_t<I, Params>::servo ? 1u << I : 0u) | ...);
+}
+(std::make_index_sequence<std::variant_size_v<Params>>{});
+
+/// The parameters of kind K of a stage (a key's field: `member_of(part<Biaxial>, &Biaxial::confining)`).
+/// \pre the stage is of kind K (its keys are read only then)
+template <class K>
+constexpr auto part = [](auto& g) -> auto& {
+  return std::get<K>(g.params);
+};
+
+using stage::Biaxial;
+using stage::Bond;
+using stage::Consolidate;
+using stage::Isotropic;
+using stage::Run;
 
 /// Default ramp of a biaxial stage's axial speed, in axial strain (at most half the stage).
 constexpr double kRampStrain = 0.01;
@@ -33,70 +63,109 @@ struct StageContext {
   double rt_so_far = 0;              ///< N, the bonds' strength in force (a bond stage without Rt keeps it)
 };
 
-/// One kind of stage: its name, whether its walls are servo-controlled, the checks of its own
-/// keys (before they are read and after), and what a stage of it does, in words.
+/// What the reading of a stage does for its kind beyond the kind's keys: the checks of its own
+/// keys (before they are read and after), what a stage of it does in words, and a key of other
+/// kinds that it refuses with a reason of its own.
 struct StageKind {
-  Kind kind;
   const char* name;
+  Params make;  ///< a stage of the kind, its keys at their defaults
   void (*before)(const Tab&, StageSpec&, StageContext&);
   void (*after)(const Tab&, StageSpec&, StageContext&);
   std::string (*summary)(const StageSpec&);
-  /// A key of other kinds that this kind refuses with a reason of its own, and the reason.
   const char* refused = nullptr;
   const char* because = nullptr;
-  [[nodiscard]] bool servo() const { return (kServo & bit(kind)) != 0; }
 };
 
 void nothing(const Tab&, StageSpec&, StageContext&) {}
 
-void consolidate_before(const Tab& t, StageSpec&, StageContext&) {
-  if (t.has("stress") && (t.has("stress_x") || t.has("stress_y")))
-    t.fail("stress", "give stress (all walls) or stress_x and stress_y, not both");
-  if (!t.has("stress") && !(t.has("stress_x") && t.has("stress_y")))
-    t.missing("stress", "give the target stress (Pa) of all walls, or stress_x and stress_y");
+/// The rules of kind K (one specialization per kind below).
+template <class K>
+StageKind rules();
+
+template <class K>
+StageKind row(std::string (*summary)(const StageSpec&), void (*before)(const Tab&, StageSpec&, StageContext&) = nothing,
+              void (*after)(const Tab&, StageSpec&, StageContext&) = nothing) {
+  return {K::name, K{}, before, after, summary};
 }
 
-void bond_after(const Tab& t, StageSpec& g, StageContext& c) {
-  if (g.Rt < 0 && !(c.rt_so_far > 0))
-    t.missing("Rt", "a bond stage needs a tensile strength: give Rt here, in an earlier bond stage or in [bond]");
-  if (g.Rt > 0) c.rt_so_far = g.Rt;
+template <>
+StageKind rules<Consolidate>() {
+  return row<Consolidate>(
+      [](const StageSpec& g) {
+        const auto& k = std::get<Consolidate>(g.params);
+        return fmt::format("walls to {} Pa (x) and {} Pa (y)", k.stress_x, k.stress_y);
+      },
+      [](const Tab& t, StageSpec&, StageContext&) {
+        if (t.has("stress") && (t.has("stress_x") || t.has("stress_y")))
+          t.fail("stress", "give stress (all walls) or stress_x and stress_y, not both");
+        if (!t.has("stress") && !(t.has("stress_x") && t.has("stress_y")))
+          t.missing("stress", "give the target stress (Pa) of all walls, or stress_x and stress_y");
+      });
 }
 
-void biaxial_before(const Tab& t, StageSpec&, StageContext&) {
-  if (t.has("strain_rate") == t.has("inertial"))
-    t.fail(t.value(), "strain_rate", "give exactly one of strain_rate (1/s) or inertial (the inertial number)");
+template <>
+StageKind rules<Bond>() {
+  return row<Bond>(
+      [](const StageSpec& g) {
+        const auto& k = std::get<Bond>(g.params);
+        return k.Rt > 0 ? fmt::format("every contact, Rt {} N, Rs {} N", k.Rt, k.Rs) : std::string("every contact");
+      },
+      nothing,
+      [](const Tab& t, StageSpec& g, StageContext& c) {
+        const double rt = std::get<Bond>(g.params).Rt;
+        if (rt < 0 && !(c.rt_so_far > 0))
+          t.missing("Rt", "a bond stage needs a tensile strength: give Rt here, in an earlier bond stage or in [bond]");
+        if (rt > 0) c.rt_so_far = rt;
+      });
 }
 
+template <>
+StageKind rules<Isotropic>() {
+  return row<Isotropic>([](const StageSpec& g) {
+    return fmt::format("pressures {} Pa", fmt::join(std::get<Isotropic>(g.params).pressures, ", "));
+  });
+}
+
+template <>
+StageKind rules<Biaxial>() {
+  StageKind k = row<Biaxial>(
+      [](const StageSpec& g) {
+        const auto& b = std::get<Biaxial>(g.params);
+        std::string what = fmt::format("sigma_2 {} Pa, {} to axial strain {}", b.confining,
+                                       b.strain_rate > 0 ? fmt::format("strain rate {} 1/s", b.strain_rate)
+                                                         : fmt::format("inertial number {}", b.inertial),
+                                       b.axial_strain);
+        if (b.ramp_strain > 0) what += fmt::format(", speed ramped up over axial strain {}", b.ramp_strain);
+        return what;
+      },
+      [](const Tab& t, StageSpec&, StageContext&) {
+        if (t.has("strain_rate") == t.has("inertial"))
+          t.fail(t.value(), "strain_rate", "give exactly one of strain_rate (1/s) or inertial (the inertial number)");
+      });
+  // A biaxial stage ends at its strain, not at an equilibrium: balance_tol would do nothing.
+  // Its stress_tol, unbalanced_tol and check_every say what quasi-static means for the stage.
+  k.refused = "balance_tol";
+  k.because =
+      "it ends at its axial_strain, without an equilibrium check (balance_tol belongs to consolidate and isotropic "
+      "stages)";
+  return k;
+}
+
+template <>
+StageKind rules<Run>() {
+  return row<Run>([](const StageSpec& g) { return fmt::format("{} steps", std::get<Run>(g.params).steps); });
+}
+
+/// The rules of every kind, in the order of StageSpec::Params' alternatives.
 const std::vector<StageKind>& stage_kinds() {
-  static const std::vector<StageKind> kinds = {
-      {Kind::Consolidate, "consolidate", consolidate_before, nothing,
-       [](const StageSpec& g) { return fmt::format("walls to {} Pa (x) and {} Pa (y)", g.stress_x, g.stress_y); }},
-      {Kind::Bond, "bond", nothing, bond_after,
-       [](const StageSpec& g) {
-         return g.Rt > 0 ? fmt::format("every contact, Rt {} N, Rs {} N", g.Rt, g.Rs) : std::string("every contact");
-       }},
-      {Kind::Isotropic, "isotropic", nothing, nothing,
-       [](const StageSpec& g) { return fmt::format("pressures {} Pa", fmt::join(g.pressures, ", ")); }},
-      {Kind::Biaxial, "biaxial", biaxial_before, nothing,
-       [](const StageSpec& g) {
-         std::string what = fmt::format("sigma_2 {} Pa, {} to axial strain {}", g.confining,
-                                        g.strain_rate > 0 ? fmt::format("strain rate {} 1/s", g.strain_rate)
-                                                          : fmt::format("inertial number {}", g.inertial),
-                                        g.axial_strain);
-         if (g.ramp_strain > 0) what += fmt::format(", speed ramped up over axial strain {}", g.ramp_strain);
-         return what;
-       },
-       // A biaxial stage ends at its strain, not at an equilibrium: balance_tol would do nothing.
-       // Its stress_tol, unbalanced_tol and check_every say what quasi-static means for the stage.
-       "balance_tol",
-       "it ends at its axial_strain, without an equilibrium check (balance_tol belongs to consolidate and isotropic "
-       "stages)"},
-      {Kind::Run, "run", nothing, nothing, [](const StageSpec& g) { return fmt::format("{} steps", g.steps); }},
-  };
+  static const std::vector<StageKind> kinds = []<std::size_t... I>(std::index_sequence<I...>) {
+    return std::vector<StageKind>{rules<std::variant_alternative_t<I, Params>>()...};
+  }
+  (std::make_index_sequence<std::variant_size_v<Params>>{});
   return kinds;
 }
 
-const StageKind& stage_kind(Kind k) { return stage_kinds()[static_cast<std::size_t>(k)]; }
+const StageKind& stage_kind(const StageSpec& g) { return stage_kinds()[g.params.index()]; }
 
 std::vector<std::string> kind_words() {
   std::vector<std::string> w;
@@ -104,77 +173,85 @@ std::vector<std::string> kind_words() {
   return w;
 }
 
-std::vector<std::pair<std::string, Kind>> kind_choices() {
-  std::vector<std::pair<std::string, Kind>> c;
-  for (const auto& k : stage_kinds()) c.emplace_back(k.name, k.kind);
-  return c;
-}
-
 /// isotropic: the pressures, in order, each > 0.
 void read_pressures(const Tab& t, StageSpec& g, StageContext&) {
+  auto& pressures = std::get<Isotropic>(g.params).pressures;
   const auto* ps = t.array("pressures");
   if (!ps || ps->empty()) t.missing("pressures", "give the target pressures in order, e.g. [25e3, 37.5e3]");
   for (const auto& v : *ps) {
     const double x = t.number(v, "pressures");
     if (!(x > 0)) t.fail(v, "pressures", fmt::format("expected positive pressures (Pa), got {}", x));
-    g.pressures.push_back(x);
+    pressures.push_back(x);
   }
 }
 
 using KG = Keys<StageSpec, StageContext>;
 
-bool biaxial(const StageSpec& g) { return g.kind == Kind::Biaxial; }
+bool biaxial(const StageSpec& g) { return g.as<Biaxial>() != nullptr; }
 
 const Table<StageSpec, StageContext>& stage_table() {
-  const KindMask consolidate = bit(Kind::Consolidate), biax = bit(Kind::Biaxial), bond = bit(Kind::Bond);
+  constexpr KindMask consolidate = bits<Consolidate>, biax = bits<Biaxial>, bond = bits<Bond>;
   static const Table<StageSpec, StageContext> t(
       "stages[]",
-      {KG::word("kind", "what the stage does", kind_choices(), &StageSpec::kind)
+      {KG::action("kind", "what the stage does", kind_words(), "",
+                  [](StageSpec& g, const std::string& word) {
+                    for (const auto& k : stage_kinds())
+                      if (word == k.name) g.params = k.make;
+                  })
            .required("give kind = " + quoted_alternatives(kind_words())),
        KG::string("name", "name used in messages", &StageSpec::name)
            .default_rule("the kind",
-                         [](const StageSpec& g, const StageContext&) { return std::string(kind_name(g.kind)); }),
+                         [](const StageSpec& g, const StageContext&) { return std::string(g.kind_name()); }),
        // consolidate: `stress` is the target of both pairs of walls, which stress_x and stress_y replace.
-       KG::number("stress", kPositive, "Pa", "consolidate: target stress of all four walls", &StageSpec::stress_x)
+       KG::number("stress", kPositive, "Pa", "consolidate: target stress of all four walls",
+                  member_of(part<Consolidate>, &Consolidate::stress_x))
            .for_kinds(consolidate)
            .no_default()
            .then_check([](const Tab& t, StageSpec& g, StageContext&) {
-             if (t.has("stress")) g.stress_y = g.stress_x;
+             auto& k = std::get<Consolidate>(g.params);
+             if (t.has("stress")) k.stress_y = k.stress_x;
            }),
-       KG::number("stress_x", kPositive, "Pa", "consolidate: target of the side walls", &StageSpec::stress_x)
+       KG::number("stress_x", kPositive, "Pa", "consolidate: target of the side walls",
+                  member_of(part<Consolidate>, &Consolidate::stress_x))
            .for_kinds(consolidate)
            .default_is("`stress`"),
-       KG::number("stress_y", kPositive, "Pa", "consolidate: target of the bottom and top walls", &StageSpec::stress_y)
+       KG::number("stress_y", kPositive, "Pa", "consolidate: target of the bottom and top walls",
+                  member_of(part<Consolidate>, &Consolidate::stress_y))
            .for_kinds(consolidate)
            .default_is("`stress`"),
        KG::custom("pressures", ValueKind::Array, "Pa", "isotropic: targets in order", read_pressures)
-           .for_kinds(bit(Kind::Isotropic))
+           .for_kinds(bits<Isotropic>)
            .required("give the target pressures in order, e.g. [25e3, 37.5e3]"),
        KG::number("confining", kPositive, "Pa", "biaxial: sigma_2 held by the servo-controlled side walls",
-                  &StageSpec::confining)
+                  member_of(part<Biaxial>, &Biaxial::confining))
            .for_kinds(biax)
            .required("give the confining stress sigma_2 (Pa)"),
-       KG::number("strain_rate", kPositive, "1/s", "biaxial: axial strain rate", &StageSpec::strain_rate)
+       KG::number("strain_rate", kPositive, "1/s", "biaxial: axial strain rate",
+                  member_of(part<Biaxial>, &Biaxial::strain_rate))
            .for_kinds(biax)
            .no_default(),
        KG::number("inertial", open_closed(0, 1), "", "biaxial: instead of `strain_rate`, the inertial number",
-                  &StageSpec::inertial)
+                  member_of(part<Biaxial>, &Biaxial::inertial))
            .for_kinds(biax)
            .no_default(),
        KG::number("axial_strain", open_closed(0, 0.9), "", "biaxial: the stage ends at this axial strain",
-                  &StageSpec::axial_strain)
+                  member_of(part<Biaxial>, &Biaxial::axial_strain))
            .for_kinds(biax)
            .required("give the axial strain at which to stop, e.g. 0.16"),
-       KG::integer("steps", 1, kMaxSteps, "steps", "run: steps with the walls at rest", &StageSpec::steps)
-           .for_kinds(bit(Kind::Run))
+       KG::integer("steps", 1, kMaxSteps, "steps", "run: steps with the walls at rest",
+                   member_of(part<Run>, &Run::steps))
+           .for_kinds(bits<Run>)
            .required("give the number of steps to run"),
-       KG::number("Rt", kPositive, "N", "bond: tensile strength of the bonds formed", &StageSpec::Rt)
+       KG::number("Rt", kPositive, "N", "bond: tensile strength of the bonds formed", member_of(part<Bond>, &Bond::Rt))
            .for_kinds(bond)
            .default_is("`bond.Rt`"),
-       KG::number("Rs", kPositive, "N", "bond: shear strength", &StageSpec::Rs)
+       KG::number("Rs", kPositive, "N", "bond: shear strength", member_of(part<Bond>, &Bond::Rs))
            .for_kinds(bond)
            .default_rule(fmt::format("{} `Rt`", kRsPerRt),
-                         [](const StageSpec& g, const StageContext&) { return g.Rt > 0 ? kRsPerRt * g.Rt : -1.0; }),
+                         [](const StageSpec& g, const StageContext&) {
+                           const double rt = std::get<Bond>(g.params).Rt;
+                           return rt > 0 ? kRsPerRt * rt : -1.0;
+                         }),
        KG::number("stress_tol", open_closed(0, 1), "", "equilibrium (consolidate, isotropic)", &StageSpec::stress_tol)
            .for_kinds(kServo)
            .default_rule(
@@ -205,7 +282,7 @@ const Table<StageSpec, StageContext>& stage_table() {
                fmt::format("`damping.local` if given, else {} (run: `damping.local`)", StageSpec{}.local_damping),
                [](const StageSpec& g, const StageContext& c) {
                  const double scene = c.l.s.model.damping.local_alpha;
-                 return stage_kind(g.kind).servo() && !c.damping_local_given ? g.local_damping : scene;
+                 return g.servo() && !c.damping_local_given ? g.local_damping : scene;
                }),
        KG::number("friction", kNonNegative, "",
                   "friction coefficient of unbonded (and broken) contacts during the stage", &StageSpec::friction)
@@ -224,18 +301,20 @@ const Table<StageSpec, StageContext>& stage_table() {
                       "[[walls]]), which this scene lacks");
            }),
        KG::number("ramp_strain", closed(0, 1), "", "biaxial: the axial walls' speed grows linearly from 0 to full",
-                  &StageSpec::ramp_strain)
+                  member_of(part<Biaxial>, &Biaxial::ramp_strain))
            .for_kinds(biax)
-           .default_rule(
-               fmt::format("{} (at most half of `axial_strain`)", kRampStrain),
-               [](const StageSpec& g, const StageContext&) { return std::min(kRampStrain, 0.5 * g.axial_strain); })
+           .default_rule(fmt::format("{} (at most half of `axial_strain`)", kRampStrain),
+                         [](const StageSpec& g, const StageContext&) {
+                           return std::min(kRampStrain, 0.5 * std::get<Biaxial>(g.params).axial_strain);
+                         })
            .then_check([](const Tab& t, StageSpec& g, StageContext&) {
-             if (g.ramp_strain >= g.axial_strain)
+             const auto& b = std::get<Biaxial>(g.params);
+             if (b.ramp_strain >= b.axial_strain)
                t.fail("ramp_strain", fmt::format("the ramp ({}) must end before the stage does (axial_strain = {})",
-                                                 g.ramp_strain, g.axial_strain));
+                                                 b.ramp_strain, b.axial_strain));
            }),
        KG::number("balance_tol", open_closed(0, 1), "", "equilibrium (consolidate, isotropic)", &StageSpec::balance_tol)
-           .for_kinds(bit(Kind::Consolidate) | bit(Kind::Isotropic)),
+           .for_kinds(bits<Consolidate, Isotropic>),
        KG::number("global_damping", kNonNegative, "1/s", "global damping during the stage", &StageSpec::global_damping)
            .default_rule("`damping.global`",
                          [](const StageSpec&, const StageContext& c) { return c.l.s.model.damping.global_rate; })
@@ -254,10 +333,10 @@ const Table<StageSpec, StageContext>& stage_table() {
 
 /// Keys of other kinds are refused, so that a misplaced key is not silently ignored.
 void refuse_other_kinds(const Tab& t, const StageSpec& g) {
-  const StageKind& kind = stage_kind(g.kind);
+  const StageKind& kind = stage_kind(g);
   for (const auto& k : stage_table().keys()) {
     const std::string& name = k.info.name;
-    if ((k.info.kinds & bit(g.kind)) || !t.has(name)) continue;
+    if ((k.info.kinds & bit_of(g)) || !t.has(name)) continue;
     const bool own_reason = kind.refused && name == kind.refused;
     t.fail(name, fmt::format("not a key of a stage of kind {}{}", show_str(kind.name),
                              own_reason ? std::string(": ") + kind.because : std::string()));
@@ -273,13 +352,13 @@ StageSpec read_stage(const Tab& t, StageContext& c) {
   g.where = t.at();
   table.read(t, g, c, [](const auto& k) { return k.info.name == "kind" || k.info.name == "name"; });
   refuse_other_kinds(t, g);
-  const StageKind& kind = stage_kind(g.kind);
-  if (kind.servo() && c.box_walls < 4)
+  const StageKind& kind = stage_kind(g);
+  if (g.servo() && c.box_walls < 4)
     t.fail(t.value(), "kind",
            fmt::format("a {} stage needs a box of four walls with normals +x, -x, +y and -y ([box] or [[walls]])",
                        kind.name));
   table.read(t, g, c, [](const auto& k) { return shared_key(k) && k.info.name != "kind" && k.info.name != "name"; });
-  const auto own = [&](const Key<StageSpec, StageContext>& k) { return k.info.kinds == bit(g.kind); };
+  const auto own = [&](const Key<StageSpec, StageContext>& k) { return k.info.kinds == bit_of(g); };
   table.require(t, own);
   kind.before(t, g, c);
   table.read(t, g, c, own);
@@ -307,19 +386,17 @@ const Table<StartKeys, Loader>& start_table() {
 const TableInfo& stages_info() { return stage_table().info(); }
 const TableInfo& start_info() { return start_table().info(); }
 
-const char* kind_name(Kind kind) { return stage_kind(kind).name; }
-
-std::string stage_summary(const StageSpec& g) { return stage_kind(g.kind).summary(g); }
+std::string stage_summary(const StageSpec& g) { return stage_kind(g).summary(g); }
 
 StagePreview preview_stages(const Tab& top) {
   StagePreview p;
   const auto* stages = top.get("stages");
   if (!stages || !stages->is_array()) return p;
-  const auto has_kind = [](const toml::value& e, Kind k) {
+  const auto has_kind = [](const toml::value& e, const char* kind) {
     return e.is_table() && e.as_table().count("kind") && e.as_table().at("kind").is_string() &&
-           e.as_table().at("kind").as_string().str == kind_name(k);
+           e.as_table().at("kind").as_string().str == kind;
   };
-  for (const auto& e : stages->as_array()) p.forms_bonds = p.forms_bonds || has_kind(e, Kind::Bond);
+  for (const auto& e : stages->as_array()) p.forms_bonds = p.forms_bonds || has_kind(e, Bond::name);
   if (!p.forms_bonds) return p;
   std::size_t index = 0;
   for (const auto& e : stages->as_array()) {
@@ -378,9 +455,3 @@ void read_start(Loader& l) {
 }
 
 }  // namespace bdem::scene_io
-
-namespace bdem {
-
-const char* stage_kind_name(StageSpec::Kind kind) { return scene_io::kind_name(kind); }
-
-}  // namespace bdem
