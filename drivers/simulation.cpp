@@ -1,8 +1,6 @@
 #include "drivers/simulation.hpp"
 
 #include <fmt/format.h>
-#include <sys/ioctl.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -55,7 +53,7 @@ void Simulation::setup() {
   if (scene_.specimen && !expansion) {
     // A stop signal during the generation ends the run there: there is no state to checkpoint
     // yet, and the generation is repeated from the start when the run is started again.
-    progress_stage_ = "specimen";
+    progress_.set_task("specimen");
     std::int64_t polls = 0;
     specimen_ = generate_ucm(*scene_.specimen, scene_.model, scene_.walls.front().kn, [&](const std::string& where) {
       if (const int sig = stop_signal())
@@ -64,7 +62,7 @@ void Simulation::setup() {
                         "was written: run the scene again (without --resume) to start over",
                         sig, where));
       // Called every 1,000 generation steps.
-      if (progress_) show_progress(where, 1000 * ++polls);
+      progress_.show(where, 1000 * ++polls);
     });
     report_specimen(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
@@ -110,11 +108,7 @@ void Simulation::setup() {
 
 void Simulation::report_specimen(double seconds) {
   if (!comm_.root()) return;
-  if (progress_) {  // the generation's progress line gives way to the specimen's
-    std::fprintf(stdout, "\r%-100s\r", "");
-    progress_step_ = 0;
-    progress_stage_ = "run";
-  }
+  progress_.restart("run");  // the generation's progress line gives way to the specimen's
   const auto& g = specimen_;
   CsvFile f((std::filesystem::path(out_dir_) / "specimen.csv").string(), {"layer", "y_bottom", "y_top", "e"});
   const auto n = g.layer_void_ratio.size();
@@ -135,7 +129,7 @@ void Simulation::grow_specimen(const std::vector<double>& full_radius) {
   const SpecimenSpec& spec = *scene_.specimen;
   const ModelParams gm = generation_model(scene_.model, spec);
   engine_.configure(gm);
-  progress_stage_ = "specimen";
+  progress_.set_task("specimen");
   engine_.frame = DampingFrame{};
   auto& p = engine_.particles;
   const auto& mat = gm.material;
@@ -183,10 +177,10 @@ void Simulation::grow_specimen(const std::vector<double>& full_radius) {
                       "--resume) to start over",
                       n, growth_steps));
     if (vote.rebuild) s_rebuilt = s;
-    if (progress_ && (n & 63) == 0)
-      show_progress(n <= growth_steps ? fmt::format("growing the disks, step {} of {}", n, growth_steps)
-                                      : fmt::format("relaxing the grown packing, step {}", n),
-                    n);
+    if (progress_.on() && (n & 63) == 0)
+      progress_.show(n <= growth_steps ? fmt::format("growing the disks, step {} of {}", n, growth_steps)
+                                       : fmt::format("relaxing the grown packing, step {}", n),
+                     n);
     if (n > growth_steps && (n - growth_steps) % 500 == 0 &&
         (gather_stats(false).unbalanced < 0.01 || n - growth_steps >= kRelaxSteps))
       break;
@@ -477,7 +471,7 @@ void Simulation::advance() {
   }
   if (traces_ && step_ % scene_.trace_every == 0) write_traces(step_);
   if (scene_.snapshot_every > 0 && step_ % scene_.snapshot_every == 0) snapshot();
-  if (progress_ && (step_ & 63) == 0) show_progress();
+  if (progress_.on() && (step_ & 63) == 0) show_progress();
 }
 
 void Simulation::check_stats(const Stats& st) {
@@ -531,39 +525,10 @@ void Simulation::diverged(const std::string& check) {
       step_, check, which, scene_.model.dt, scene_.critical.dt, last_history_step_, last));
 }
 
-void Simulation::show_progress(const std::string& where, std::int64_t steps) {
-  const auto now = std::chrono::steady_clock::now();
-  const double since = std::chrono::duration<double>(now - progress_last_).count();
-  // The first line at once (a generation says what it does from its start), then once a second.
-  if (since < 1.0 && progress_step_ != 0) return;
-  const double rate = static_cast<double>(steps - progress_step_) / since;
-  progress_last_ = now;
-  progress_step_ = steps;
-  std::fprintf(stdout, "\r%-100s", fmt::format("bdem: {}: {}, {:.0f} steps/s", progress_stage_, where, rate).c_str());
-  std::fflush(stdout);
-}
-
 void Simulation::show_progress() {
-  const auto now = std::chrono::steady_clock::now();
-  const double since = std::chrono::duration<double>(now - progress_last_).count();
-  if (since < 1.0) return;
-  const double rate = static_cast<double>(step_ - progress_step_) / since;
-  progress_last_ = now;
-  progress_step_ = step_;
-  std::string where = fmt::format("step {}", step_);
-  std::string left;
-  if (boundary_) {
-    const Boundary& b = *boundary_;
-    const double eps_a = (ly0_ - b.height()) / ly0_;
-    where += fmt::format(", p {:.4g} kPa, q {:.4g} kPa, eps_a {:.4f}", 0.5e-3 * (b.syy() + b.sxx()),
-                         0.5e-3 * (b.syy() - b.sxx()), eps_a);
-    if (strain_rate_ > 0 && progress_target_strain_ > eps_a && rate > 0)
-      left = fmt::format(", {:.0f} s left in this stage",
-                         (progress_target_strain_ - eps_a) / (strain_rate_ * scene_.model.dt) / rate);
-  }
-  std::fprintf(stdout, "\r%-100s",
-               fmt::format("bdem: {}: {}, {:.0f} steps/s{}", progress_stage_, where, rate, left).c_str());
-  std::fflush(stdout);
+  const double eps_a = boundary_ ? (ly0_ - boundary_->height()) / ly0_ : 0.0;
+  progress_.show_step(step_, boundary_ != nullptr, boundary_ ? boundary_->p() : 0.0, boundary_ ? boundary_->q() : 0.0,
+                      eps_a, strain_rate_, scene_.model.dt);
 }
 
 void Simulation::record_stage(std::size_t index, const StageSpec& g, double target, const ShearStats* shear) {
@@ -674,9 +639,9 @@ class SimulationStage final : public StageContext {
 };
 
 void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
-  progress_stage_ = fmt::format("stage {}/{} {}", index + 1, scene_.stages.size(), g.name);
   const auto* biaxial = g.as<stage::Biaxial>();
-  progress_target_strain_ = biaxial ? biaxial->axial_strain : 0.0;
+  progress_.set_task(fmt::format("stage {}/{} {}", index + 1, scene_.stages.size(), g.name),
+                     biaxial ? biaxial->axial_strain : 0.0);
   if (engine_.model.damping.local_alpha != g.local_damping || engine_.model.damping.global_rate != g.global_damping ||
       engine_.model.material.mu != g.friction || engine_.model.rotation != g.rotation) {
     engine_.model.damping.local_alpha = g.local_damping;
@@ -703,21 +668,12 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
   run_stage_kind(stage);
 }
 
-bool on_terminal() {
-  // A terminal has a width. Open MPI gives every rank a pseudo-terminal of width 0 for its
-  // output, whether mpirun's own output is a terminal or a file (open-mpi/ompi#7868), so under
-  // mpirun this is false and the progress line needs --progress.
-  winsize w{};
-  return isatty(fileno(stdout)) != 0 && ioctl(fileno(stdout), TIOCGWINSZ, &w) == 0 && w.ws_col > 0;
-}
-
 void Simulation::run(const RunOptions& opt) {
   namespace fs = std::filesystem;
   out_dir_ = opt.out_dir;
   quiet_ = opt.quiet;
-  progress_ = comm_.root() && !opt.quiet && (opt.progress == Progress::On || on_terminal());
-  progress_last_ = std::chrono::steady_clock::now();
-  last_checkpoint_time_ = progress_last_;
+  progress_.start(comm_.root() && !opt.quiet && (opt.progress == Progress::On || on_terminal()));
+  last_checkpoint_time_ = std::chrono::steady_clock::now();
   const bool resume = !opt.restart.empty();
   // [start]: a new run that continues another's at the end of a stage (its outputs copied).
   const bool start = !resume && scene_.start.has_value();
@@ -926,7 +882,7 @@ void Simulation::run(const RunOptions& opt) {
     // null: no disk ever touched another or a wall, so the contact network set no bound.
     j["dt_bound_min"] = std::isfinite(dt_bound_min_) ? nlohmann::ordered_json(dt_bound_min_) : nlohmann::ordered_json();
     write_file_atomic((fs::path(opt.out_dir) / "summary.json").string(), j.dump(2) + "\n");
-    if (progress_) std::fprintf(stdout, "\r%-100s\r", "");
+    progress_.clear();
     if (!opt.quiet)
       fmt::print("bdem: {} steps of {} particles on {} rank(s) in {:.3f} s ({:.3g} particle-steps/s); output in {}\n",
                  step_, totals[0], comm_.size(), secs, rate, opt.out_dir);

@@ -17,6 +17,7 @@
 #include "core/engine.hpp"
 #include "core/measures.hpp"
 #include "drivers/boundary.hpp"
+#include "drivers/progress.hpp"
 #include "drivers/run_state.hpp"
 #include "drivers/servo.hpp"
 #include "drivers/specimen.hpp"
@@ -30,16 +31,6 @@
 #include "parallel/domain.hpp"
 
 namespace bdem {
-
-/// When rank 0 writes its progress line (stage, where it is, steps/s, time left; rewritten in place).
-enum class Progress {
-  Auto,  ///< when stdout is a terminal with a width (on_terminal())
-  On     ///< always (under mpirun, whose ranks cannot tell a terminal from a file)
-};
-
-/// True if stdout is a terminal of non-zero width: a user's terminal, not a file, a pipe, or the
-/// zero-width pseudo-terminal Open MPI gives its ranks.
-bool on_terminal();
 
 struct RunOptions {
   std::string out_dir = "out";
@@ -246,9 +237,8 @@ class Simulation {
   [[nodiscard]] double stress_mismatch(const Stats& st) const;
   [[noreturn]] void stage_failed(const StageSpec& g, double target, double unbalanced, double mismatch);
   std::string history_row(std::int64_t step, const Stats& st);
+  /// The progress line of the run's step.
   void show_progress();
-  /// The progress line of a specimen generation: `where` it is, `steps` its steps so far.
-  void show_progress(const std::string& where, std::int64_t steps);
   /// Stops every rank together on a failed numerical check (collective; throws DivergedError).
   [[noreturn]] void diverged(const std::string& check);
   void write_history(std::int64_t step, const Stats& st);
@@ -268,12 +258,8 @@ class Simulation {
   std::string out_dir_;
   bool created_out_ = false;  ///< rank 0: this run created the --out folder
   bool quiet_ = false;
-  StepTimes step_times_;   ///< rank 0's view of the steps' communication (summary.json)
-  bool progress_ = false;  ///< rank 0 writes a progress line (RunOptions::progress)
-  std::chrono::steady_clock::time_point progress_last_;
-  std::int64_t progress_step_ = 0;
-  std::string progress_stage_ = "run";
-  double progress_target_strain_ = 0;
+  StepTimes step_times_;        ///< rank 0's view of the steps' communication (summary.json)
+  ProgressLine progress_;       ///< rank 0's progress line (RunOptions::progress)
   GeneratedSpecimen specimen_;  ///< the generated specimen, if the scene asks for one
   std::int64_t step_ = 0;
   std::int64_t last_history_step_ = -1;
