@@ -227,10 +227,11 @@ std::vector<std::pair<std::string, std::vector<std::string>>> scene_keys();
 /// One key of the scene format as docs/scene-format.md documents it (the row of its table).
 struct SceneKeyDoc {
   std::string key;
-  std::string type;          ///< keys of the top level: "table" or "array of tables"; else ""
-  std::string unit;          ///< "" for a value without a unit
-  std::string default_text;  ///< the default: a value in TOML syntax, or its rule in words
-  std::string summary;       ///< one line; the docs' description of the key starts with it
+  std::string type;                ///< keys of the top level: "table" or "array of tables"; else ""
+  std::string unit;                ///< "" for a value without a unit
+  std::string default_text;        ///< the default: a value in TOML syntax, or its rule in words
+  std::string summary;             ///< one line; the docs' description of the key starts with it
+  std::vector<std::string> words;  ///< a key that takes one of some words: the words
 };
 
 /// The keys of scene_keys() with what the docs say of each, table by table, in the same order.

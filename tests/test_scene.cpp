@@ -959,6 +959,11 @@ TEST_CASE("scene: the key table and docs/scene-format.md agree: the same keys, u
       CHECK(c[1] == (k.unit.empty() ? "–" : k.unit));
       CHECK(normal_default(c[2]) == normal_default(k.default_text));
       CHECK(c[4].rfind(k.summary, 0) == 0);
+      // A key of words (a stage's kind, a frame) names every word it takes in its "valid" column.
+      for (const auto& w : k.words) {
+        INFO("word " << w);
+        CHECK(c[3].find(fmt::format("`\"{}\"`", w)) != std::string::npos);
+      }
     }
   }
 }

@@ -255,7 +255,7 @@ std::vector<std::pair<std::string, std::vector<SceneKeyDoc>>> scene_key_docs() {
       const char* type = k.kind == scene_io::ValueKind::Table        ? "table"
                          : k.kind == scene_io::ValueKind::TableArray ? "array of tables"
                                                                      : "";
-      keys.push_back({k.name, type, k.unit, k.default_text, k.summary});
+      keys.push_back({k.name, type, k.unit, k.default_text, k.summary, k.words});
     }
     out.emplace_back(t->name, std::move(keys));
   }

@@ -74,7 +74,7 @@ constexpr NumberRange open_closed(double lo, double hi) {
   return {NumberRange::Bound::Interval, {lo, hi, true, false}};
 }
 
-/// The stage kinds a [[stages]] key belongs to: bit k for StageSpec::Kind k.
+/// The stage kinds a [[stages]] key belongs to: bit k for the k-th alternative of StageSpec::Params.
 using KindMask = unsigned;
 inline constexpr KindMask kEveryKind = ~0u;
 
@@ -87,8 +87,9 @@ struct KeyInfo {
   std::string default_text;  ///< the docs' default: the value in TOML syntax, or the rule in words
   std::string required;      ///< non-empty: the key must be given, and this says what to give
   KindMask kinds = kEveryKind;
-  std::string either;   ///< a scene gives this key or that one, not both (run.steps, run.duration)
-  std::string example;  ///< top level, arrays of tables: how an entry is written, for messages
+  std::string either;              ///< a scene gives this key or that one, not both (run.steps, run.duration)
+  std::string example;             ///< top level, arrays of tables: how an entry is written, for messages
+  std::vector<std::string> words;  ///< a word key: the words it takes
 };
 
 /// The keys of one TOML table, as the docs and the unknown-key check know them.
@@ -374,6 +375,7 @@ Table<T, C>::Table(std::string name, std::vector<Key<T, C>> keys) : name_(std::m
   const T fresh{};
   for (auto& k : keys_) {
     if (k.info.default_text.empty() && k.get) k.info.default_text = value_text(k.get(fresh));
+    if (k.info.kind == ValueKind::Word) k.info.words = k.words;
     info_.keys.push_back(k.info);
   }
 }
