@@ -68,9 +68,12 @@ bool WallBoundary::stresses_within(const double target[2], double tol) const {
   return ok;
 }
 
-double WallBoundary::largest_stress_error(double target) const {
+double WallBoundary::largest_stress_error(const double target[2]) const {
   double worst = 0;
-  for (double s : state_.sigma) worst = std::max(worst, std::fabs(s - target) / target);
+  for (int k = 0; k < 4; ++k) {
+    const double t = target[k / 2];
+    worst = std::max(worst, std::fabs(state_.sigma[k] - t) / t);
+  }
   return worst;
 }
 
@@ -114,9 +117,28 @@ void WallBoundary::stop() {
   for (auto& w : engine_.walls) w.vx = w.vy = 0.0;
 }
 
-void WallBoundary::archive(StateArchive& a) {
+void Boundary::archive(StateArchive& a) {
+  archive_reference(a, width0_, height0_);
+  archive_state(a);
+}
+
+void Boundary::archive_reference(StateArchive& a, double& width0, double& height0) {
+  a.field("strain_reference.lx", width0);
+  a.field("strain_reference.ly", height0);
+}
+
+void WallBoundary::archive_state(StateArchive& a) {
   state_.archive(a, "box.");
   servo_.archive(a, "servo.");
+}
+
+void WallBoundary::archive_at_rest(StateArchive& a) {
+  double width0 = 0, height0 = 0;
+  archive_reference(a, width0, height0);
+  BoxState state;
+  state.archive(a, "box.");
+  BoxServo servo;
+  servo.archive(a, "servo.");
 }
 
 void BoxState::archive(StateArchive& a, const std::string& prefix) {

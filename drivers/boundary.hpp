@@ -32,6 +32,7 @@ class Boundary {
   virtual ~Boundary() = default;
 
   /// Measures the boundary's state from the last force evaluation (the values below). Collective.
+  /// \pre every rank calls it after the same force evaluation
   /// \post width(), height(), sxx(), syy() are the same on every rank, whatever the decomposition
   virtual void measure() = 0;
   /// Width (x) and height (y) of the specimen inside the boundary at the last measure(), m.
@@ -40,7 +41,10 @@ class Boundary {
   /// Mean normal stress the boundary exerts along x and along y at the last measure(), Pa.
   [[nodiscard]] virtual double sxx() const = 0;
   [[nodiscard]] virtual double syy() const = 0;
-  /// The boundary's centre now, m.
+  /// Area inside the boundary at the last measure(), m^2.
+  [[nodiscard]] virtual double area() const = 0;
+  /// The boundary's centre now, m. Like extent() and affine_field(), the same on every rank
+  /// without a reduction (every rank holds the whole boundary: the walls).
   [[nodiscard]] virtual std::array<double, 2> centre() const = 0;
   /// The box the boundary spans now: x_min, y_min, x_max, y_max, m.
   [[nodiscard]] virtual std::array<double, 4> extent() const = 0;
@@ -50,8 +54,9 @@ class Boundary {
   /// Every part of the boundary holds its axis' target within tol: |sigma - target| <= tol target
   /// (targets: x, y; Pa) at the last measure().
   [[nodiscard]] virtual bool stresses_within(const double target[2], double tol) const = 0;
-  /// The largest |sigma - target| / target of the boundary's parts at the last measure().
-  [[nodiscard]] virtual double largest_stress_error(double target) const = 0;
+  /// The largest |sigma - target| / target of the boundary's parts at the last measure() (targets:
+  /// x, y; Pa).
+  [[nodiscard]] virtual double largest_stress_error(const double target[2]) const = 0;
 
   /// Moves the boundary along each active axis (x, y) so that its stress meets the axis' target
   /// (Pa), from the last measure(): each axis' two sides as a pair about the axis' centre
@@ -60,16 +65,41 @@ class Boundary {
   virtual void servo(const double target[2], const bool active[2], bool paired, double gain, double vmax) = 0;
   /// The platens (the y sides) close at `v` each (m/s, > 0 closing), without sideways motion.
   virtual void close_platens(double v) = 0;
-  /// Every part of the boundary at rest, the servo's memory cleared.
+  /// The boundary at rest (and every wall of the scene with it), the servo's memory cleared.
   virtual void stop() = 0;
-  /// Saves or restores the boundary's measured state and its servo's (part of a checkpoint).
-  virtual void archive(StateArchive& a) = 0;
 
+  /// Saves or restores the boundary's part of a checkpoint: the strain reference, the measured
+  /// state and the servo's.
+  void archive(StateArchive& a);
+
+  /// Takes the size at the last measure() as the strain reference.
+  void set_strain_reference() {
+    width0_ = width();
+    height0_ = height();
+  }
+  /// Axial strain eps_a = (h0 - h) / h0 (> 0 shortening) and volumetric strain
+  /// eps_v = (A0 - A) / A0 (> 0 contraction) from the strain reference, at the last measure().
+  [[nodiscard]] double eps_a() const { return (height0_ - height()) / height0_; }
+  [[nodiscard]] double eps_v() const {
+    const double a0 = reference_area();
+    return (a0 - area()) / a0;
+  }
+  /// Height at the strain reference, m.
+  [[nodiscard]] double reference_height() const { return height0_; }
   /// Mean stress p = (syy + sxx) / 2 and deviator q = (syy - sxx) / 2, Pa.
   [[nodiscard]] double p() const { return 0.5 * (syy() + sxx()); }
   [[nodiscard]] double q() const { return 0.5 * (syy() - sxx()); }
-  /// Area inside the boundary, m^2.
-  [[nodiscard]] double area() const { return width() * height(); }
+
+ protected:
+  /// Area at the strain reference, m^2 (w0 h0: the area of a rectangle).
+  [[nodiscard]] virtual double reference_area() const { return width0_ * height0_; }
+  /// Saves or restores the measured state and the servo's (archive()).
+  virtual void archive_state(StateArchive& a) = 0;
+  /// Saves or restores the strain reference, named as every checkpoint names it.
+  static void archive_reference(StateArchive& a, double& width0, double& height0);
+
+ private:
+  double width0_ = 0, height0_ = 0;  ///< size at the strain reference, m
 };
 
 /// State of the box of four walls, reduced over ranks (identical on every rank).
@@ -113,17 +143,22 @@ class WallBoundary final : public Boundary {
   [[nodiscard]] double height() const override { return state_.ly; }
   [[nodiscard]] double sxx() const override { return state_.sxx(); }
   [[nodiscard]] double syy() const override { return state_.syy(); }
+  [[nodiscard]] double area() const override { return state_.lx * state_.ly; }
   [[nodiscard]] std::array<double, 2> centre() const override;
   [[nodiscard]] std::array<double, 4> extent() const override;
   [[nodiscard]] DampingFrame affine_field() const override;
   [[nodiscard]] bool stresses_within(const double target[2], double tol) const override;
-  [[nodiscard]] double largest_stress_error(double target) const override;
+  [[nodiscard]] double largest_stress_error(const double target[2]) const override;
   void servo(const double target[2], const bool active[2], bool paired, double gain, double vmax) override;
   void close_platens(double v) override;
   void stop() override;
-  void archive(StateArchive& a) override;
 
   [[nodiscard]] const BoxState& state() const { return state_; }
+  /// The fields of archive() for a run without a boundary: every checkpoint has the same fields.
+  static void archive_at_rest(StateArchive& a);
+
+ protected:
+  void archive_state(StateArchive& a) override;
 
  private:
   [[nodiscard]] Wall& wall(int k) { return engine_.walls[static_cast<std::size_t>(k)]; }

@@ -172,10 +172,9 @@ void Simulation::snapshot(std::int64_t stage) {
     if (!box_every_step_) boundary_->measure();
     const Boundary& b = *boundary_;
     m.has_box = true;
-    const double area = b.area(), area0 = lx0_ * ly0_;
-    m.eps_a = (ly0_ - b.height()) / ly0_;
-    m.eps_v = (area0 - area) / area0;
-    m.e = (area - solid_area_) / solid_area_;
+    m.eps_a = b.eps_a();
+    m.eps_v = b.eps_v();
+    m.e = (b.area() - solid_area_) / solid_area_;
     m.p = b.p();
     m.q = b.q();
     const auto extent = b.extent();
@@ -332,7 +331,7 @@ void Simulation::restore(const Checkpoint& ck) {
   resumed_started_ = cursor_.started;
   if (strains != scene_.snapshot_strains) {
     // The list changed (--force): the strains the current stage has passed are done.
-    const double eps_a = boundary_ && ly0_ > 0 ? (ly0_ - boundary_->height()) / ly0_ : 0.0;
+    const double eps_a = boundary_ && boundary_->reference_height() > 0 ? boundary_->eps_a() : 0.0;
     next_snapshot_strain_ = 0;
     while (next_snapshot_strain_ < scene_.snapshot_strains.size() &&
            eps_a >= scene_.snapshot_strains[next_snapshot_strain_])
@@ -359,16 +358,12 @@ void Simulation::archive(StateArchive& a, std::vector<double>* snapshot_strains)
   std::vector<double> strains = scene_.snapshot_strains;
   a.field("snapshot_strains", strains);
   if (snapshot_strains) *snapshot_strains = strains;
-  // The boundary's measured state and its servo's. A run without a box keeps the box's fields
-  // (at rest), so that every checkpoint has the same fields.
-  if (boundary_) {
+  // The boundary's strain reference, measured state and servo. A run without a box keeps the
+  // box's fields (at rest), so that every checkpoint has the same fields.
+  if (boundary_)
     boundary_->archive(a);
-  } else {
-    WallBoundary none(engine_, comm_, scene_.model, WallBox{});
-    none.archive(a);
-  }
-  a.field("strain_reference.lx", lx0_);
-  a.field("strain_reference.ly", ly0_);
+  else
+    WallBoundary::archive_at_rest(a);
   a.field("strain_rate", strain_rate_);
   a.field("dt_bound_min", dt_bound_min_);
   shear_.archive(a, "shear.");

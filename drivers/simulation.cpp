@@ -101,8 +101,7 @@ void Simulation::setup() {
   comm_.sum(&bonds_formed_, 1);
   if (boundary_) {
     boundary_->measure();
-    lx0_ = boundary_->width();
-    ly0_ = boundary_->height();
+    boundary_->set_strain_reference();
   }
 }
 
@@ -324,9 +323,8 @@ std::string Simulation::history_row(std::int64_t step, const Stats& st) {
                   st.overlap_max, std::isfinite(st.dt_bound) ? fmt::format("{}", st.dt_bound) : std::string());
   if (boundary_) {
     const Boundary& b = *boundary_;
-    const double eps_a = (ly0_ - b.height()) / ly0_;
-    const double area = b.area(), area0 = lx0_ * ly0_;
-    const double eps_v = (area0 - area) / area0;
+    const double eps_a = b.eps_a(), eps_v = b.eps_v();
+    const double area = b.area();
     const double e = (area - solid_area_) / solid_area_;
     const double p = b.p(), q = b.q();
     const double n = static_cast<double>(std::max<std::int64_t>(st.free_disks, 1));
@@ -459,7 +457,7 @@ void Simulation::advance() {
                     0.5 * scene_.model.skin));
   if (box_every_step_) boundary_->measure();
   if (!engine_.events.empty()) {
-    const double eps_a = boundary_ ? (ly0_ - boundary_->height()) / ly0_ : 0.0;
+    const double eps_a = boundary_ ? boundary_->eps_a() : 0.0;
     const double p = boundary_ ? boundary_->p() : 0.0, q = boundary_ ? boundary_->q() : 0.0;
     for (const auto& ev : engine_.events) pending_events_.push_back({ev, eps_a, p, q});
   }
@@ -526,7 +524,7 @@ void Simulation::diverged(const std::string& check) {
 }
 
 void Simulation::show_progress() {
-  const double eps_a = boundary_ ? (ly0_ - boundary_->height()) / ly0_ : 0.0;
+  const double eps_a = boundary_ ? boundary_->eps_a() : 0.0;
   progress_.show_step(step_, boundary_ != nullptr, boundary_ ? boundary_->p() : 0.0, boundary_ ? boundary_->q() : 0.0,
                       eps_a, strain_rate_, scene_.model.dt);
 }
@@ -538,15 +536,16 @@ void Simulation::record_stage(std::size_t index, const StageSpec& g, double targ
   if (step_ % scene_.output_every != 0 && step_ != last_history_step_) write_history(step_, st);
   if (!comm_.root() || !stages_.open()) return;
   // Without a boundary the macroscopic columns are those of an empty box at rest.
-  const double area = boundary_ ? boundary_->area() : 0.0, area0 = lx0_ * ly0_;
+  const double area = boundary_ ? boundary_->area() : 0.0;
+  const double eps_v = boundary_ ? boundary_->eps_v() : (0.0 - area) / area;
   const double p = boundary_ ? boundary_->p() : 0.0, q = boundary_ ? boundary_->q() : 0.0;
   const double n = static_cast<double>(std::max<std::int64_t>(st.free_disks, 1));
   const double m =
       bonds_formed_ > 0 ? 1.0 - static_cast<double>(st.bonds_intact) / static_cast<double>(bonds_formed_) : 0.0;
   stages_.row(fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}", index + 1, g.kind_name(), target, p, q,
-                          (area - solid_area_) / solid_area_, (area0 - area) / area0,
-                          2.0 * static_cast<double>(st.contacts) / n, 2.0 * static_cast<double>(st.bonds_intact) / n, m,
-                          st.broken[1], st.broken[2], st.broken[3], step_) +
+                          (area - solid_area_) / solid_area_, eps_v, 2.0 * static_cast<double>(st.contacts) / n,
+                          2.0 * static_cast<double>(st.bonds_intact) / n, m, st.broken[1], st.broken[2], st.broken[3],
+                          step_) +
               (shear ? fmt::format(",{},{},{},{},{},{},{},{}", shear->unbalanced_mean(), shear->ke_ratio_mean(),
                                    shear->servo_rms(), shear->servo_max, shear->drift_rms(), shear->drift_max,
                                    shear->centre_max, shear->cm_max)
@@ -560,8 +559,7 @@ double Simulation::stress_mismatch(const Stats& st) const {
                   std::fabs(st.lw[1] - b.syy()) / std::fabs(b.syy()));
 }
 
-void Simulation::stage_failed(const StageSpec& g, double target, double unbalanced, double mismatch) {
-  const double worst = boundary_->largest_stress_error(target);
+void Simulation::stage_failed(const StageSpec& g, double target, double worst, double unbalanced, double mismatch) {
   throw StageError(
       fmt::format("{}: stage '{}' did not reach equilibrium at {:.6g} Pa within {} steps (stress error "
                   "{:.3g} %, contact stress off the wall stress by {:.3g} %, unbalanced-force ratio {:.3g}); "
@@ -598,7 +596,7 @@ class SimulationStage final : public StageContext {
     return stage.max_wall_speed > 0 ? stage.max_wall_speed : 1e-4 * s_.d_min_ / s_.scene_.model.dt;
   }
   [[nodiscard]] double d_mean() const override { return s_.d_mean_; }
-  [[nodiscard]] double ly0() const override { return s_.ly0_; }
+
   [[nodiscard]] bool root() const override { return s_.comm_.root(); }
   [[nodiscard]] const std::string& out_dir() const override { return s_.out_dir_; }
   [[nodiscard]] std::int64_t step_number() const override { return s_.step_; }
@@ -629,8 +627,8 @@ class SimulationStage final : public StageContext {
     if (s_.scene_.snapshot_stage_end) s_.snapshot(static_cast<std::int64_t>(index));
     if (s_.scene_.checkpoint.stage_end) s_.checkpoint();
   }
-  [[noreturn]] void failed(double target, double unbalanced, double mismatch) override {
-    s_.stage_failed(stage, target, unbalanced, mismatch);
+  [[noreturn]] void failed(double target, double stress_error, double unbalanced, double mismatch) override {
+    s_.stage_failed(stage, target, stress_error, unbalanced, mismatch);
   }
   void report_shear() override { s_.report_shear(stage); }
 
@@ -660,8 +658,7 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
     cursor_.stage = static_cast<std::int64_t>(index);
     cursor_.started = true;
     if (g.zero_strain && boundary_) {
-      lx0_ = boundary_->width();
-      ly0_ = boundary_->height();
+      boundary_->set_strain_reference();
     }
   }
   SimulationStage stage(*this, index, g, resume);

@@ -235,7 +235,9 @@ class Simulation {
   /// The larger relative difference between the contacts' (Love-Weber) and the walls' normal
   /// stresses, xx and yy (needs a box of walls).
   [[nodiscard]] double stress_mismatch(const Stats& st) const;
-  [[noreturn]] void stage_failed(const StageSpec& g, double target, double unbalanced, double mismatch);
+  /// A stage that did not reach equilibrium at `target` (Pa), its largest relative stress error
+  /// `worst`. \throws StageError
+  [[noreturn]] void stage_failed(const StageSpec& g, double target, double worst, double unbalanced, double mismatch);
   std::string history_row(std::int64_t step, const Stats& st);
   /// The progress line of the run's step.
   void show_progress();
@@ -273,7 +275,6 @@ class Simulation {
   double dt_bound_min_ = std::numeric_limits<double>::infinity();  ///< smallest Stats::dt_bound seen, s
   double solid_area_ = 0;                                          ///< sum of disk areas, m^2
   double d_mean_ = 0, d_min_ = 0;                                  ///< mean and smallest diameter, m
-  double lx0_ = 0, ly0_ = 0;                                       ///< box size at the strain reference, m
   double strain_rate_ = 0;                                         ///< current axial strain rate (biaxial), 1/s
   ShearStats shear_;               ///< the current biaxial stage's quasi-static measures
   std::int64_t bonds_formed_ = 0;  ///< N_0 over all ranks

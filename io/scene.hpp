@@ -53,8 +53,9 @@ struct ParallelSettings : DomainOptions {
 
 /// The kinds of load stage (docs/physics.md §6), each with only its own keys. A kind is one
 /// alternative of StageSpec::Params: its struct here (with `name`, the word a scene writes, and
-/// `servo`, whether the box's walls are servo-controlled), its keys in io/scene/stages.cpp and its
-/// loop in drivers/stages/<name>.cpp.
+/// `servo`, whether the box's walls are servo-controlled), its rules (`rules<K>`) and keys in
+/// io/scene/stages.cpp, its loop in drivers/stages/<name>.cpp (declared in drivers/stages/stage.hpp),
+/// and its word in docs/scene-format.md (drivers/stages/stage.hpp lists the same).
 namespace stage {
 /// Consolidation: every wall servo-controlled to its target until equilibrium.
 struct Consolidate {

@@ -310,6 +310,20 @@ TEST_CASE("scene: a stage's damping frame and rotation, and the rebuild frame", 
   });
 }
 
+TEST_CASE("scene: a servo stage needs one wall of each normal +x, -x, +y and -y, not four axis walls", "[scene]") {
+  // Four axis-aligned walls (the floor and three more) with two of normal +x: no box of four.
+  const std::string walls =
+      "\n[[walls]]\nname = \"left\"\npoint = [-0.02, 0.0]\nnormal = [1.0, 0.0]\n"
+      "\n[[walls]]\nname = \"left2\"\npoint = [-0.03, 0.0]\nnormal = [1.0, 0.0]\n"
+      "\n[[walls]]\nname = \"top\"\npoint = [0.0, 0.05]\nnormal = [0.0, -1.0]\n";
+  const std::string text = edit(kBase, "[run]\nsteps = 10\ndt_factor = 0.2\n", "[run]\ndt_factor = 0.2\n") + walls +
+                           "\n[[stages]]\nkind = \"consolidate\"\nstress = 1e4\n";
+  expect_refused({in_process({"consolidate_without_box",
+                              text,
+                              {at(text, "[[stages]]", "stages[0].kind"),
+                               "a consolidate stage needs a box of four walls with normals +x, -x, +y and -y"}})});
+}
+
 TEST_CASE("scene: a biaxial stage refuses the equilibrium key it would not use, and takes its quasi-static ones",
           "[scene]") {
   const std::string staged =

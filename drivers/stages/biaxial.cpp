@@ -61,7 +61,7 @@ void run_stage(StageContext& c, const stage::Biaxial& k) {
   const double ramp_steps = 2.0 * k.ramp_strain / (rate * scene.model.dt);
   const double target[2] = {k.confining, 0};
   const bool sides[2] = {true, false};
-  const double ly0 = c.ly0();
+  const double ly0 = box.reference_height();
   const double h_end = ly0 * (1.0 - k.axial_strain);
   for (std::int64_t n = cur.steps + 1;; ++n) {
     box.close_platens(static_cast<double>(n) < ramp_steps ? v * (static_cast<double>(n) / ramp_steps) : v);
@@ -80,7 +80,7 @@ void run_stage(StageContext& c, const stage::Biaxial& k) {
         shear.unbalanced += st.unbalanced;
         const double ratio = st.ke_ratio();
         shear.ke_ratio += std::isnan(ratio) ? 0.0 : ratio;
-        const double eps_a = (ly0 - box.height()) / ly0;
+        const double eps_a = box.eps_a();
         if (shear.samples == 1) {
           shear.cm0 = shear.cm_last = st.energy.cx;
           shear.eps_last = eps_a;
@@ -99,7 +99,7 @@ void run_stage(StageContext& c, const stage::Biaxial& k) {
             std::max(shear.centre_max, std::hypot(centre[0] - shear.x0, centre[1] - shear.y0) / c.d_mean());
       }
     }
-    const double eps_a = (ly0 - box.height()) / ly0;
+    const double eps_a = box.eps_a();
     while (c.snapshot_strain_passed(eps_a)) c.snapshot();
     if (box.height() <= h_end) break;
     if (n >= g.max_steps) {
@@ -107,7 +107,7 @@ void run_stage(StageContext& c, const stage::Biaxial& k) {
       throw StageError(fmt::format(
           "{}: stage '{}' reached axial strain {:.4g} of {:.4g} within its max_steps = {}; state saved in {}; raise "
           "max_steps or the strain rate",
-          g.where, g.name, -(box.height() - ly0) / ly0, k.axial_strain, g.max_steps, c.out_dir()));
+          g.where, g.name, box.eps_a(), k.axial_strain, g.max_steps, c.out_dir()));
     }
     c.poll();
   }

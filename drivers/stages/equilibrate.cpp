@@ -25,7 +25,7 @@ void equilibrate(StageContext& c, const double target[2], double report, std::in
       if (ok) break;
       if (n >= g.max_steps) {
         boundary.stop();
-        c.failed(report, st.unbalanced, mismatch);
+        c.failed(report, boundary.largest_stress_error(target), st.unbalanced, mismatch);
       }
     }
     c.poll();

@@ -1,13 +1,15 @@
 #pragma once
 /// \file stage.hpp
 /// The protocol's stages, one file each (drivers/stages/<kind>.cpp): a stage kind is a function
-/// over a StageContext, which is all of the run a stage sees (the engine, the wall box's state,
-/// the protocol cursor, and the run's step, servo, statistics and records as calls). A new kind is
-/// its parameters' struct, an alternative of StageSpec::Params (io/scene.hpp), its keys and rules
-/// (io/scene/stages.cpp), its run_stage overload declared here and defined in its file.
+/// over a StageContext, which is all of the run a stage sees (the engine, the specimen's boundary
+/// with its measures and servo, the protocol cursor, and the run's step, statistics and records as
+/// calls). A new kind is its parameters' struct, an alternative of StageSpec::Params
+/// (io/scene.hpp), its rules (`rules<K>`) and keys (io/scene/stages.cpp), its run_stage overload
+/// declared here and defined in its file (listed in drivers/CMakeLists.txt), and its word in the
+/// `kind` row of docs/scene-format.md (the docs test checks it).
 ///
-/// Sign conventions: stresses are > 0 in compression, Pa; the axial strain eps_a = (ly0 - ly) / ly0
-/// (> 0 shortening) from the strain reference ly0; wall speeds in m/s along +x, +y.
+/// Sign conventions: stresses are > 0 in compression, Pa; the axial strain eps_a = (h0 - h) / h0
+/// (> 0 shortening) from the boundary's strain reference (Boundary::eps_a); speeds in m/s along +x, +y.
 #include <cstdint>
 #include <string>
 
@@ -62,7 +64,6 @@ class StageContext {
   /// The stage's wall-speed cap: max_wall_speed, or 1e-4 d_min per step, m/s.
   [[nodiscard]] virtual double wall_speed_cap() const = 0;
   [[nodiscard]] virtual double d_mean() const = 0;  ///< mean disk diameter, m
-  [[nodiscard]] virtual double ly0() const = 0;     ///< box height at the strain reference, m
   [[nodiscard]] virtual bool root() const = 0;      ///< this rank writes the terminal lines
   [[nodiscard]] virtual const std::string& out_dir() const = 0;
   [[nodiscard]] virtual std::int64_t step_number() const = 0;  ///< steps done since the run began
@@ -93,8 +94,9 @@ class StageContext {
   virtual void record(double target, const ShearStats* shear) = 0;
   /// The protocol has reached (next_stage, next_sub): stage-end snapshot and checkpoint.
   virtual void reached(std::int64_t next_stage, std::int64_t next_sub) = 0;
-  /// A stage that did not reach equilibrium within max_steps. \throws StageError
-  [[noreturn]] virtual void failed(double target, double unbalanced, double mismatch) = 0;
+  /// A stage that did not reach equilibrium within max_steps at `target` (Pa), with the largest
+  /// relative stress error `stress_error` of the boundary's parts. \throws StageError
+  [[noreturn]] virtual void failed(double target, double stress_error, double unbalanced, double mismatch) = 0;
   /// A biaxial stage's quasi-static measures on the terminal (a warning when out of its tolerances).
   virtual void report_shear() = 0;
 

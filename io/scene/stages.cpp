@@ -35,10 +35,17 @@ constexpr KindMask kServo = []<std::size_t... I>(std::index_sequence<I...>) {
 (std::make_index_sequence<std::variant_size_v<Params>>{});
 
 /// The parameters of kind K of a stage (a key's field: `member_of(part<Biaxial>, &Biaxial::confining)`).
-/// \pre the stage is of kind K (its keys are read only then)
+/// Writing, the stage is of kind K (its keys are read only then); reading a stage of another kind
+/// gives K's defaults (the key table reads each key's default from a fresh stage, of the first kind).
 template <class K>
 constexpr auto part = [](auto& g) -> auto& {
-  return std::get<K>(g.params);
+  if constexpr (std::is_const_v<std::remove_reference_t<decltype(g)>>) {
+    static const K defaults{};
+    const K* k = std::get_if<K>(&g.params);
+    return k ? *k : defaults;
+  } else {
+    return std::get<K>(g.params);
+  }
 };
 
 using stage::Biaxial;
@@ -59,7 +66,7 @@ constexpr double kBiaxialStressTol = 0.02;
 struct StageContext {
   const Loader& l;
   bool damping_local_given = false;  ///< the scene gives [damping] local
-  int box_walls = 0;                 ///< walls with normal +x, -x, +y or -y
+  bool box = false;                  ///< the walls hold a box of four (normals +x, -x, +y and -y)
   double rt_so_far = 0;              ///< N, the bonds' strength in force (a bond stage without Rt keeps it)
 };
 
@@ -295,7 +302,7 @@ const Table<StageSpec, StageContext>& stage_table() {
                "`\"affine\"` for biaxial, else `\"absolute\"`",
                [](const StageSpec& g, const StageContext&) { return std::string(biaxial(g) ? "affine" : "absolute"); })
            .then_check([](const Tab& t, StageSpec& g, StageContext& c) {
-             if (g.affine_damping && c.box_walls < 4)
+             if (g.affine_damping && !c.box)
                t.fail("damping_frame",
                       "\"affine\" measures velocities from the deformation of a box of four walls ([box] or "
                       "[[walls]]), which this scene lacks");
@@ -353,7 +360,7 @@ StageSpec read_stage(const Tab& t, StageContext& c) {
   table.read(t, g, c, [](const auto& k) { return k.info.name == "kind" || k.info.name == "name"; });
   refuse_other_kinds(t, g);
   const StageKind& kind = stage_kind(g);
-  if (g.servo() && c.box_walls < 4)
+  if (g.servo() && !c.box)
     t.fail(t.value(), "kind",
            fmt::format("a {} stage needs a box of four walls with normals +x, -x, +y and -y ([box] or [[walls]])",
                        kind.name));
@@ -421,9 +428,11 @@ void read_stages(Loader& l) {
   if (!arr) return;
   StageContext c{l};
   c.damping_local_given = l.top.has("damping") && l.top.table("damping")->has("local");
-  // Servo and strain-controlled stages need the box of four walls (normals +x, -x, +y, -y).
-  for (const auto& w : l.s.walls)
-    if ((std::fabs(w.nx) == 1.0 && w.ny == 0.0) || (w.nx == 0.0 && std::fabs(w.ny) == 1.0)) ++c.box_walls;
+  // Servo and strain-controlled stages need the box of four walls (normals +x, -x, +y, -y), as
+  // the run finds it among the walls.
+  std::vector<Wall> walls;
+  for (const auto& w : l.s.walls) walls.push_back(to_wall(w));
+  c.box = find_wall_box(walls).complete();
   c.rt_so_far = l.s.model.bond.Rt;
   std::size_t k = 0;
   for (const auto& e : *arr) {
