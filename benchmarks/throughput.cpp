@@ -173,10 +173,8 @@ int main(int argc, char** argv) {
     const double n = static_cast<double>(p.size());
     // Bytes held by the main per-particle and per-pair arrays (capacity; the pair history and the
     // cell list exist only during a rebuild).
-    const double b_particles = bytes(p.id) + bytes(p.r) + bytes(p.x) + bytes(p.y) + bytes(p.vx) + bytes(p.vy) +
-                               bytes(p.w) + bytes(p.theta) + bytes(p.m) + bytes(p.inv_m) + bytes(p.inv_I) +
-                               bytes(p.motion) + bytes(p.fx) + bytes(p.fy) + bytes(p.tq) + bytes(p.x_ref) +
-                               bytes(p.y_ref);
+    double b_particles = 0;
+    bdem::for_each_field([&](auto f) { b_particles += bytes(p.*f.column); });
     const double b_pairs = bytes(c.us) + bytes(c.flags) + bytes(c.i) + bytes(c.j) + bytes(c.fn) + bytes(c.fs) +
                            bytes(c.fxj) + bytes(c.fyj) + bytes(c.adj) + bytes(c.adj_start);
     const auto rate = [&](double seconds_per_step) { return seconds_per_step > 0 ? n / seconds_per_step : 0.0; };

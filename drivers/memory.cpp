@@ -22,9 +22,8 @@ constexpr double kMiB = 1024.0 * 1024.0;
 
 // Bytes of the engine's stores (core/particle_store.hpp, core/contact_store.hpp,
 // core/bond_store.hpp), per disk, pair-table row and bond.
-/// ParticleStore: the id, 15 columns of doubles (r, x, y, vx, vy, w, theta, m, 1/m, 1/I, fx, fy,
-/// torque, x_ref, y_ref) and the motion.
-constexpr double kDiskBytes = sizeof(Gid) + 15 * sizeof(double) + sizeof(Motion);
+/// ParticleStore: its columns (core/particle_fields.hpp).
+constexpr double kDiskBytes = field_bytes(0);
 /// A pair-table row: u_s, flags, two local indices, fn, fs and the force on j, and its two
 /// entries of the adjacency.
 constexpr double kRowBytes =
@@ -68,7 +67,7 @@ double engine_bytes(double n, double ghosts, double rows, bool bonds) {
 /// in global order, and the file's columns of the records.
 double checkpoint_bytes(double n, bool bonds) {
   const double records = sizeof(ParticleRecord) * n + kHistoryBytes * kHistoryPerDisk * n;
-  const double columns = (sizeof(std::int64_t) + 11 * sizeof(double) + 1) * n;
+  const double columns = static_cast<double>(field_bytes(kCheckpoint)) * n;
   return records + columns + (bonds ? 24.0 * kBondsPerDisk * n : 0.0);
 }
 

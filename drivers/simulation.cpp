@@ -25,10 +25,13 @@ namespace {
 /// The outputs a continued run appends to (their lengths are in every checkpoint).
 const char* const kOutputFiles[] = {"history.csv", "particles.csv", "pairs.csv", "breakage.csv", "stages.csv"};
 
-/// State of one traced particle, sent to rank 0.
+/// State of one traced particle, sent to rank 0: what particles.csv writes and the radius.
 struct TraceParticle {
-  Gid id;
-  double x, y, r, vx, vy, w, fx, fy, tq;
+  Record<kTrace> fields;
+  double r;
+  [[nodiscard]] Gid id() const { return get<&ParticleStore::id>(fields); }
+  [[nodiscard]] double x() const { return get<&ParticleStore::x>(fields); }
+  [[nodiscard]] double y() const { return get<&ParticleStore::y>(fields); }
 };
 /// State of one traced pair, sent to rank 0 by the owner of its lower id.
 struct TracePair {
@@ -365,7 +368,7 @@ void Simulation::write_traces(std::int64_t step) {
   std::vector<TraceParticle> mine;
   for (std::size_t k = 0; k < p.n_owned(); ++k)
     if (std::binary_search(traced_ids_.begin(), traced_ids_.end(), p.id[k]))
-      mine.push_back({p.id[k], p.x[k], p.y[k], p.r[k], p.vx[k], p.vy[k], p.w[k], p.fx[k], p.fy[k], p.tq[k]});
+      mine.push_back({p.record<kTrace>(k), p.r[k]});
   std::vector<TracePair> rows;
   for (const auto& key : scene_.trace_pairs) {
     const auto row = c.find(p, key);
@@ -380,15 +383,12 @@ void Simulation::write_traces(std::int64_t step) {
   if (!comm_.root()) return;
   auto find_p = [&](Gid g) -> const TraceParticle& {
     for (const auto& q : all)
-      if (q.id == g) return q;
+      if (q.id() == g) return q;
     throw std::logic_error("traced particle " + std::to_string(g) + " is owned by no rank");
   };
   if (particles_.open())
-    for (const Gid g : scene_.trace_particles) {
-      const auto& q = find_p(g);
-      particles_.row(
-          fmt::format("{},{},{},{},{},{},{},{},{},{},{}", step, t, g, q.x, q.y, q.vx, q.vy, q.w, q.fx, q.fy, q.tq));
-    }
+    for (const Gid g : scene_.trace_particles)
+      particles_.row(fmt::format("{},{},", step, t) + csv_row(find_p(g).fields));
   if (pairs_.open())
     for (const auto& key : scene_.trace_pairs) {
       auto it = std::find_if(all_rows.begin(), all_rows.end(), [&](const TracePair& r) { return r.key == key; });
@@ -398,7 +398,7 @@ void Simulation::write_traces(std::int64_t step) {
       } else {  // not in any neighbour list: an open, unbonded pair
         const auto& a = find_p(key.lo);
         const auto& b = find_p(key.hi);
-        r.un = a.r + b.r - std::sqrt((b.x - a.x) * (b.x - a.x) + (b.y - a.y) * (b.y - a.y));
+        r.un = a.r + b.r - std::sqrt((b.x() - a.x()) * (b.x() - a.x()) + (b.y() - a.y()) * (b.y() - a.y()));
       }
       pairs_.row(fmt::format("{},{},{},{},{},{},{},{},{}", step, t, key.lo, key.hi, r.un, r.us, r.fn, r.fs, r.bonded));
     }
@@ -424,16 +424,16 @@ void Simulation::flush_events() {
 
 void Simulation::write_final_state(const std::string& path) {
   const auto& p = engine_.particles;
-  std::vector<ParticleRecord> mine;
+  using Final = Record<kOutput>;
+  std::vector<Final> mine;
   mine.reserve(p.n_owned());
-  for (std::size_t k = 0; k < p.n_owned(); ++k) mine.push_back(p.record(k));
+  for (std::size_t k = 0; k < p.n_owned(); ++k) mine.push_back(p.record<kOutput>(k));
   auto all = comm_.gather(mine);
   if (!comm_.root()) return;
-  std::sort(all.begin(), all.end(), [](const ParticleRecord& a, const ParticleRecord& b) { return a.id < b.id; });
-  CsvFile f(path, {"id", "x", "y", "r", "vx", "vy", "omega", "theta", "fx", "fy", "torque"});
-  for (const auto& q : all)
-    f.row(fmt::format("{},{},{},{},{},{},{},{},{},{},{}", q.id, q.x, q.y, q.r, q.vx, q.vy, q.w, q.theta, q.fx, q.fy,
-                      q.tq));
+  std::sort(all.begin(), all.end(),
+            [](const Final& a, const Final& b) { return get<&ParticleStore::id>(a) < get<&ParticleStore::id>(b); });
+  CsvFile f(path, csv_columns<kOutput>());
+  for (const auto& q : all) f.row(csv_row(q));
 }
 
 BoxState Simulation::measure_box() {
@@ -892,8 +892,11 @@ void Simulation::run(const RunOptions& opt) {
       f = len < 0 ? CsvFile(path, columns) : CsvFile::resume(path, len, columns);
     };
     open(history_, "history.csv", cols);
-    if (!scene_.trace_particles.empty())
-      open(particles_, "particles.csv", {"step", "time", "id", "x", "y", "vx", "vy", "omega", "fx", "fy", "torque"});
+    if (!scene_.trace_particles.empty()) {
+      std::vector<std::string> columns{"step", "time"};
+      for (auto& c : csv_columns<kTrace>()) columns.push_back(std::move(c));
+      open(particles_, "particles.csv", columns);
+    }
     if (!scene_.trace_pairs.empty())
       open(pairs_, "pairs.csv", {"step", "time", "id1", "id2", "un", "us", "fn", "fs", "bonded"});
     if (scene_.bonds_possible)

@@ -3,6 +3,7 @@
 /// The step loop of a run: sets up the engine and the domain decomposition from a scene,
 /// steps it, gathers statistics and writes the outputs on rank 0.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -227,13 +228,18 @@ class Simulation {
   /// its outputs up to that checkpoint into opt.out_dir and restores from it. Collective.
   /// \throws CheckpointError naming what is missing or differs
   Checkpoint start_from(const StartSpec& start, const RunOptions& opt);
+  /// Centre x, y and radius r of a disk, m.
+  static std::array<double, 3> shape_of(const ParticleSpec& d) { return {d.x, d.y, d.r}; }
+  static std::array<double, 3> shape_of(const ParticleRecord& d) {
+    return {get<&ParticleStore::x>(d), get<&ParticleStore::y>(d), get<&ParticleStore::r>(d)};
+  }
   /// Lays the block grid and the partition over disks at (x, y), the largest radius r_max and the
   /// walls' anchor points. Collective; every rank passes the same values.
   void partition_over(std::vector<double> x, std::vector<double> y, double r_max, const std::vector<double>& wall_x,
                       const std::vector<double>& wall_y);
-  /// partition_over the centres of `disks` (each with x, y, r) and the anchors of `walls` (each
-  /// with px, py), from copies that are gone when it returns; the disks' sums as well.
-  /// Collective; every rank passes the same disks and walls.
+  /// partition_over the centres of `disks` (a scene's disks or a checkpoint's records) and the
+  /// anchors of `walls` (each with px, py), from copies that are gone when it returns; the disks'
+  /// sums as well. Collective; every rank passes the same disks and walls.
   template <class Disks, class Walls>
   DiskSums partition_disks(const Disks& disks, const Walls& walls) {
     DiskSums sums;
@@ -241,9 +247,10 @@ class Simulation {
     x.reserve(disks.size() + walls.size());
     y.reserve(disks.size() + walls.size());
     for (const auto& d : disks) {
-      x.push_back(d.x);
-      y.push_back(d.y);
-      sums.add(d.r);
+      const auto [dx, dy, dr] = shape_of(d);
+      x.push_back(dx);
+      y.push_back(dy);
+      sums.add(dr);
     }
     for (const auto& w : walls) {
       wx.push_back(w.px);

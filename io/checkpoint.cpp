@@ -5,9 +5,11 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <type_traits>
 
 #include "bdem/version.hpp"
 #include "io/global_order.hpp"
@@ -18,7 +20,34 @@ namespace bdem {
 namespace {
 
 constexpr const char* kSchema = "bdem-checkpoint";
-constexpr int kParticleFields = 11;  // r, x, y, vx, vy, omega, theta, m, fx, fy, torque
+
+/// A checkpointed double goes into the table /particles/state, at its column; any other
+/// checkpointed field into a dataset /particles/<name> of its own (core/particle_fields.hpp).
+template <class F>
+constexpr bool in_state_table(F f) {
+  return (f.roles & kCheckpoint) && std::is_same_v<typename F::value_type, double>;
+}
+template <class F>
+constexpr bool own_dataset(F f) {
+  return (f.roles & kCheckpoint) && !std::is_same_v<typename F::value_type, double>;
+}
+/// Columns of /particles/state.
+constexpr std::size_t kStateColumns = [] {
+  std::size_t n = 0;
+  for_each_field([&](auto f) { n += in_state_table(f) ? 1 : 0; });
+  return n;
+}();
+constexpr bool state_columns_tile() {
+  std::array<int, kStateColumns> seen{};
+  bool ok = true;
+  for_each_field([&](auto f) {
+    if (!in_state_table(f)) return;
+    ok = ok && f.state_column >= 0 && static_cast<std::size_t>(f.state_column) < kStateColumns &&
+         seen[static_cast<std::size_t>(f.state_column)]++ == 0;
+  });
+  return ok;
+}
+static_assert(state_columns_tile(), "the checkpointed doubles' state columns are not 0, 1, ... each once");
 
 struct PairRow {
   PairKey key;
@@ -100,8 +129,10 @@ void write_checkpoint(const std::string& path, const Engine& e, const Comm& comm
   mine.reserve(n);
   for (std::size_t k = 0; k < n; ++k) mine.push_back(p.record(k));
   const auto parts = to_global_order(
-      std::move(mine), comm, [](const ParticleRecord& r) { return r.id; },
-      [](const ParticleRecord& a, const ParticleRecord& b) { return a.id < b.id; });
+      std::move(mine), comm, [](const ParticleRecord& r) { return get<&ParticleStore::id>(r); },
+      [](const ParticleRecord& a, const ParticleRecord& b) {
+        return get<&ParticleStore::id>(a) < get<&ParticleStore::id>(b);
+      });
   // Pair history: rows whose lower id is owned here, with any state worth keeping.
   const auto& c = e.contacts;
   std::vector<PairRow> pairs;
@@ -157,19 +188,22 @@ void write_checkpoint(const std::string& path, const Engine& e, const Comm& comm
                                               static_cast<std::int64_t>(info.bonds), static_cast<std::int64_t>(nw)});
     f.group("/particles");
     {
-      std::vector<std::int64_t> id;
-      std::vector<double> st;
-      std::vector<std::uint8_t> motion;
-      id.reserve(parts.rows.size());
-      st.reserve(kParticleFields * parts.rows.size());
-      for (const auto& r : parts.rows) {
-        id.push_back(static_cast<std::int64_t>(r.id));
-        st.insert(st.end(), {r.r, r.x, r.y, r.vx, r.vy, r.w, r.theta, r.m, r.fx, r.fy, r.tq});
-        motion.push_back(static_cast<std::uint8_t>(r.motion));
-      }
-      f.write_rows("/particles/id", id.data(), id.size(), parts.offset, parts.total);
-      f.write_rows("/particles/state", st.data(), id.size(), parts.offset, parts.total, kParticleFields);
-      f.write_rows("/particles/motion", motion.data(), id.size(), parts.offset, parts.total);
+      const auto& rows = parts.rows;
+      const std::size_t nl = rows.size();
+      std::vector<double> st(kStateColumns * nl);
+      for_each_field([&](auto fld) {
+        using F = decltype(fld);
+        if constexpr (in_state_table(F{})) {
+          for (std::size_t k = 0; k < nl; ++k) st[kStateColumns * k + F::state_column] = get<F::column>(rows[k]);
+        } else if constexpr (own_dataset(F{})) {
+          using S = h5::stored_t<typename F::value_type>;
+          std::vector<S> v;
+          v.reserve(nl);
+          for (const auto& r : rows) v.push_back(static_cast<S>(get<F::column>(r)));
+          f.write_rows("/particles/" + std::string(F::name), v.data(), nl, parts.offset, parts.total);
+        }
+      });
+      f.write_rows("/particles/state", st.data(), nl, parts.offset, parts.total, kStateColumns);
     }
     f.group("/contacts");
     {
@@ -241,19 +275,22 @@ Checkpoint read_checkpoint(const std::string& path, const Comm& comm) {
     auto f = h5::File::open(path, comm);
     c.info = read_attributes(f);
     std::vector<std::uint64_t> dims;
-    const auto id = f.read<std::int64_t>("/particles/id", &dims);
-    expect_rows(f, "/particles/id", dims, c.info.particles, 0);
+    const std::size_t np = c.info.particles;
+    c.particles.resize(np);
     const auto st = f.read<double>("/particles/state", &dims);
-    expect_rows(f, "/particles/state", dims, c.info.particles, kParticleFields);
-    const auto motion = f.read<std::uint8_t>("/particles/motion", &dims);
-    expect_rows(f, "/particles/motion", dims, c.info.particles, 0);
-    c.particles.resize(id.size());
-    for (std::size_t k = 0; k < id.size(); ++k) {
-      const double* s = &st[kParticleFields * k];
-      c.particles[k] = {
-          static_cast<Gid>(id[k]),       s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10],
-          static_cast<Motion>(motion[k])};
-    }
+    expect_rows(f, "/particles/state", dims, np, kStateColumns);
+    for_each_field([&](auto fld) {
+      using F = decltype(fld);
+      using T = typename F::value_type;
+      if constexpr (in_state_table(F{})) {
+        for (std::size_t k = 0; k < np; ++k) get<F::column>(c.particles[k]) = st[kStateColumns * k + F::state_column];
+      } else if constexpr (own_dataset(F{})) {
+        const std::string name = "/particles/" + std::string(F::name);
+        const auto v = f.read<h5::stored_t<T>>(name, &dims);
+        expect_rows(f, name, dims, np, 0);
+        for (std::size_t k = 0; k < np; ++k) get<F::column>(c.particles[k]) = static_cast<T>(v[k]);
+      }
+    });
     const auto keys = read_pairs(f, "/contacts/id");
     if (keys.size() != c.info.contacts) throw h5::Error(fmt::format("{}: /contacts/id has the wrong shape", path));
     const auto cs = f.read<double>("/contacts/state", &dims);
@@ -324,7 +361,7 @@ void restore_particles(const Checkpoint& c, Engine& e, const Comm& comm,
                        const std::function<bool(double, double)>& owns) {
   auto& p = e.particles;
   for (const auto& r : c.particles)
-    if (owns(r.x, r.y)) p.add_owned(r);
+    if (owns(get<&ParticleStore::x>(r), get<&ParticleStore::y>(r))) p.add_owned(r);
   if (c.walls.size() != e.walls.size())
     throw CheckpointError(fmt::format("the checkpoint has {} walls, the scene {}", c.walls.size(), e.walls.size()));
   for (std::size_t w = 0; w < e.walls.size(); ++w) {

@@ -14,6 +14,7 @@
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "parallel/comm.hpp"
@@ -52,6 +53,23 @@ template <>
 inline hid_t native<std::uint8_t>() {
   return H5T_NATIVE_UINT8;
 }
+
+/// How a value of the core is stored in bdem's files: an enumeration as its underlying type, a
+/// global id (uint64) as int64, as readers such as numpy's expect ids; anything else as it is.
+template <class T, bool = std::is_enum_v<T>>
+struct Stored {
+  using type = T;
+};
+template <class T>
+struct Stored<T, true> {
+  using type = std::underlying_type_t<T>;
+};
+template <>
+struct Stored<std::uint64_t, false> {
+  using type = std::int64_t;
+};
+template <class T>
+using stored_t = typename Stored<T>::type;
 
 /// An open HDF5 file, shared by all ranks of `comm`.
 class File {

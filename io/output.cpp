@@ -10,6 +10,9 @@
 
 namespace bdem {
 
+std::string csv_value(double v) { return fmt::format("{}", v); }
+std::string csv_value(std::uint64_t v) { return fmt::format("{}", v); }
+
 CsvFile::CsvFile(const std::string& path, const std::vector<std::string>& columns) : path_(path) {
   f_ = std::fopen(path.c_str(), "w");
   if (!f_) throw OutputError(fmt::format("cannot create {}: {}", path, std::strerror(errno)));

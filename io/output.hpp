@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "core/particle_fields.hpp"
+
 namespace bdem {
 
 /// Error creating or writing an output file.
@@ -50,6 +52,30 @@ class CsvFile {
   std::FILE* f_ = nullptr;
   std::string path_;
 };
+
+/// A number as the CSV outputs write it: the shortest form that reads back to the same value.
+std::string csv_value(double v);
+std::string csv_value(std::uint64_t v);
+
+/// The CSV column names of the fields of Record<R> (core/particle_fields.hpp), in order.
+template <unsigned R>
+std::vector<std::string> csv_columns() {
+  std::vector<std::string> names;
+  const Record<R> q{};
+  for_each_value(q, [&](auto f, const auto&) { names.emplace_back(f.name); });
+  return names;
+}
+
+/// A record's values as CSV columns, comma-separated, in the order of csv_columns<R>().
+template <unsigned R>
+std::string csv_row(const Record<R>& q) {
+  std::string line;
+  for_each_value(q, [&](auto, const auto& v) {
+    if (!line.empty()) line += ',';
+    line += csv_value(v);
+  });
+  return line;
+}
 
 /// Prepares an output folder: creates it if needed and refuses one that already holds a run's
 /// outputs unless `overwrite` is set, in which case the earlier run's checkpoints, snapshots and

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <string_view>
+#include <type_traits>
 
 #include "bdem/version.hpp"
 #include "core/walls.hpp"
@@ -19,11 +21,34 @@ namespace bdem {
 
 namespace {
 
+/// A disk's output fields and its number of intact bonds.
 struct PartRow {
-  Gid id;
-  double x, y, r, vx, vy, w, theta, fx, fy, tq;
+  Record<kOutput> fields;
   std::int32_t bonds;
+  [[nodiscard]] Gid id() const { return get<&ParticleStore::id>(fields); }
 };
+
+/// The dataset of the disks' centres (x, y), the particles' geometry; every other vector has three
+/// components, z 0, as ParaView's vectors do.
+constexpr std::string_view kGeometry = "position";
+
+/// Components of the snapshot dataset `name` of the output fields (core/particle_fields.hpp).
+constexpr std::size_t dataset_width(std::string_view name) {
+  std::size_t n = 0;
+  for_each_field([&](auto f) {
+    if ((f.roles & kOutput) && f.snapshot == name) n = std::max(n, static_cast<std::size_t>(f.component) + 1);
+  });
+  return n == 1 || name == kGeometry ? n : 3;
+}
+
+/// Calls f(head) for each particle dataset of a snapshot, in the fields' order: `head` the
+/// FieldAt of its first component.
+template <class F>
+void for_each_particle_dataset(F&& f) {
+  for_each_field([&](auto head) {
+    if constexpr ((decltype(head)::roles & kOutput) && decltype(head)::component == 0) f(head);
+  });
+}
 
 struct ContactRow {
   PairKey key;
@@ -35,7 +60,7 @@ struct ContactRow {
 std::vector<Gid> all_ids(const GlobalBlock<PartRow>& b, const Comm& comm) {
   std::vector<Gid> mine;
   mine.reserve(b.rows.size());
-  for (const auto& r : b.rows) mine.push_back(r.id);
+  for (const auto& r : b.rows) mine.push_back(r.id());
   auto all = comm.gather(mine);
   comm.broadcast(all);
   return all;
@@ -117,12 +142,11 @@ SnapshotEntry write_snapshot(const std::string& path, const Engine& e, const Com
     std::int32_t bonded = 0;
     for (std::uint32_t a = c.adj_start[k]; a < c.adj_start[k + 1]; ++a)
       if (c.flags[c.adj[a] >> 1] & ContactStore::kBonded) ++bonded;
-    parts.push_back(
-        {p.id[k], p.x[k], p.y[k], p.r[k], p.vx[k], p.vy[k], p.w[k], p.theta[k], p.fx[k], p.fy[k], p.tq[k], bonded});
+    parts.push_back({p.record<kOutput>(k), bonded});
   }
   const auto pb = to_global_order(
-      std::move(parts), comm, [](const PartRow& r) { return r.id; },
-      [](const PartRow& a, const PartRow& b) { return a.id < b.id; });
+      std::move(parts), comm, [](const PartRow& r) { return r.id(); },
+      [](const PartRow& a, const PartRow& b) { return a.id() < b.id(); });
   std::vector<ContactRow> rows;
   for (std::size_t k = 0; k < c.size(); ++k) {
     if (c.i[k] >= n) continue;  // each pair once: on the owner of its lower id
@@ -180,30 +204,27 @@ SnapshotEntry write_snapshot(const std::string& path, const Engine& e, const Com
     const auto nl = pb.rows.size();
     f.group("/particles");
     {
-      std::vector<std::int64_t> id, row;
-      std::vector<double> pos, vel, force, r, w, th, tq;
+      for_each_particle_dataset([&](auto head) {
+        using H = decltype(head);
+        using S = h5::stored_t<typename H::value_type>;
+        constexpr std::size_t width = dataset_width(H::snapshot);
+        std::vector<S> v(width * nl, S{});
+        for_each_field([&](auto g) {
+          using G = decltype(g);
+          if constexpr ((G::roles & kOutput) && G::snapshot == H::snapshot)
+            for (std::size_t k = 0; k < nl; ++k)
+              v[width * k + G::component] = static_cast<S>(get<G::column>(pb.rows[k].fields));
+        });
+        f.write_rows("/particles/" + std::string(H::snapshot), v.data(), nl, pb.offset, pb.total,
+                     width == 1 ? 0 : width);
+      });
+      std::vector<std::int64_t> row;
       std::vector<std::int32_t> nb;
       for (const auto& q : pb.rows) {
         row.push_back(static_cast<std::int64_t>(pb.offset + row.size()));
-        id.push_back(static_cast<std::int64_t>(q.id));
-        pos.insert(pos.end(), {q.x, q.y});
-        vel.insert(vel.end(), {q.vx, q.vy, 0.0});
-        force.insert(force.end(), {q.fx, q.fy, 0.0});
-        r.push_back(q.r);
-        w.push_back(q.w);
-        th.push_back(q.theta);
-        tq.push_back(q.tq);
         nb.push_back(q.bonds);
       }
-      f.write_rows("/particles/id", id.data(), nl, pb.offset, pb.total);
       f.write_rows("/particles/index", row.data(), nl, pb.offset, pb.total);
-      f.write_rows("/particles/position", pos.data(), nl, pb.offset, pb.total, 2);
-      f.write_rows("/particles/radius", r.data(), nl, pb.offset, pb.total);
-      f.write_rows("/particles/velocity", vel.data(), nl, pb.offset, pb.total, 3);
-      f.write_rows("/particles/omega", w.data(), nl, pb.offset, pb.total);
-      f.write_rows("/particles/theta", th.data(), nl, pb.offset, pb.total);
-      f.write_rows("/particles/force", force.data(), nl, pb.offset, pb.total, 3);
-      f.write_rows("/particles/torque", tq.data(), nl, pb.offset, pb.total);
       f.write_rows("/particles/bonds", nb.data(), nl, pb.offset, pb.total);
     }
     f.group("/contacts");
@@ -317,22 +338,27 @@ std::string snapshots_xdmf(const std::vector<SnapshotEntry>& entries, SnapshotGr
       return "    <Geometry GeometryType=\"XY\">\n" + item(path, fmt::format("{} 2", points), "Float", 8) +
              "    </Geometry>\n";
     };
+    const std::string centres = "/particles/" + std::string(kGeometry);
     const std::string n = std::to_string(s.particles), mc = std::to_string(s.contacts), nw = std::to_string(s.walls);
     x += fmt::format("   <Grid Name=\"{}\" GridType=\"Uniform\">\n    <Time Value=\"{}\"/>\n", name, s.time);
     switch (g) {
       case SnapshotGrid::particles:  // a vertex per disk, at its centre
-        x += topology("Polyvertex", s.particles, 1, "/particles/index") + geometry("/particles/position", s.particles);
-        x += attribute("id", "Scalar", "Node", "/particles/id", n, "Int", 8);
-        x += attribute("radius", "Scalar", "Node", "/particles/radius", n, "Float", 8);
-        x += attribute("velocity", "Vector", "Node", "/particles/velocity", n + " 3", "Float", 8);
-        x += attribute("omega", "Scalar", "Node", "/particles/omega", n, "Float", 8);
-        x += attribute("theta", "Scalar", "Node", "/particles/theta", n, "Float", 8);
-        x += attribute("force", "Vector", "Node", "/particles/force", n + " 3", "Float", 8);
-        x += attribute("torque", "Scalar", "Node", "/particles/torque", n, "Float", 8);
+        x += topology("Polyvertex", s.particles, 1, "/particles/index") + geometry(centres.c_str(), s.particles);
+        for_each_particle_dataset([&](auto head) {
+          using H = decltype(head);
+          using S = h5::stored_t<typename H::value_type>;
+          constexpr std::size_t width = dataset_width(H::snapshot);
+          if constexpr (H::snapshot != kGeometry) {
+            const std::string name(H::snapshot), path = "/particles/" + name;
+            x += attribute(name.c_str(), width == 1 ? "Scalar" : "Vector", "Node", path.c_str(),
+                           width == 1 ? n : fmt::format("{} {}", n, width), std::is_integral_v<S> ? "Int" : "Float",
+                           static_cast<int>(sizeof(S)));
+          }
+        });
         x += attribute("bonds", "Scalar", "Node", "/particles/bonds", n, "Int", 4);
         break;
       case SnapshotGrid::contacts:  // a line between the centres of each pair
-        x += topology("Polyline", s.contacts, 2, "/contacts/index") + geometry("/particles/position", s.particles);
+        x += topology("Polyline", s.contacts, 2, "/contacts/index") + geometry(centres.c_str(), s.particles);
         x += attribute("fn", "Scalar", "Cell", "/contacts/fn", mc, "Float", 8);
         x += attribute("fs", "Scalar", "Cell", "/contacts/fs", mc, "Float", 8);
         x += attribute("bonded", "Scalar", "Cell", "/contacts/bonded", mc, "Char", 1);

@@ -10,7 +10,7 @@ void GhostExchange::build(Engine& e, const Partition& part, double halo, const C
   const int me = comm.rank(), P = comm.size();
   const std::size_t n = p.n_owned();
   send_.assign(P, {});
-  std::vector<std::vector<ParticleRecord>> out(P);
+  std::vector<std::vector<GhostRecord>> out(P);
   int ranks[9];
   for (std::size_t k = 0; k < n; ++k) {
     const double x = p.x[k], y = p.y[k];
@@ -28,13 +28,13 @@ void GhostExchange::build(Engine& e, const Partition& part, double halo, const C
       }
     for (int q = 0; q < nr; ++q) {
       send_[ranks[q]].push_back(static_cast<Index>(k));
-      out[ranks[q]].push_back(p.record(k));
+      out[ranks[q]].push_back(p.record<kGhost>(k));
     }
   }
   send_count_.resize(static_cast<std::size_t>(P));
   for (int r = 0; r < P; ++r) send_count_[static_cast<std::size_t>(r)] = static_cast<int>(send_[r].size());
   const auto got = comm.alltoallv(out, &recv_count_);
-  for (const auto& q : got) p.add_ghost(q.id, q.x, q.y, q.r, q.m, q.motion, q.vx, q.vy, q.w);
+  for (const auto& q : got) p.add_ghost(q);
 }
 
 void GhostExchange::forward(Engine& e, const Comm& comm) {
@@ -51,16 +51,10 @@ void GhostExchange::forward(Engine& e, const Comm& comm) {
   in_buf_.resize(nrecv);
   std::size_t off = 0;
   for (int r = 0; r < P; ++r)
-    for (const Index k : send_[r]) out_buf_[off++] = {p.x[k], p.y[k], p.vx[k], p.vy[k], p.w[k]};
+    for (const Index k : send_[r]) out_buf_[off++] = p.record<kKinematics>(k);
   comm.exchange(out_buf_, send_count_, in_buf_, recv_count_);
   const std::size_t g0 = p.n_owned();
-  for (std::size_t k = 0; k < in_buf_.size(); ++k) {
-    p.x[g0 + k] = in_buf_[k].x;
-    p.y[g0 + k] = in_buf_[k].y;
-    p.vx[g0 + k] = in_buf_[k].vx;
-    p.vy[g0 + k] = in_buf_[k].vy;
-    p.w[g0 + k] = in_buf_[k].w;
-  }
+  for (std::size_t k = 0; k < in_buf_.size(); ++k) p.assign(g0 + k, in_buf_[k]);
 }
 
 }  // namespace bdem
