@@ -32,6 +32,9 @@ struct PartRow {
 /// components, z 0, as ParaView's vectors do.
 constexpr std::string_view kGeometry = "position";
 
+/// The path of the snapshot's particle dataset `name`.
+std::string particle_path(std::string_view name) { return "/particles/" + std::string(name); }
+
 /// Components of the snapshot dataset `name` of the output fields (core/particle_fields.hpp).
 constexpr std::size_t dataset_width(std::string_view name) {
   std::size_t n = 0;
@@ -41,12 +44,22 @@ constexpr std::size_t dataset_width(std::string_view name) {
   return n == 1 || name == kGeometry ? n : 3;
 }
 
-/// Calls f(head) for each particle dataset of a snapshot, in the fields' order: `head` the
-/// FieldAt of its first component.
+/// A particle dataset of a snapshot: the output fields of one snapshot name, H the FieldAt of its
+/// first component.
+template <class H>
+struct ParticleDataset {
+  using Stored = h5::stored_t<typename H::value_type>;
+  static constexpr std::string_view name = H::snapshot;
+  static constexpr std::size_t width = dataset_width(name);
+  static std::string path() { return particle_path(name); }
+};
+
+/// Calls f(ParticleDataset<H>{}) for each particle dataset of a snapshot, in the fields' order.
 template <class F>
 void for_each_particle_dataset(F&& f) {
   for_each_field([&](auto head) {
-    if constexpr ((decltype(head)::roles & kOutput) && decltype(head)::component == 0) f(head);
+    using H = decltype(head);
+    if constexpr ((H::roles & kOutput) && H::component == 0) f(ParticleDataset<H>{});
   });
 }
 
@@ -204,19 +217,17 @@ SnapshotEntry write_snapshot(const std::string& path, const Engine& e, const Com
     const auto nl = pb.rows.size();
     f.group("/particles");
     {
-      for_each_particle_dataset([&](auto head) {
-        using H = decltype(head);
-        using S = h5::stored_t<typename H::value_type>;
-        constexpr std::size_t width = dataset_width(H::snapshot);
-        std::vector<S> v(width * nl, S{});
+      for_each_particle_dataset([&](auto d) {
+        using D = decltype(d);
+        using S = typename D::Stored;
+        std::vector<S> v(D::width * nl, S{});
         for_each_field([&](auto g) {
           using G = decltype(g);
-          if constexpr ((G::roles & kOutput) && G::snapshot == H::snapshot)
+          if constexpr ((G::roles & kOutput) && G::snapshot == D::name)
             for (std::size_t k = 0; k < nl; ++k)
-              v[width * k + G::component] = static_cast<S>(get<G::column>(pb.rows[k].fields));
+              v[D::width * k + G::component] = static_cast<S>(get<G::column>(pb.rows[k].fields));
         });
-        f.write_rows("/particles/" + std::string(H::snapshot), v.data(), nl, pb.offset, pb.total,
-                     width == 1 ? 0 : width);
+        f.write_rows(D::path(), v.data(), nl, pb.offset, pb.total, D::width == 1 ? 0 : D::width);
       });
       std::vector<std::int64_t> row;
       std::vector<std::int32_t> nb;
@@ -338,22 +349,19 @@ std::string snapshots_xdmf(const std::vector<SnapshotEntry>& entries, SnapshotGr
       return "    <Geometry GeometryType=\"XY\">\n" + item(path, fmt::format("{} 2", points), "Float", 8) +
              "    </Geometry>\n";
     };
-    const std::string centres = "/particles/" + std::string(kGeometry);
+    const std::string centres = particle_path(kGeometry);
     const std::string n = std::to_string(s.particles), mc = std::to_string(s.contacts), nw = std::to_string(s.walls);
     x += fmt::format("   <Grid Name=\"{}\" GridType=\"Uniform\">\n    <Time Value=\"{}\"/>\n", name, s.time);
     switch (g) {
       case SnapshotGrid::particles:  // a vertex per disk, at its centre
         x += topology("Polyvertex", s.particles, 1, "/particles/index") + geometry(centres.c_str(), s.particles);
-        for_each_particle_dataset([&](auto head) {
-          using H = decltype(head);
-          using S = h5::stored_t<typename H::value_type>;
-          constexpr std::size_t width = dataset_width(H::snapshot);
-          if constexpr (H::snapshot != kGeometry) {
-            const std::string name(H::snapshot), path = "/particles/" + name;
-            x += attribute(name.c_str(), width == 1 ? "Scalar" : "Vector", "Node", path.c_str(),
-                           width == 1 ? n : fmt::format("{} {}", n, width), std::is_integral_v<S> ? "Int" : "Float",
-                           static_cast<int>(sizeof(S)));
-          }
+        for_each_particle_dataset([&](auto d) {
+          using D = decltype(d);
+          using S = typename D::Stored;
+          if constexpr (D::name != kGeometry)
+            x += attribute(std::string(D::name).c_str(), D::width == 1 ? "Scalar" : "Vector", "Node", D::path().c_str(),
+                           D::width == 1 ? n : fmt::format("{} {}", n, D::width),
+                           std::is_integral_v<S> ? "Int" : "Float", static_cast<int>(sizeof(S)));
         });
         x += attribute("bonds", "Scalar", "Node", "/particles/bonds", n, "Int", 4);
         break;
