@@ -175,8 +175,10 @@ int main(int argc, char** argv) {
     // cell list exist only during a rebuild).
     double b_particles = 0;
     bdem::for_each_field([&](auto f) { b_particles += bytes(p.*f.column); });
-    const double b_pairs = bytes(c.us) + bytes(c.flags) + bytes(c.i) + bytes(c.j) + bytes(c.fn) + bytes(c.fs) +
-                           bytes(c.fxj) + bytes(c.fyj) + bytes(c.adj) + bytes(c.adj_start);
+    double b_pairs = 0;
+    for (const auto& v : c.history) b_pairs += bytes(v);
+    b_pairs += bytes(c.flags) + bytes(c.i) + bytes(c.j) + bytes(c.fn) + bytes(c.fs) + bytes(c.fxj) + bytes(c.fyj) +
+               bytes(c.adj) + bytes(c.adj_start);
     const auto rate = [&](double seconds_per_step) { return seconds_per_step > 0 ? n / seconds_per_step : 0.0; };
     const double st = steps > 0 ? t_steps / static_cast<double>(steps) : 0.0;
     const std::int64_t rebuilds = e.rebuilds() - rebuilds0;

@@ -25,34 +25,43 @@ std::uint8_t ContactStore::hist_flags(std::size_t h) const {
   return static_cast<std::uint8_t>(std::bit_cast<std::uint64_t>(fs[h]));
 }
 
-void ContactStore::set_hist(std::size_t h, const PairKey& k, double u, std::uint8_t f) {
-  fxj[h] = std::bit_cast<double>(k.lo);
-  fyj[h] = std::bit_cast<double>(k.hi);
-  fn[h] = u;
-  fs[h] = std::bit_cast<double>(static_cast<std::uint64_t>(f));
+void ContactStore::set_hist(std::size_t h, const HistoryRow& r) {
+  fxj[h] = std::bit_cast<double>(r.key.lo);
+  fyj[h] = std::bit_cast<double>(r.key.hi);
+  fs[h] = std::bit_cast<double>(static_cast<std::uint64_t>(r.flags));
+  for (std::size_t v = 0; v < kHistoryWidth; ++v) hist_values(v)[h] = r.value[v];
 }
 
 void ContactStore::move_hist(std::size_t from, std::size_t to) {
-  fxj[to] = fxj[from];
-  fyj[to] = fyj[from];
-  fn[to] = fn[from];
-  fs[to] = fs[from];
+  for_each_hist_column([&](std::vector<double>& c) { c[to] = c[from]; });
+}
+
+bool ContactStore::has_history(std::size_t k) const {
+  if (flags[k] != 0) return true;
+  for (const auto& v : history)
+    if (v[k] != 0.0 || std::signbit(v[k])) return true;
+  return false;
+}
+
+ContactStore::HistoryRow ContactStore::history_row(const ParticleStore& p, std::size_t k) const {
+  HistoryRow r{key(p, k), {}, flags[k]};
+  for (std::size_t v = 0; v < kHistoryWidth; ++v) r.value[v] = history[v][k];
+  return r;
 }
 
 void ContactStore::to_history(const ParticleStore& p) {
   const std::size_t n = i.size();
   if (n == 0) return;
-  // A row has history if u_s is anything but +0 (a -0 is carried as it is) or a flag is set.
   // Row k's history goes to h <= k of the force columns, which hold n rows.
-  for (auto* v : {&fn, &fs, &fxj, &fyj}) v->resize(n);
+  for_each_hist_column([&](std::vector<double>& c) { c.resize(n); });
   std::size_t h = 0;
   for (std::size_t k = 0; k < n; ++k)
-    if (flags[k] != 0 || us[k] != 0.0 || std::signbit(us[k])) set_hist(h++, key(p, k), us[k], flags[k]);
+    if (has_history(k)) set_hist(h++, history_row(p, k));
   n_hist_ = h;
   last_rows_ = n;
   i.clear();
   j.clear();
-  us.clear();
+  for (auto& v : history) v.clear();
   flags.clear();
 }
 
@@ -66,11 +75,12 @@ void ContactStore::import_history(std::vector<HistoryRow> rows) {
   // Merged in place from the back; a key already present keeps its row, which leaves a gap at
   // the front that is closed at the end.
   const std::size_t total = n_hist_ + rows.size();
-  for (auto* v : {&fn, &fs, &fxj, &fyj})
-    if (v->size() < total) {
-      room(*v, total);
-      v->resize(total);
+  for_each_hist_column([&](std::vector<double>& c) {
+    if (c.size() < total) {
+      room(c, total);
+      c.resize(total);
     }
+  });
   std::size_t a = n_hist_, b = rows.size(), w = total;
   while (b > 0) {
     if (a > 0 && rows[b - 1].key < hist_key(a - 1)) {
@@ -79,7 +89,7 @@ void ContactStore::import_history(std::vector<HistoryRow> rows) {
       --b;  // already here
     } else {
       --b;
-      set_hist(--w, rows[b].key, rows[b].us, rows[b].flags);
+      set_hist(--w, rows[b]);
     }
   }
   // Rows [0, a) are in place; the merged ones, at [w, total), close the gap of the keys dropped.
@@ -94,7 +104,7 @@ void ContactStore::rebuild(const ParticleStore& p, double skin, std::vector<Pair
   // The new rows come in key order: merge-join with the history as they come. The columns keep
   // their storage from build to build.
   for (auto* v : {&i, &j}) room(*v, last_rows_);
-  room(us, last_rows_);
+  for (auto& v : history) room(v, last_rows_);
   room(flags, last_rows_);
   std::size_t o = 0;
   const std::size_t n_old = n_hist_;
@@ -103,17 +113,12 @@ void ContactStore::rebuild(const ParticleStore& p, double skin, std::vector<Pair
     const PairKey k = key(p, a, b);
     for (; o < n_old && hist_key(o) < k; ++o)
       if (dropped_bonds && (hist_flags(o) & kBonded)) dropped_bonds->push_back(hist_key(o));
-    double u = 0.0;
-    std::uint8_t f = 0;
-    if (o < n_old && hist_key(o) == k) {
-      u = fn[o];
-      f = hist_flags(o);
-      ++o;
-    }
+    const bool kept = o < n_old && hist_key(o) == k;
     i.push_back(a);
     j.push_back(b);
-    us.push_back(u);
-    flags.push_back(f);
+    for (std::size_t v = 0; v < kHistoryWidth; ++v) history[v].push_back(kept ? hist_values(v)[o] : 0.0);
+    flags.push_back(kept ? hist_flags(o) : 0);
+    if (kept) ++o;
   });
   for (; o < n_old; ++o)
     if (dropped_bonds && (hist_flags(o) & kBonded)) dropped_bonds->push_back(hist_key(o));
@@ -130,7 +135,7 @@ void ContactStore::rebuild(const ParticleStore& p, double skin, std::vector<Pair
   };
   trim(i);
   trim(j);
-  trim(us);
+  for (auto& v : history) trim(v);
   trim(flags);
   last_rows_ = n;
   for (auto* v : {&fn, &fs, &fxj, &fyj}) {

@@ -14,9 +14,11 @@
 ///
 /// The table stores no keys: a row's key is the global ids of its two particles, read through
 /// the local indices while they are valid. At a rebuild the table turns into its history (key,
-/// u_s and flags of the rows that have any), and the neighbour list is built afresh from it.
-/// The history lives in the storage of the force columns, the cell search in that of the
-/// adjacency, both dead during a rebuild: a rebuild needs no memory beyond the table's own.
+/// history values and flags of the rows that have any), and the neighbour list is built afresh
+/// from it. The history lives in the storage of the force columns, the cell search in that of
+/// the adjacency, both dead during a rebuild: with one history value a rebuild needs no memory
+/// beyond the table's own (each further value adds one spare column).
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -32,9 +34,18 @@ class ContactStore {
     kBonded = 1,  ///< an intact cement bond joins the pair
   };
 
+  /// The history values of a pair, one column of doubles each (after the `dnum` values a pair
+  /// keeps in LAMMPS's fix_neigh_history). The rebuild's merge, the migration with the disks and
+  /// the checkpoint carry them by number: a law that keeps another value (a rolling spring's
+  /// relative rotation) names it here, before kHistoryWidth, and reads history[its name].
+  enum HistoryValue : std::size_t {
+    kShear,         ///< u_s, accumulated shear displacement, m (along the tangent t = (ny, -nx))
+    kHistoryWidth,  ///< number of history values
+  };
+
   // Keyed state, carried across rebuilds.
-  std::vector<double> us;           ///< accumulated shear displacement, m
-  std::vector<std::uint8_t> flags;  ///< Flag bits
+  std::array<std::vector<double>, kHistoryWidth> history;  ///< by HistoryValue
+  std::vector<std::uint8_t> flags;                         ///< Flag bits
   // Current neighbour list, valid until the next rebuild.
   std::vector<Index> i, j;  ///< local indices, id[i] < id[j]: the row's key is {id[i], id[j]}
   // Results of the last force evaluation.
@@ -60,13 +71,18 @@ class ContactStore {
   /// History of one pair, as it travels with a migrating particle.
   struct HistoryRow {
     PairKey key;
-    double us;
+    std::array<double, kHistoryWidth> value;  ///< by HistoryValue
     std::uint8_t flags;
   };
 
-  /// Turns the neighbour list into its history: the key, u_s and flags of every row that has
-  /// any (u_s not +0 or a flag set), in key order; the neighbour list, the force results and
-  /// the adjacency are void until rebuild(). Does nothing if the table holds no neighbour list.
+  /// Whether row k has history: a flag set or a history value other than +0 (a -0 is kept).
+  [[nodiscard]] bool has_history(std::size_t k) const;
+  /// The history of row k, from the particles the table was built over.
+  [[nodiscard]] HistoryRow history_row(const ParticleStore& p, std::size_t k) const;
+
+  /// Turns the neighbour list into its history: the key, values and flags of every row that has
+  /// any (has_history), in key order; the neighbour list, the force results and the adjacency
+  /// are void until rebuild(). Does nothing if the table holds no neighbour list.
   /// \pre `p` holds the particles at the local indices of the table (call it before particles
   ///      move between ranks or ghosts are dropped)
   void to_history(const ParticleStore& p);
@@ -77,7 +93,7 @@ class ContactStore {
   void import_history(std::vector<HistoryRow> rows);
 
   /// Builds the neighbour list over the particles (owned and ghosts; see CellList) and merges
-  /// the history into it: pairs in both keep it, new pairs start with u_s = 0 and no bond.
+  /// the history into it: pairs in both keep it, new pairs start with values 0 and no bond.
   /// Converts a current neighbour list to history first.
   /// \post every history row with an intact bond whose key is no longer a pair is appended to
   ///       `dropped_bonds` (if given), so that the caller can check that no intact bond was lost.
@@ -85,12 +101,22 @@ class ContactStore {
 
  private:
   // The history, between to_history() and rebuild(): n_hist_ rows sorted by key, row h in the
-  // force columns (dead then) as the bits of key.lo in fxj[h] and of key.hi in fyj[h], u_s in
-  // fn[h] and the flags in the bits of fs[h]. Only copied, never computed with.
+  // force columns (dead then) as the bits of key.lo in fxj[h] and of key.hi in fyj[h], the flags
+  // in the bits of fs[h], value 0 in fn[h] and value v > 0 in spare_[v - 1][h]. Only copied,
+  // never computed with.
   [[nodiscard]] PairKey hist_key(std::size_t h) const;
   [[nodiscard]] std::uint8_t hist_flags(std::size_t h) const;
-  void set_hist(std::size_t h, const PairKey& k, double u, std::uint8_t f);
+  [[nodiscard]] const std::vector<double>& hist_values(std::size_t v) const { return v == 0 ? fn : spare_[v - 1]; }
+  std::vector<double>& hist_values(std::size_t v) { return v == 0 ? fn : spare_[v - 1]; }
+  void set_hist(std::size_t h, const HistoryRow& r);
   void move_hist(std::size_t from, std::size_t to);
+  /// Calls f(column) for every column the history occupies.
+  template <class F>
+  void for_each_hist_column(F&& f) {
+    for (auto* v : {&fxj, &fyj, &fs, &fn}) f(*v);
+    for (auto& v : spare_) f(v);
+  }
+  std::array<std::vector<double>, kHistoryWidth - 1> spare_;  // values beyond the first
   std::size_t n_hist_ = 0;
   std::size_t last_rows_ = 0;  // rows of the last neighbour list, to reserve for the next one
 };

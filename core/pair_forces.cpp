@@ -47,6 +47,7 @@ template <class V, bool kBonds, bool kViscous, class Hard>
   using M = lane::MaskOf<V>;
   auto& p = particles;
   auto& c = contacts;
+  double* const shear = c.history[ContactStore::kShear].data();
   const V zero(0.0);
   const auto i = L::load_index(c.i.data() + k, valid), j = L::load_index(c.j.data() + k, valid);
   const V xi = L::gather(p.x.data(), i, valid), xj = L::gather(p.x.data(), j, valid);
@@ -60,7 +61,7 @@ template <class V, bool kBonds, bool kViscous, class Hard>
   const M act = (valid & !apart(sep, rsum)) | bonded;
   const M off = valid & !act;
   if (lane::any(off)) {
-    L::store(c.us.data() + k, off, zero);
+    L::store(shear + k, off, zero);
     L::store(c.fn.data() + k, off, zero);
     L::store(c.fs.data() + k, off, zero);
     L::store(c.fxj.data() + k, off, zero);
@@ -73,7 +74,7 @@ template <class V, bool kBonds, bool kViscous, class Hard>
                                 L::gather(p.vy.data(), j, act) - L::gather(p.vy.data(), i, act)};
   const V wi = L::gather(p.w.data(), i, act), wj = L::gather(p.w.data(), j, act);
   PairKinematicsOf<V> kin{fr.un, zero, shear_rate(fr, rel, wi, ri, wj, rj)};
-  const V us = L::load(c.us.data() + k, act) + kin.vs * pc.dt_shear;
+  const V us = L::load(shear + k, act) + kin.vs * pc.dt_shear;
   // Without dashpots zeros, whose terms then add +0 to the springs' forces.
   DashpotOf<V> dash{zero, zero};
   if constexpr (kViscous) {
@@ -105,7 +106,7 @@ template <class V, bool kBonds, bool kViscous, class Hard>
   }
   const M done = act & !hard;
   const Force2Of<V> fj = force_on_j(f, fr);
-  L::store(c.us.data() + k, done, u);
+  L::store(shear + k, done, u);
   L::store(c.fn.data() + k, done, f.fn);
   L::store(c.fs.data() + k, done, f.fs);
   L::store(c.fxj.data() + k, done, fj.x);
@@ -132,7 +133,7 @@ template <class V, bool kBonds, bool kViscous, class Hard>
     }
   }
   const Force2Of<double> fj = force_on_j(res.force, r.frame);
-  c.us[k] = us;
+  c.history[ContactStore::kShear][k] = us;
   c.fn[k] = res.force.fn;
   c.fs[k] = res.force.fs;
   c.fxj[k] = fj.x;

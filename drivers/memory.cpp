@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/bond_store.hpp"
+#include "core/contact_store.hpp"
 #include "core/particle_store.hpp"
 
 namespace bdem {
@@ -24,14 +25,14 @@ constexpr double kMiB = 1024.0 * 1024.0;
 // core/bond_store.hpp), per disk, pair-table row and bond.
 /// ParticleStore: its columns (core/particle_fields.hpp).
 constexpr double kDiskBytes = field_bytes(0);
-/// A pair-table row: u_s, flags, two local indices, fn, fs and the force on j, and its two
-/// entries of the adjacency.
-constexpr double kRowBytes =
-    sizeof(double) + sizeof(std::uint8_t) + 2 * sizeof(Index) + 4 * sizeof(double) + 2 * sizeof(std::uint32_t);
+/// A pair-table row: its history values, flags, two local indices, fn, fs and the force on j, and
+/// its two entries of the adjacency.
+constexpr double kRowBytes = ContactStore::kHistoryWidth * sizeof(double) + sizeof(std::uint8_t) + 2 * sizeof(Index) +
+                             4 * sizeof(double) + 2 * sizeof(std::uint32_t);
 /// A bond of the registry: its key and its state.
 constexpr double kBondBytes = sizeof(PairKey) + sizeof(BreakMode);
-/// A checkpoint's row of the pair history on its way to global order: key, u_s, fn, fs, flags.
-constexpr double kHistoryBytes = 48;
+/// A checkpoint's row of the pair history on its way to global order: its history, fn and fs.
+constexpr double kHistoryBytes = sizeof(ContactStore::HistoryRow) + 2 * sizeof(double);
 
 /// MPI, the libraries and the code: 22.0 MiB for a 100-disk run on one rank, 40.6 MiB on two
 /// (benchmarks/RESULTS.md, "Memory"), 28 MiB for a 2,000-disk specimen's generation; rounded up.

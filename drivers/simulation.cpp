@@ -375,8 +375,8 @@ void Simulation::write_traces(std::int64_t step) {
     if (row < 0 || c.i[static_cast<std::size_t>(row)] >= p.n_owned()) continue;
     const auto k = static_cast<std::size_t>(row);
     const double dx = p.x[c.j[k]] - p.x[c.i[k]], dy = p.y[c.j[k]] - p.y[c.i[k]];
-    rows.push_back({key, p.r[c.i[k]] + p.r[c.j[k]] - std::sqrt(dx * dx + dy * dy), c.us[k], c.fn[k], c.fs[k],
-                    (c.flags[k] & ContactStore::kBonded) ? 1 : 0});
+    rows.push_back({key, p.r[c.i[k]] + p.r[c.j[k]] - std::sqrt(dx * dx + dy * dy), c.history[ContactStore::kShear][k],
+                    c.fn[k], c.fs[k], (c.flags[k] & ContactStore::kBonded) ? 1 : 0});
   }
   const auto all = comm_.gather(mine);
   const auto all_rows = comm_.gather(rows);

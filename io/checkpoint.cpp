@@ -49,11 +49,23 @@ constexpr bool state_columns_tile() {
 }
 static_assert(state_columns_tile(), "the checkpointed doubles' state columns are not 0, 1, ... each once");
 
+/// A row of the pair table as checkpointed: its history and its forces of the last evaluation.
+/// /contacts/state holds the history values, then fn and fs; /contacts/flags the flags.
 struct PairRow {
   PairKey key;
-  double us, fn, fs;
+  std::array<double, ContactStore::kHistoryWidth> value;
+  double fn, fs;  ///< N
   std::uint8_t flags;
 };
+constexpr std::size_t kPairColumns = ContactStore::kHistoryWidth + 2;
+
+// Schema 2: the particle fields id, motion and the 11 columns of /particles/state; one history
+// value. A field or history value added to the checkpoints changes the layout: raise
+// CheckpointInfo::kSchemaVersion (an older file is then refused), update this check and
+// docs/snapshots.md.
+static_assert(CheckpointInfo::kSchemaVersion == 2 && count_fields(kCheckpoint) == 13 && kStateColumns == 11 &&
+                  ContactStore::kHistoryWidth == 1,
+              "the checkpoint layout changed: raise the schema version");
 
 /// Makes the file's bytes durable before the rename publishes it.
 void sync_path(const std::string& path) {
@@ -136,9 +148,13 @@ void write_checkpoint(const std::string& path, const Engine& e, const Comm& comm
   // Pair history: rows whose lower id is owned here, with any state worth keeping.
   const auto& c = e.contacts;
   std::vector<PairRow> pairs;
-  for (std::size_t k = 0; k < c.size(); ++k)
-    if (c.i[k] < n && (c.us[k] != 0.0 || c.flags[k] != 0 || c.fn[k] != 0.0 || c.fs[k] != 0.0))
-      pairs.push_back({c.key(p, k), c.us[k], c.fn[k], c.fs[k], c.flags[k]});
+  for (std::size_t k = 0; k < c.size(); ++k) {
+    if (c.i[k] >= n) continue;
+    const auto h = c.history_row(p, k);
+    const bool any = h.flags != 0 || c.fn[k] != 0.0 || c.fs[k] != 0.0 ||
+                     std::any_of(h.value.begin(), h.value.end(), [](double v) { return v != 0.0; });
+    if (any) pairs.push_back({h.key, h.value, c.fn[k], c.fs[k], h.flags});
+  }
   const auto prow = to_global_order(
       std::move(pairs), comm, [](const PairRow& r) { return r.key.lo; },
       [](const PairRow& a, const PairRow& b) { return a.key < b.key; });
@@ -211,10 +227,11 @@ void write_checkpoint(const std::string& path, const Engine& e, const Comm& comm
       std::vector<double> st;
       std::vector<std::uint8_t> flags;
       for (const auto& r : prow.rows) {
-        st.insert(st.end(), {r.us, r.fn, r.fs});
+        st.insert(st.end(), r.value.begin(), r.value.end());
+        st.insert(st.end(), {r.fn, r.fs});
         flags.push_back(r.flags);
       }
-      f.write_rows("/contacts/state", st.data(), prow.rows.size(), prow.offset, prow.total, 3);
+      f.write_rows("/contacts/state", st.data(), prow.rows.size(), prow.offset, prow.total, kPairColumns);
       f.write_rows("/contacts/flags", flags.data(), prow.rows.size(), prow.offset, prow.total);
     }
     f.group("/bonds");
@@ -294,16 +311,18 @@ Checkpoint read_checkpoint(const std::string& path, const Comm& comm) {
     const auto keys = read_pairs(f, "/contacts/id");
     if (keys.size() != c.info.contacts) throw h5::Error(fmt::format("{}: /contacts/id has the wrong shape", path));
     const auto cs = f.read<double>("/contacts/state", &dims);
-    expect_rows(f, "/contacts/state", dims, c.info.contacts, 3);
+    expect_rows(f, "/contacts/state", dims, c.info.contacts, kPairColumns);
     const auto flags = f.read<std::uint8_t>("/contacts/flags", &dims);
     expect_rows(f, "/contacts/flags", dims, c.info.contacts, 0);
     c.history.resize(keys.size());
     c.fn.resize(keys.size());
     c.fs.resize(keys.size());
     for (std::size_t k = 0; k < keys.size(); ++k) {
-      c.history[k] = {keys[k], cs[3 * k], flags[k]};
-      c.fn[k] = cs[3 * k + 1];
-      c.fs[k] = cs[3 * k + 2];
+      const double* row = &cs[kPairColumns * k];
+      c.history[k] = {keys[k], {}, flags[k]};
+      std::copy_n(row, ContactStore::kHistoryWidth, c.history[k].value.begin());
+      c.fn[k] = row[ContactStore::kHistoryWidth];
+      c.fs[k] = row[ContactStore::kHistoryWidth + 1];
     }
     c.bond_keys = read_pairs(f, "/bonds/id");
     if (c.bond_keys.size() != c.info.bonds) throw h5::Error(fmt::format("{}: /bonds/id has the wrong shape", path));

@@ -1,7 +1,6 @@
 #include "parallel/migration.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <unordered_map>
 #include <vector>
 
@@ -28,8 +27,7 @@ void migrate(Engine& e, const Partition& part, const Comm& comm) {
     if (adj_valid)
       for (std::uint32_t a = c.adj_start[k]; a < c.adj_start[k + 1]; ++a) {
         const std::uint32_t row = c.adj[a] >> 1;
-        if (c.flags[row] != 0 || c.us[row] != 0.0 || std::signbit(c.us[row]))
-          send_c[d].push_back({c.key(p, row), c.us[row], c.flags[row]});
+        if (c.has_history(row)) send_c[d].push_back(c.history_row(p, row));
       }
   }
   // The table becomes its history while its local indices (ghosts included) are still valid.

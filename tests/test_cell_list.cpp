@@ -73,9 +73,9 @@ TEST_CASE("pair history survives a rebuild and merges rows from elsewhere", "[ce
   };
   std::map<PairKey, State> want;
   for (std::size_t k = 0; k < c.size(); ++k) {
-    c.us[k] = k % 5 == 0 ? 0.0 : k == 7 ? -0.0 : 1e-6 * static_cast<double>(k);
+    c.history[ContactStore::kShear][k] = k % 5 == 0 ? 0.0 : k == 7 ? -0.0 : 1e-6 * static_cast<double>(k);
     c.flags[k] = k % 3 == 0 ? ContactStore::kBonded : 0;
-    want[c.key(p, k)] = {c.us[k], c.flags[k]};
+    want[c.key(p, k)] = {c.history[ContactStore::kShear][k], c.flags[k]};
   }
   c.to_history(p);
   CHECK(c.size() == 0);
@@ -89,9 +89,9 @@ TEST_CASE("pair history survives a rebuild and merges rows from elsewhere", "[ce
   std::vector<ContactStore::HistoryRow> rows;
   std::vector<PairKey> far_bonded;
   for (std::size_t k = 0; k < 30; ++k) {
-    rows.push_back({with_state[5 * k], 99.0, 0});
+    rows.push_back({with_state[5 * k], {99.0}, 0});
     const PairKey far{1 + k, 100000 + 3 * k};
-    rows.push_back({far, 1.0, static_cast<std::uint8_t>(k % 2 ? ContactStore::kBonded : 0)});
+    rows.push_back({far, {1.0}, static_cast<std::uint8_t>(k % 2 ? ContactStore::kBonded : 0)});
     rows.push_back(rows.back());
     if (k % 2) far_bonded.push_back(far);
   }
@@ -103,7 +103,9 @@ TEST_CASE("pair history survives a rebuild and merges rows from elsewhere", "[ce
   bool same = true;
   for (std::size_t k = 0; k < c.size(); ++k) {
     const State& s = want.at(c.key(p, k));
-    same = same && std::bit_cast<std::uint64_t>(c.us[k]) == std::bit_cast<std::uint64_t>(s.us) && c.flags[k] == s.flags;
+    same = same &&
+           std::bit_cast<std::uint64_t>(c.history[ContactStore::kShear][k]) == std::bit_cast<std::uint64_t>(s.us) &&
+           c.flags[k] == s.flags;
   }
   CHECK(same);
 }

@@ -111,11 +111,13 @@ bdem::Engine make_engine(const Setup& s, Loops loops) {
 bool same_state(const bdem::Engine& a, const bdem::Engine& b) {
   const auto &ca = a.contacts, &cb = b.contacts;
   const auto &pa = a.particles, &pb = b.particles;
-  bool same = ca.size() == cb.size() && ca.flags == cb.flags && same_bits(ca.us, cb.us) && same_bits(ca.fn, cb.fn) &&
-              same_bits(ca.fs, cb.fs) && same_bits(ca.fxj, cb.fxj) && same_bits(ca.fyj, cb.fyj) &&
-              same_bits(pa.fx, pb.fx) && same_bits(pa.fy, pb.fy) && same_bits(pa.tq, pb.tq) && same_bits(pa.x, pb.x) &&
-              same_bits(pa.y, pb.y) && same_bits(pa.vx, pb.vx) && same_bits(pa.vy, pb.vy) && same_bits(pa.w, pb.w) &&
-              same_bits(pa.theta, pb.theta) && a.events.size() == b.events.size();
+  bool same = ca.size() == cb.size() && ca.flags == cb.flags &&
+              std::equal(ca.history.begin(), ca.history.end(), cb.history.begin(), same_bits) &&
+              same_bits(ca.fn, cb.fn) && same_bits(ca.fs, cb.fs) && same_bits(ca.fxj, cb.fxj) &&
+              same_bits(ca.fyj, cb.fyj) && same_bits(pa.fx, pb.fx) && same_bits(pa.fy, pb.fy) &&
+              same_bits(pa.tq, pb.tq) && same_bits(pa.x, pb.x) && same_bits(pa.y, pb.y) && same_bits(pa.vx, pb.vx) &&
+              same_bits(pa.vy, pb.vy) && same_bits(pa.w, pb.w) && same_bits(pa.theta, pb.theta) &&
+              a.events.size() == b.events.size();
   for (std::size_t k = 0; same && k < a.events.size(); ++k) {
     const auto &x = a.events[k], &y = b.events[k];
     same = x.key == y.key && x.mode == y.mode && x.step == y.step && std::memcmp(&x.fn, &y.fn, sizeof(double)) == 0 &&
