@@ -39,7 +39,7 @@ class ContactStore {
   /// the checkpoint carry them by number: a law that keeps another value (a rolling spring's
   /// relative rotation) names it here, before kHistoryWidth, and reads history[its name].
   enum HistoryValue : std::size_t {
-    kShear,         ///< u_s, accumulated shear displacement, m (along the tangent t = (ny, -nx))
+    kShear,         ///< u_s, accumulated shear displacement, m (grows with v_s, core/geometry.hpp)
     kHistoryWidth,  ///< number of history values
   };
 

@@ -62,7 +62,7 @@ constexpr std::size_t kPairColumns = ContactStore::kHistoryWidth + 2;
 // Schema 2: the particle fields id, motion and the 11 columns of /particles/state; one history
 // value. A field or history value added to the checkpoints changes the layout: raise
 // CheckpointInfo::kSchemaVersion (an older file is then refused), update this check and
-// docs/snapshots.md.
+// docs/restart.md.
 static_assert(CheckpointInfo::kSchemaVersion == 2 && count_fields(kCheckpoint) == 13 && kStateColumns == 11 &&
                   ContactStore::kHistoryWidth == 1,
               "the checkpoint layout changed: raise the schema version");

@@ -10,8 +10,9 @@
 
 namespace bdem {
 
-std::string csv_value(double v) { return fmt::format("{}", v); }
-std::string csv_value(std::uint64_t v) { return fmt::format("{}", v); }
+std::string csv_number(double v) { return fmt::format("{}", v); }
+std::string csv_number(std::int64_t v) { return fmt::format("{}", v); }
+std::string csv_number(std::uint64_t v) { return fmt::format("{}", v); }
 
 CsvFile::CsvFile(const std::string& path, const std::vector<std::string>& columns) : path_(path) {
   f_ = std::fopen(path.c_str(), "w");

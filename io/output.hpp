@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "core/particle_fields.hpp"
@@ -54,8 +55,19 @@ class CsvFile {
 };
 
 /// A number as the CSV outputs write it: the shortest form that reads back to the same value.
-std::string csv_value(double v);
-std::string csv_value(std::uint64_t v);
+std::string csv_number(double v);
+std::string csv_number(std::int64_t v);
+std::string csv_number(std::uint64_t v);
+/// A field's value as the CSV outputs write it (an enumeration as its number).
+template <class T>
+std::string csv_value(const T& v) {
+  if constexpr (std::is_floating_point_v<T>)
+    return csv_number(static_cast<double>(v));
+  else if constexpr (std::is_enum_v<T> || std::is_signed_v<T>)
+    return csv_number(static_cast<std::int64_t>(v));
+  else
+    return csv_number(static_cast<std::uint64_t>(v));
+}
 
 /// The CSV column names of the fields of Record<R> (core/particle_fields.hpp), in order.
 template <unsigned R>

@@ -44,6 +44,17 @@ constexpr std::size_t dataset_width(std::string_view name) {
   return n == 1 || name == kGeometry ? n : 3;
 }
 
+/// XDMF's NumberType of a stored element type (its Precision is the type's size).
+template <class S>
+constexpr const char* xdmf_number_type() {
+  if constexpr (std::is_floating_point_v<S>)
+    return "Float";
+  else if constexpr (sizeof(S) == 1)
+    return std::is_signed_v<S> ? "Char" : "UChar";
+  else
+    return std::is_signed_v<S> ? "Int" : "UInt";
+}
+
 /// A particle dataset of a snapshot: the output fields of one snapshot name, H the FieldAt of its
 /// first component.
 template <class H>
@@ -360,8 +371,8 @@ std::string snapshots_xdmf(const std::vector<SnapshotEntry>& entries, SnapshotGr
           using S = typename D::Stored;
           if constexpr (D::name != kGeometry)
             x += attribute(std::string(D::name).c_str(), D::width == 1 ? "Scalar" : "Vector", "Node", D::path().c_str(),
-                           D::width == 1 ? n : fmt::format("{} {}", n, D::width),
-                           std::is_integral_v<S> ? "Int" : "Float", static_cast<int>(sizeof(S)));
+                           D::width == 1 ? n : fmt::format("{} {}", n, D::width), xdmf_number_type<S>(),
+                           static_cast<int>(sizeof(S)));
         });
         x += attribute("bonds", "Scalar", "Node", "/particles/bonds", n, "Int", 4);
         break;

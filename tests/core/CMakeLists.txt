@@ -13,6 +13,7 @@ add_executable(bdem_core_tests
   ../test_contact_law.cpp
   ../test_exact_sum.cpp
   ../test_cell_list.cpp
+  ../test_particle_fields.cpp
   ../test_rebuild.cpp
   ../test_pair_simd.cpp
   ../test_network_dt.cpp)
