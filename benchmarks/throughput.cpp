@@ -173,12 +173,12 @@ int main(int argc, char** argv) {
     const double n = static_cast<double>(p.size());
     // Bytes held by the main per-particle and per-pair arrays (capacity; the pair history and the
     // cell list exist only during a rebuild).
-    const double b_particles = bytes(p.id) + bytes(p.r) + bytes(p.x) + bytes(p.y) + bytes(p.vx) + bytes(p.vy) +
-                               bytes(p.w) + bytes(p.theta) + bytes(p.m) + bytes(p.inv_m) + bytes(p.inv_I) +
-                               bytes(p.motion) + bytes(p.fx) + bytes(p.fy) + bytes(p.tq) + bytes(p.x_ref) +
-                               bytes(p.y_ref);
-    const double b_pairs = bytes(c.us) + bytes(c.flags) + bytes(c.i) + bytes(c.j) + bytes(c.fn) + bytes(c.fs) +
-                           bytes(c.fxj) + bytes(c.fyj) + bytes(c.adj) + bytes(c.adj_start);
+    double b_particles = 0;
+    bdem::for_each_field([&](auto f) { b_particles += bytes(p.*f.column); });
+    double b_pairs = 0;
+    for (const auto& v : c.history) b_pairs += bytes(v);
+    b_pairs += bytes(c.flags) + bytes(c.i) + bytes(c.j) + bytes(c.fn) + bytes(c.fs) + bytes(c.fxj) + bytes(c.fyj) +
+               bytes(c.adj) + bytes(c.adj_start);
     const auto rate = [&](double seconds_per_step) { return seconds_per_step > 0 ? n / seconds_per_step : 0.0; };
     const double st = steps > 0 ? t_steps / static_cast<double>(steps) : 0.0;
     const std::int64_t rebuilds = e.rebuilds() - rebuilds0;

@@ -8,7 +8,10 @@
 #include <cstdio>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
+
+#include "core/particle_fields.hpp"
 
 namespace bdem {
 
@@ -50,6 +53,41 @@ class CsvFile {
   std::FILE* f_ = nullptr;
   std::string path_;
 };
+
+/// A number as the CSV outputs write it: the shortest form that reads back to the same value.
+std::string csv_number(double v);
+std::string csv_number(std::int64_t v);
+std::string csv_number(std::uint64_t v);
+/// A field's value as the CSV outputs write it (an enumeration as its number).
+template <class T>
+std::string csv_value(const T& v) {
+  if constexpr (std::is_floating_point_v<T>)
+    return csv_number(static_cast<double>(v));
+  else if constexpr (std::is_enum_v<T> || std::is_signed_v<T>)
+    return csv_number(static_cast<std::int64_t>(v));
+  else
+    return csv_number(static_cast<std::uint64_t>(v));
+}
+
+/// The CSV column names of the fields of Record<R> (core/particle_fields.hpp), in order.
+template <unsigned R>
+std::vector<std::string> csv_columns() {
+  std::vector<std::string> names;
+  const Record<R> q{};
+  for_each_value(q, [&](auto f, const auto&) { names.emplace_back(f.name); });
+  return names;
+}
+
+/// A record's values as CSV columns, comma-separated, in the order of csv_columns<R>().
+template <unsigned R>
+std::string csv_row(const Record<R>& q) {
+  std::string line;
+  for_each_value(q, [&](auto, const auto& v) {
+    if (!line.empty()) line += ',';
+    line += csv_value(v);
+  });
+  return line;
+}
 
 /// Prepares an output folder: creates it if needed and refuses one that already holds a run's
 /// outputs unless `overwrite` is set, in which case the earlier run's checkpoints, snapshots and
