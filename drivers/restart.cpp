@@ -170,14 +170,14 @@ void Simulation::snapshot(std::int64_t stage) {
                 : scene_.stages[static_cast<std::size_t>(stage)].name;
   if (boundary_) {
     if (!box_every_step_) boundary_->measure();
-    const Boundary& b = *boundary_;
+    const Macroscopic s = macroscopic();
     m.has_box = true;
-    m.eps_a = b.eps_a();
-    m.eps_v = b.eps_v();
-    m.e = (b.area() - solid_area_) / solid_area_;
-    m.p = b.p();
-    m.q = b.q();
-    const auto extent = b.extent();
+    m.eps_a = s.eps_a;
+    m.eps_v = s.eps_v;
+    m.e = s.e;
+    m.p = s.p;
+    m.q = s.q;
+    const auto extent = boundary_->extent();
     std::copy(extent.begin(), extent.end(), m.box);
   }
   const fs::path dir = fs::path(out_dir_) / "snapshots";

@@ -325,24 +325,41 @@ std::string Simulation::history_row(std::int64_t step, const Stats& st) {
                   st.contacts, st.bonds_intact, broken, st.broken[1], st.broken[2], st.broken[3], st.unbalanced,
                   st.overlap_max, std::isfinite(st.dt_bound) ? fmt::format("{}", st.dt_bound) : std::string());
   if (boundary_) {
-    const Boundary& b = *boundary_;
-    const double eps_a = b.eps_a(), eps_v = b.eps_v();
-    const double area = b.area();
-    const double e = (area - solid_area_) / solid_area_;
-    const double p = b.p(), q = b.q();
-    const double n = static_cast<double>(std::max<std::int64_t>(st.free_disks, 1));
-    const double m =
-        bonds_formed_ > 0 ? 1.0 - static_cast<double>(st.bonds_intact) / static_cast<double>(bonds_formed_) : 0.0;
+    const Macroscopic s = macroscopic();
+    const Coordination z = coordination(st);
     const double inertial =
-        strain_rate_ > 0 && p > 0 ? strain_rate_ * d_mean_ * std::sqrt(scene_.model.material.density / p) : 0.0;
-    row += fmt::format(",{},{},{},{},{},{},{},{},{},{},{},{},{},{}", eps_a, eps_v, e, st.lw[0], st.lw[1], st.lw[2],
-                       b.sxx(), b.syy(), p, q, 2.0 * static_cast<double>(st.contacts) / n,
-                       2.0 * static_cast<double>(st.bonds_intact) / n, m, inertial);
+        strain_rate_ > 0 && s.p > 0 ? strain_rate_ * d_mean_ * std::sqrt(scene_.model.material.density / s.p) : 0.0;
+    row += fmt::format(",{},{},{},{},{},{},{},{},{},{},{},{},{},{}", s.eps_a, s.eps_v, s.e, st.lw[0], st.lw[1],
+                       st.lw[2], boundary_->sxx(), boundary_->syy(), s.p, s.q, z.contacts, z.bonds, z.m, inertial);
     const double ratio = st.ke_ratio();
     row += fmt::format(",{},{},{},{}", st.energy.affine, st.energy.mean, st.energy.fluct,
                        std::isnan(ratio) ? std::string() : fmt::format("{}", ratio));
   }
   return row;
+}
+
+Macroscopic Simulation::macroscopic() const {
+  Macroscopic s;
+  const double area = boundary_ ? boundary_->area() : 0.0;
+  s.e = (area - solid_area_) / solid_area_;
+  if (!boundary_) {
+    s.eps_v = (0.0 - area) / area;
+    return s;
+  }
+  s.eps_a = boundary_->eps_a();
+  s.eps_v = boundary_->eps_v();
+  s.p = boundary_->p();
+  s.q = boundary_->q();
+  return s;
+}
+
+Coordination Simulation::coordination(const Stats& st) const {
+  const double n = static_cast<double>(std::max<std::int64_t>(st.free_disks, 1));
+  Coordination z;
+  z.contacts = 2.0 * static_cast<double>(st.contacts) / n;
+  z.bonds = 2.0 * static_cast<double>(st.bonds_intact) / n;
+  z.m = bonds_formed_ > 0 ? 1.0 - static_cast<double>(st.bonds_intact) / static_cast<double>(bonds_formed_) : 0.0;
+  return z;
 }
 
 void Simulation::write_history(std::int64_t step, const Stats& st) {
@@ -457,9 +474,8 @@ void Simulation::advance() {
                     0.5 * scene_.model.skin));
   if (box_every_step_) boundary_->measure();
   if (!engine_.events.empty()) {
-    const double eps_a = boundary_ ? boundary_->eps_a() : 0.0;
-    const double p = boundary_ ? boundary_->p() : 0.0, q = boundary_ ? boundary_->q() : 0.0;
-    for (const auto& ev : engine_.events) pending_events_.push_back({ev, eps_a, p, q});
+    const Macroscopic s = macroscopic();
+    for (const auto& ev : engine_.events) pending_events_.push_back({ev, s.eps_a, s.p, s.q});
   }
   if (step_ % scene_.output_every == 0) {
     flush_events();
@@ -535,17 +551,10 @@ void Simulation::record_stage(std::size_t index, const StageSpec& g, double targ
   // The end of every stage is also a row of history.csv (unless it falls on the interval).
   if (step_ % scene_.output_every != 0 && step_ != last_history_step_) write_history(step_, st);
   if (!comm_.root() || !stages_.open()) return;
-  // Without a boundary the macroscopic columns are those of an empty box at rest.
-  const double area = boundary_ ? boundary_->area() : 0.0;
-  const double eps_v = boundary_ ? boundary_->eps_v() : (0.0 - area) / area;
-  const double p = boundary_ ? boundary_->p() : 0.0, q = boundary_ ? boundary_->q() : 0.0;
-  const double n = static_cast<double>(std::max<std::int64_t>(st.free_disks, 1));
-  const double m =
-      bonds_formed_ > 0 ? 1.0 - static_cast<double>(st.bonds_intact) / static_cast<double>(bonds_formed_) : 0.0;
-  stages_.row(fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}", index + 1, g.kind_name(), target, p, q,
-                          (area - solid_area_) / solid_area_, eps_v, 2.0 * static_cast<double>(st.contacts) / n,
-                          2.0 * static_cast<double>(st.bonds_intact) / n, m, st.broken[1], st.broken[2], st.broken[3],
-                          step_) +
+  const Macroscopic s = macroscopic();
+  const Coordination z = coordination(st);
+  stages_.row(fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}", index + 1, g.kind_name(), target, s.p, s.q, s.e,
+                          s.eps_v, z.contacts, z.bonds, z.m, st.broken[1], st.broken[2], st.broken[3], step_) +
               (shear ? fmt::format(",{},{},{},{},{},{},{},{}", shear->unbalanced_mean(), shear->ke_ratio_mean(),
                                    shear->servo_rms(), shear->servo_max, shear->drift_rms(), shear->drift_max,
                                    shear->centre_max, shear->cm_max)

@@ -124,6 +124,22 @@ struct ShearStats {
   }
 };
 
+/// The specimen's macroscopic state at the boundary's last measure (what history.csv, stages.csv,
+/// breakage.csv and the snapshots write of it). Without a boundary: strains and stresses 0, the
+/// void ratio and eps_v those of an empty box (-1 and NaN).
+struct Macroscopic {
+  double eps_a = 0;     ///< axial strain, > 0 shortening
+  double eps_v = 0;     ///< volumetric strain, > 0 contraction
+  double e = 0;         ///< void ratio (area inside the boundary - disk area) / disk area
+  double p = 0, q = 0;  ///< mean stress and deviator (syy - sxx) / 2 the boundary exerts, Pa
+};
+
+/// Coordination numbers of one output step: 2 contacts / free disks and 2 intact bonds / free
+/// disks, and m, the fraction of the bonds formed that has broken (0 before any bond is formed).
+struct Coordination {
+  double contacts = 0, bonds = 0, m = 0;
+};
+
 /// Sums over the radii of every disk of a run (exact: the same in any order, on any rank).
 struct DiskSums {
   ExactSum area, diameter;  ///< sum of pi r^2 and of 2 r
@@ -246,6 +262,8 @@ class Simulation {
   /// `worst`. \throws StageError
   [[noreturn]] void stage_failed(const StageSpec& g, double target, double worst, double unbalanced, double mismatch);
   std::string history_row(std::int64_t step, const Stats& st);
+  [[nodiscard]] Macroscopic macroscopic() const;
+  [[nodiscard]] Coordination coordination(const Stats& st) const;
   /// The progress line of the run's step.
   void show_progress();
   /// Stops every rank together on a failed numerical check (collective; throws DivergedError).
