@@ -15,10 +15,47 @@
 
 namespace bdem {
 
+double ModelParams::disk_mass(TypeId t, double r) const { return density(t) * M_PI * r * r * material.thickness; }
+
+PairParams ModelParams::stiffest() const {
+  PairParams s = pair(0, 0);
+  for (std::size_t a = 0; a < n_types(); ++a)
+    for (std::size_t b = a; b < n_types(); ++b) {
+      const PairParams q = pair(static_cast<TypeId>(a), static_cast<TypeId>(b));
+      s.kn = std::max(s.kn, q.kn);
+      s.ks = std::max(s.ks, q.ks);
+      s.bond.knc = std::max(s.bond.knc, q.bond.knc);
+      s.bond.knt = std::max(s.bond.knt, q.bond.knt);
+      s.bond.ks = std::max(s.bond.ks, q.bond.ks);
+    }
+  return s;
+}
+
+double ModelParams::min_density() const {
+  double rho = density(0);
+  for (std::size_t t = 1; t < n_types(); ++t) rho = std::min(rho, density(static_cast<TypeId>(t)));
+  return rho;
+}
+
 void Engine::configure(const ModelParams& m) {
   model = m;
   friction_ = FrictionalLaw{m.material.kn, m.material.ks, m.material.mu};
   bond_law_ = BondLaw{m.bond, friction_};
+  n_types_ = m.n_types();
+  pair_laws_.clear();
+  if (m.types.several()) {
+    if (m.types.pairs.n_types() != n_types_ || n_types_ > 256)
+      throw std::invalid_argument("ModelParams::types: a density and a row of pairs per type, at most 256 types");
+    // A pair's bond strengths are the run's (model.bond: a bond stage sets them for every pair).
+    for (const PairParams& q : m.types.pairs.entries()) {
+      const FrictionalLaw f{q.kn, q.ks, q.mu};
+      BondParams b = q.bond;
+      b.Rt = m.bond.Rt;
+      b.Rs = m.bond.Rs;
+      b.n = m.bond.n;
+      pair_laws_.push_back({f, BondLaw{b, f}});
+    }
+  }
 }
 
 Engine::BoxMap Engine::box_map() const {

@@ -28,15 +28,33 @@ namespace bdem {
 
 /// Model constants of a run, fixed for a stage.
 struct ModelParams {
-  MaterialParams material;
-  BondParams bond;
+  MaterialParams material;  ///< the material of type 0 (with one type, of every disk)
+  BondParams bond;          ///< the bond law of the pair (0, 0) (with one type, of every pair)
   DampingParams damping;
+  TypeTable types;            ///< several disk types (empty: one type, `material` and `bond`)
   double gx = 0.0, gy = 0.0;  ///< gravity, m/s^2
   double dt = 0.0;            ///< time step, s
   double skin = 0.0;          ///< Verlet skin, m
   /// Whether free disks turn: false holds every spin at its value (zero, as a stage sets it), so
   /// that a loose packing under preparation cannot collapse by rolling.
   bool rotation = true;
+
+  /// Number of disk types (1 without a type table).
+  [[nodiscard]] std::size_t n_types() const { return types.several() ? types.size() : 1; }
+  /// Density of type t, kg/m^3.
+  [[nodiscard]] double density(TypeId t) const { return types.several() ? types.density[t] : material.density; }
+  /// Mass of a disk of type t and radius r, rho pi r^2 thickness, kg.
+  [[nodiscard]] double disk_mass(TypeId t, double r) const;
+  /// The contact parameters where types a and b meet.
+  [[nodiscard]] PairParams pair(TypeId a, TypeId b) const {
+    if (types.several()) return types.pairs(a, b);
+    return {material.kn, material.ks, material.mu, bond};
+  }
+  /// The stiffest values over every pair of types present, for the time-step estimates: kn, ks
+  /// (unbonded) and knc, knt, ks of the bond (max over pairs each).
+  [[nodiscard]] PairParams stiffest() const;
+  /// The lightest density of the types, kg/m^3.
+  [[nodiscard]] double min_density() const;
 };
 
 /// The homogeneous deformation of a box, v_a(x) = v0 + diag(exx, eyy) (x - x0), against which
@@ -106,7 +124,7 @@ class Engine {
   /// Whether this build has the AVX-512 eight-lane loops.
   static constexpr bool simd_available() { return BDEM_PAIR_SIMD != 0; }
 
-  /// Sets the parameters; prepares the contact laws.
+  /// Sets the parameters; prepares the contact laws (one pair of laws, or one per pair of types).
   void configure(const ModelParams& m);
 
   /// First half kick and drift: v(t) -> v(t+dt/2), x(t) -> x(t+dt), walls moved.
@@ -195,8 +213,8 @@ class Engine {
 
   /// The network's frequency bound over the owned disks' rows (NetworkBound), from the pair table
   /// and the wall candidates as they stand (call after compute_forces or rebuild). Every touching
-  /// pair counts with the stiffness of its law: an unbonded one with material kn and ks, an intact
-  /// bond (touching or not) with max(knc, knt) and bond ks; a wall with its kn on an overlapping
+  /// pair counts with the stiffness of its law (its pair of types'): an unbonded one with kn and ks,
+  /// an intact bond (touching or not) with max(knc, knt) and the bond's ks; a wall with its kn on an overlapping
   /// disk. Spins count only with rotation on; prescribed disks are fixed. Each row is summed in
   /// the disk's partner order, so the result is the same on any number of ranks.
   [[nodiscard]] NetworkBound network_bound() const;
@@ -205,18 +223,24 @@ class Engine {
   struct PairConsts;
   template <class V>
   struct RowLanes;
+  /// The pair loop's laws, chosen once per evaluation (after MercuryDPM's policy species). OneType:
+  /// friction_ and bond_law_ for every row, their constants hoisted out of the loop (the only
+  /// case of the eight-row loop). TypePairs: each row's laws gathered from pair_laws_ by the
+  /// disks' types, one row at a time.
+  struct OneType {};
+  struct TypePairs {};
   template <bool kBonds, bool kViscous>
   void pair_forces(double dt_shear, std::int64_t step);
   /// Evaluates rows k.. (lanes `valid`) over lane type V: stores u_s, F_n, F_s and the force on
   /// j of each, or zeros for a row that carries no force (apart and unbonded), and calls
-  /// hard(RowLanes) for the bonded rows that may fail, which it leaves to the exact law. Sums
+  /// hard(RowLanes, bond law) for the bonded rows that may fail, which it leaves to the exact law. Sums
   /// nothing onto the disks. \return the rows that carry force
-  template <class V, bool kBonds, bool kViscous, class Hard>
+  template <class V, bool kBonds, bool kViscous, class T, class Hard>
   lane::MaskOf<V> pair_lanes(std::size_t k, lane::MaskOf<V> valid, const PairConsts& pc, Hard&& hard);
-  /// The exact bond law of row k, a bond that may fail: stores its columns, records a failure.
-  void bond_row_exact(std::size_t k, const RowLanes<double>& r, const PairConsts& pc);
-  /// Row k at one lane; false for a row that carries no force.
-  template <bool kBonds, bool kViscous>
+  /// The exact bond law `law` of row k, a bond that may fail: stores its columns, records a failure.
+  void bond_row_exact(std::size_t k, const RowLanes<double>& r, const PairConsts& pc, const BondLaw& law);
+  /// Row k at one lane, laws of policy T; false for a row that carries no force.
+  template <bool kBonds, bool kViscous, class T>
   bool pair_row(std::size_t k, const PairConsts& pc);
   /// pair_row out of line, for the eight-row loop's rare rows (a bond that may fail).
   template <bool kBonds, bool kViscous>
@@ -250,6 +274,14 @@ class Engine {
   BoxMap map_{};                      ///< the map of the last kick_drift
   FrictionalLaw friction_{};
   BondLaw bond_law_{};
+  /// The laws of one pair of types, for a run of several types.
+  struct PairLaws {
+    FrictionalLaw friction;
+    BondLaw bond;
+  };
+  /// Per pair of types, [n a + b] (empty with one type: friction_ and bond_law_ serve every pair).
+  std::vector<PairLaws> pair_laws_;
+  std::size_t n_types_ = 1;
   std::int64_t rebuilds_ = 0;
   double max_step_ = 0.0;
   std::vector<std::pair<PairKey, BreakMode>> broken_here_;

@@ -20,7 +20,17 @@ NetworkBound Engine::network_bound() const {
   const auto& p = particles;
   const auto& c = contacts;
   const std::size_t n = p.n_owned();
-  const double kn_bond = std::max(model.bond.knc, model.bond.knt);
+  // Per pair of types [n a + b]: the unbonded and the bonded stiffnesses.
+  struct Stiff {
+    double kn, ks, kn_bond, ks_bond;
+  };
+  const std::size_t nt = model.n_types();
+  std::vector<Stiff> stiff;
+  for (std::size_t a = 0; a < nt; ++a)
+    for (std::size_t b = 0; b < nt; ++b) {
+      const PairParams q = model.pair(static_cast<TypeId>(a), static_cast<TypeId>(b));
+      stiff.push_back({q.kn, q.ks, std::max(q.bond.knc, q.bond.knt), q.bond.ks});
+    }
   std::vector<std::vector<Index>> cand;  // the walls' candidates in storage order
   for (const auto& w : walls) {
     cand.push_back(w.candidates);
@@ -41,7 +51,8 @@ NetworkBound Engine::network_bound() const {
       const ContactFrameOf<double> fr = contact_frame(sep, rs);
       if (!(fr.d > 0.0)) continue;
       const double ax = std::fabs(fr.nx), ay = std::fabs(fr.ny);
-      const double kn = bonded ? kn_bond : model.material.kn, ks = bonded ? model.bond.ks : model.material.ks;
+      const Stiff& st = stiff[nt * p.type[k] + p.type[o]];
+      const double kn = bonded ? st.kn_bond : st.kn, ks = bonded ? st.ks_bond : st.ks;
       const double smo = std::sqrt(p.inv_m[o]), sio = model.rotation ? std::sqrt(p.inv_I[o]) : 0.0;
       const double ln = (ax + ay) * (smk + smo);           // |c|_1, normal spring
       const double ls = ln + p.r[k] * sik + p.r[o] * sio;  // |c|_1, shear spring

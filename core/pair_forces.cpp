@@ -40,7 +40,7 @@ struct Engine::RowLanes {
   DashpotOf<V> dash;
 };
 
-template <class V, bool kBonds, bool kViscous, class Hard>
+template <class V, bool kBonds, bool kViscous, class T, class Hard>
 [[gnu::always_inline]] inline lane::MaskOf<V> Engine::pair_lanes(std::size_t k, lane::MaskOf<V> valid,
                                                                  const PairConsts& pc, Hard&& hard_rows) {
   using L = lane::Lanes<V>;
@@ -68,6 +68,18 @@ template <class V, bool kBonds, bool kViscous, class Hard>
     L::store(c.fyj.data() + k, off, zero);
   }
   if (lane::none(act)) return act;
+  // The row's laws: with one type the engine's own, constants of the loop; with several, the
+  // pair of types' (one row at a time).
+  const FrictionalLaw* fl = &friction_;
+  const BondLaw* bl = &bond_law_;
+  if constexpr (std::is_same_v<T, TypePairs>) {
+    static_assert(std::is_same_v<V, double>, "several types take the one-row loop");
+    const PairLaws& q = pair_laws_[n_types_ * p.type[i] + p.type[j]];
+    fl = &q.friction;
+    bl = &q.bond;
+  }
+  const FrictionalLaw& friction = *fl;
+  const BondLaw& bond_law = *bl;
 
   const ContactFrameOf<V> fr = contact_frame(sep, rsum);
   const RelativeMotionOf<V> rel{L::gather(p.vx.data(), j, act) - L::gather(p.vx.data(), i, act),
@@ -88,7 +100,7 @@ template <class V, bool kBonds, bool kViscous, class Hard>
   const M fric = act & !bonded;
   if (lane::any(fric)) {
     V uf = us;
-    const PairForceOf<V> ff = friction_(fr.un, uf, friction_.dashpot(dash, kin), pc.clip);
+    const PairForceOf<V> ff = friction(fr.un, uf, friction.dashpot(dash, kin), pc.clip);
     f.fn = lane::select(fric, ff.fn, f.fn);
     f.fs = lane::select(fric, ff.fs, f.fs);
     u = lane::select(fric, uf, u);
@@ -97,9 +109,9 @@ template <class V, bool kBonds, bool kViscous, class Hard>
   if constexpr (kBonds) {
     const M bd = act & bonded;
     if (lane::any(bd)) {
-      const BondSpringsOf<V> s = bond_law_.springs(fr.un, us);
-      hard = bd & !bond_surely_intact(bond_law_.bond, s.fn, s.fs);
-      const PairForceOf<V> fb = bond_law_.intact(s, kin, dash);
+      const BondSpringsOf<V> s = bond_law.springs(fr.un, us);
+      hard = bd & !bond_surely_intact(bond_law.bond, s.fn, s.fs);
+      const PairForceOf<V> fb = bond_law.intact(s, kin, dash);
       f.fn = lane::select(bd, fb.fn, f.fn);
       f.fs = lane::select(bd, fb.fs, f.fs);
     }
@@ -111,15 +123,16 @@ template <class V, bool kBonds, bool kViscous, class Hard>
   L::store(c.fs.data() + k, done, f.fs);
   L::store(c.fxj.data() + k, done, fj.x);
   L::store(c.fyj.data() + k, done, fj.y);
-  if (lane::any(hard)) hard_rows(RowLanes<V>{hard, i, j, xi, yi, ri, fr, kin, us, dash});
+  if (lane::any(hard)) hard_rows(RowLanes<V>{hard, i, j, xi, yi, ri, fr, kin, us, dash}, bond_law);
   return act;
 }
 
-[[gnu::noinline]] void Engine::bond_row_exact(std::size_t k, const RowLanes<double>& r, const PairConsts& pc) {
+[[gnu::noinline]] void Engine::bond_row_exact(std::size_t k, const RowLanes<double>& r, const PairConsts& pc,
+                                              const BondLaw& law) {
   auto& p = particles;
   auto& c = contacts;
   double us = r.us;
-  const BondLaw::Result res = bond_law_(r.kin, us, r.dash, pc.clip);
+  const BondLaw::Result res = law(r.kin, us, r.dash, pc.clip);
   if (res.broke != BreakMode::None) {
     c.flags[k] = static_cast<std::uint8_t>(c.flags[k] & ~ContactStore::kBonded);
     // Every rank that evaluates the pair records the failure in its registry; only the owner of
@@ -141,15 +154,15 @@ template <class V, bool kBonds, bool kViscous, class Hard>
 }
 
 // Inlined into the one-row loop: no call per row.
-template <bool kBonds, bool kViscous>
+template <bool kBonds, bool kViscous, class T>
 [[gnu::always_inline]] inline bool Engine::pair_row(std::size_t k, const PairConsts& pc) {
-  return pair_lanes<double, kBonds, kViscous>(k, true, pc,
-                                              [&](const RowLanes<double>& r) { bond_row_exact(k, r, pc); });
+  return pair_lanes<double, kBonds, kViscous, T>(
+      k, true, pc, [&](const RowLanes<double>& r, const BondLaw& law) { bond_row_exact(k, r, pc, law); });
 }
 
 template <bool kBonds, bool kViscous>
 [[gnu::noinline]] void Engine::pair_row_outline(std::size_t k, const PairConsts& pc) {
-  pair_row<kBonds, kViscous>(k, pc);
+  pair_row<kBonds, kViscous, OneType>(k, pc);
 }
 
 namespace {
@@ -185,9 +198,10 @@ void Engine::pair_forces_lanes(const PairConsts& pc) {
     std::size_t na = 0;
     for (std::size_t b0 = 0; b0 < nb; b0 += L::width) {
       const std::size_t k = k0 + b0;
-      const auto act = pair_lanes<V, kBonds, kViscous>(k, L::first(nb - b0), pc, [&](const RowLanes<V>& h) {
-        lane::for_each_lane(h.hard, [&](std::size_t l) { pair_row_outline<kBonds, kViscous>(k + l, pc); });
-      });
+      const auto act =
+          pair_lanes<V, kBonds, kViscous, OneType>(k, L::first(nb - b0), pc, [&](const RowLanes<V>& h, const BondLaw&) {
+            lane::for_each_lane(h.hard, [&](std::size_t l) { pair_row_outline<kBonds, kViscous>(k + l, pc); });
+          });
       na += L::append(active + na, act, static_cast<std::uint32_t>(k));
     }
     for (std::size_t a = 0; a < na; ++a) add_row_force(contacts, r, fx, fy, tq, active[a]);
@@ -206,7 +220,9 @@ void Engine::pair_forces(double dt_shear, std::int64_t step) {
   // The eight-row loop gathers with signed 32-bit indices and numbers its rows so: a rank beyond
   // 2^31 disks or rows takes the one-row loop.
   constexpr std::size_t kLanesMax = std::numeric_limits<std::int32_t>::max();
-  const bool eight = simd && p.size() <= kLanesMax && contacts.size() <= kLanesMax;
+  // Several types take the one-row loop, which gathers each row's laws by type.
+  const bool typed = n_types_ > 1;
+  const bool eight = simd && !typed && p.size() <= kLanesMax && contacts.size() <= kLanesMax;
   with_lane_type(eight, lane_backend, [&](auto v) {
     using V = decltype(v);
     if constexpr (std::is_same_v<V, double>) {
@@ -215,8 +231,11 @@ void Engine::pair_forces(double dt_shear, std::int64_t step) {
       double *fx = p.fx.data(), *fy = p.fy.data(), *tq = p.tq.data();
       // Added to both disks in row (key) order: each disk's sum runs over its partners in
       // increasing global id, as its adjacency lists them (docs/determinism.md, point 3).
-      for (std::size_t k = 0; k < rows; ++k)
-        if (pair_row<kBonds, kViscous>(k, pc)) add_row_force(contacts, r, fx, fy, tq, k);
+      auto loop = [&]<class T>(T) {
+        for (std::size_t k = 0; k < rows; ++k)
+          if (pair_row<kBonds, kViscous, T>(k, pc)) add_row_force(contacts, r, fx, fy, tq, k);
+      };
+      typed ? loop(TypePairs{}) : loop(OneType{});
     } else {
       pair_forces_lanes<V, kBonds, kViscous>(pc);
     }

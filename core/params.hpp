@@ -4,7 +4,10 @@
 ///
 /// Defaults are the values of the bonded-sand study as restated in docs/physics.md §4:
 /// glued-rod stiffnesses used as the stiffness of one contact of a unit-thickness disk.
+#include <cstddef>
 #include <cstdint>
+#include <stdexcept>
+#include <vector>
 
 namespace bdem {
 
@@ -46,6 +49,61 @@ struct DampingParams {
   [[nodiscard]] bool viscous() const { return normal_ratio > 0.0 || shear_ratio > 0.0; }
   [[nodiscard]] bool local() const { return local_alpha > 0.0; }
   [[nodiscard]] bool global() const { return global_rate > 0.0; }
+};
+
+/// A disk's type: the index of its entry in TypeTable (0: the first type, [material]/[bond]).
+using TypeId = std::uint8_t;
+
+/// A symmetric table of one value per pair of types, n_types^2 entries: the value where a disk of
+/// type a meets one of type b is at [n a + b] and [n b + a], written together by set(). After
+/// MESA-PD's LinearSpringDashpot (waLBerla, src/mesa_pd/kernel/LinearSpringDashpot.h), whose
+/// setStiffnessN(t1, t2, v) writes both entries of its type x type tables.
+template <class T>
+class LawTable {
+ public:
+  explicit LawTable(std::size_t n_types = 1, const T& v = T{}) : n_(n_types), v_(n_types * n_types, v) {}
+  [[nodiscard]] std::size_t n_types() const { return n_; }
+  /// The value of the pair (a, b) and of (b, a).
+  void set(std::size_t a, std::size_t b, const T& v) {
+    check(a, b);
+    v_[n_ * a + b] = v;
+    v_[n_ * b + a] = v;
+  }
+  [[nodiscard]] const T& operator()(std::size_t a, std::size_t b) const {
+    check(a, b);
+    return v_[n_ * a + b];
+  }
+  /// The entries, row by row ([n a + b] the pair (a, b)).
+  [[nodiscard]] const std::vector<T>& entries() const { return v_; }
+
+ private:
+  void check(std::size_t a, std::size_t b) const {
+    if (a >= n_ || b >= n_) throw std::out_of_range("LawTable: no such type");
+  }
+  std::size_t n_;
+  std::vector<T> v_;
+};
+
+/// What differs between the contacts of two types: the frictional law's constants and the bond
+/// law's (MaterialParams's kn, ks, mu; BondParams).
+struct PairParams {
+  double kn = 0.0;  ///< N/m, normal stiffness of an unbonded contact
+  double ks = 0.0;  ///< N/m, tangential stiffness of an unbonded contact
+  double mu = 0.0;  ///< friction coefficient
+  BondParams bond;  ///< the cement bond between the two types
+};
+
+/// The disk types of a run beyond one: each type's density and each pair's PairParams. Empty
+/// (no types): every disk is of type 0, whose material and bond are ModelParams's `material` and
+/// `bond`, and the contact laws are today's single laws. With n >= 2 types, type 0 is still
+/// [material]/[bond] (its density, its pair (0, 0)), and the table holds every pair. A pair's
+/// bond strengths (Rt, Rs, n) are the run's, ModelParams::bond's, for every pair.
+struct TypeTable {
+  std::vector<double> density;    ///< kg/m^3 per type (empty: one type)
+  LawTable<PairParams> pairs{0};  ///< per pair of types
+  [[nodiscard]] std::size_t size() const { return density.size(); }
+  /// Whether the run has several types (the pair loop then gathers each pair's laws by type).
+  [[nodiscard]] bool several() const { return density.size() > 1; }
 };
 
 }  // namespace bdem

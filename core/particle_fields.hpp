@@ -21,6 +21,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/params.hpp"
 #include "core/types.hpp"
 
 namespace bdem {
@@ -45,6 +46,7 @@ struct ParticleColumns {
   std::vector<double> inv_m;  ///< 1/m, or 0
   std::vector<double> inv_I;  ///< 1/(m r^2/2), or 0
   std::vector<Motion> motion;
+  std::vector<TypeId> type;  ///< the disk's type, an index of ModelParams::types (0 with one type)
   // Net force and torque of the last evaluation (before local damping), N and N m.
   std::vector<double> fx, fy, tq;
   // Position at the last neighbour rebuild (owned only), for the Verlet-skin criterion.
@@ -92,6 +94,7 @@ inline constexpr std::tuple kParticleFields{
     Field{&ParticleColumns::inv_m,  0u},
     Field{&ParticleColumns::inv_I,  0u},
     Field{&ParticleColumns::motion, kState | kGhost |              kCheckpoint,                        "motion"},
+    Field{&ParticleColumns::type,   kState | kGhost |              kCheckpoint,                        "type"},
     Field{&ParticleColumns::fx,     kState |                       kCheckpoint | kOutput | kTrace,     "fx",      8, "force", 0},
     Field{&ParticleColumns::fy,     kState |                       kCheckpoint | kOutput | kTrace,     "fy",      9, "force", 1},
     Field{&ParticleColumns::tq,     kState |                       kCheckpoint | kOutput | kTrace,     "torque", 10, "torque"},

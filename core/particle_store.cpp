@@ -6,7 +6,7 @@
 namespace bdem {
 
 void ParticleStore::add_owned(Gid gid, double x0, double y0, double r0, double mass, Motion mot, double vx0, double vy0,
-                              double w0, double theta0) {
+                              double w0, double theta0, TypeId t0) {
   ParticleRecord q{};
   get<&ParticleStore::id>(q) = gid;
   get<&ParticleStore::x>(q) = x0;
@@ -18,6 +18,7 @@ void ParticleStore::add_owned(Gid gid, double x0, double y0, double r0, double m
   get<&ParticleStore::vy>(q) = vy0;
   get<&ParticleStore::w>(q) = w0;
   get<&ParticleStore::theta>(q) = theta0;
+  get<&ParticleStore::type>(q) = t0;
   add_owned(q);
 }
 

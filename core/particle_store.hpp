@@ -21,10 +21,10 @@ class ParticleStore : public ParticleColumns {
   [[nodiscard]] std::size_t n_owned() const { return n_owned_; }
   [[nodiscard]] std::size_t n_ghost() const { return id.size() - n_owned_; }
 
-  /// Appends an owned particle at rest or with the given velocity, spin and rotation, no force.
-  /// \pre no ghosts are stored (call drop_ghosts() first).
+  /// Appends an owned particle at rest or with the given velocity, spin and rotation, no force,
+  /// of type `t0` (ModelParams::types). \pre no ghosts are stored (call drop_ghosts() first).
   void add_owned(Gid gid, double x0, double y0, double r0, double mass, Motion mot, double vx0 = 0.0, double vy0 = 0.0,
-                 double w0 = 0.0, double theta0 = 0.0);
+                 double w0 = 0.0, double theta0 = 0.0, TypeId t0 = 0);
 
   /// Appends an owned particle with its full state (forces included). \pre no ghosts stored.
   void add_owned(const ParticleRecord& rec);

@@ -72,7 +72,6 @@ void Simulation::setup() {
   if (expansion) specimen_ = place_expansion(*scene_.specimen);
   const auto& disks = scene_.specimen ? specimen_.particles : scene_.particles;
   auto& p = engine_.particles;
-  const auto& mat = scene_.model.material;
   // The partition needs every disk's centre on every rank; those copies go before the engine's
   // particle arrays are filled. (An expanding specimen is partitioned for its disks' full size.)
   const DiskSums sums = partition_disks(disks, scene_.walls);
@@ -83,8 +82,7 @@ void Simulation::setup() {
   for (const auto& s : disks) {
     if (domain_.owner(s.x, s.y) != comm_.rank()) continue;
     const double r = scale * s.r;
-    const double mass = mat.density * M_PI * r * r * mat.thickness;
-    p.add_owned(s.id, s.x, s.y, r, mass, s.motion, s.vx, s.vy, s.w);
+    p.add_owned(s.id, s.x, s.y, r, scene_.model.disk_mass(s.type, r), s.motion, s.vx, s.vy, s.w, 0.0, s.type);
   }
   std::vector<double> full_radius;  // expansion: the full radius of disk id, at id - 1
   if (expansion)
@@ -134,7 +132,6 @@ void Simulation::grow_specimen(const std::vector<double>& full_radius) {
   progress_.set_task("specimen");
   engine_.frame = DampingFrame{};
   auto& p = engine_.particles;
-  const auto& mat = gm.material;
   const double dt = gm.dt, s0 = specimen_.start_scale;
   const double r_max = 0.5 * spec.d_max;
   // The scale s of every radius grows linearly in time, the largest diameter at compaction_speed;
@@ -155,7 +152,7 @@ void Simulation::grow_specimen(const std::vector<double>& full_radius) {
     if (n <= growth_steps)
       for (std::size_t k = 0; k < p.size(); ++k) {
         const double r = full_radius[static_cast<std::size_t>(p.id[k] - 1)] * s;
-        p.set_size(k, r, mat.density * M_PI * r * r * mat.thickness);
+        p.set_size(k, r, gm.disk_mass(p.type[k], r));
       }
     // Growth closes a gap as motion does: a disk's surface has advanced by at most
     // r_max (s - s_rebuilt) since the last rebuild.

@@ -85,6 +85,8 @@ ModelParams generation_model(const ModelParams& model_in, const SpecimenSpec& sp
   model.gx = model.gy = 0.0;
   if (spec.friction >= 0) model.material.mu = spec.friction;
   model.rotation = spec.rotation;
+  // Every generated disk is of the first type ([material]): the generation needs no table.
+  model.types = TypeTable{};
   return model;
 }
 
@@ -160,8 +162,7 @@ GeneratedSpecimen generate_ucm(const SpecimenSpec& spec, const ModelParams& mode
     while (!place_layer(spec, r, first, last, g.width, floor, floor + band, x, y, placed)) band *= 1.25;
     e.particles.drop_ghosts();
     for (std::size_t k = first; k < last; ++k) {
-      const double m = model.material.density * M_PI * r[k] * r[k] * model.material.thickness;
-      e.particles.add_owned(static_cast<Gid>(k + 1), x[k], y[k], r[k], m, Motion::Free);
+      e.particles.add_owned(static_cast<Gid>(k + 1), x[k], y[k], r[k], model.disk_mass(0, r[k]), Motion::Free);
     }
     placed = last;
     top.py = floor + band;

@@ -3,6 +3,7 @@ add_library(bdem_io STATIC
   scene/toml_reader.cpp
   scene/keys.cpp
   scene/model.cpp
+  scene/types.cpp
   scene/particles.cpp
   scene/particles_csv.cpp
   scene/walls.cpp

@@ -59,11 +59,11 @@ struct PairRow {
 };
 constexpr std::size_t kPairColumns = ContactStore::kHistoryWidth + 2;
 
-// Schema 2: the particle fields id, motion and the 11 columns of /particles/state; one history
-// value. A field or history value added to the checkpoints changes the layout: raise
+// Schema 3: the particle fields id, motion, type and the 11 columns of /particles/state; one
+// history value (schema 2 had no type). A field or history value added to the checkpoints changes the layout: raise
 // CheckpointInfo::kSchemaVersion (an older file is then refused), update this check and
 // docs/restart.md.
-static_assert(CheckpointInfo::kSchemaVersion == 2 && count_fields(kCheckpoint) == 13 && kStateColumns == 11 &&
+static_assert(CheckpointInfo::kSchemaVersion == 3 && count_fields(kCheckpoint) == 14 && kStateColumns == 11 &&
                   ContactStore::kHistoryWidth == 1,
               "the checkpoint layout changed: raise the schema version");
 

@@ -35,6 +35,7 @@ struct ParticleSpec {
   double x = 0, y = 0, r = 0;
   double vx = 0, vy = 0, w = 0;
   Motion motion = Motion::Free;
+  TypeId type = 0;  ///< index of its type in ModelParams::types (0: the first, [material])
 };
 
 struct WallSpec {

@@ -881,8 +881,7 @@ std::string heading_of(const std::string& table) {
   return table.empty()            ? "## Top level"
          : table == "particles[]" ? "### particles"
          : table == "packing"     ? "### [packing]"
-         : table == "walls[]"     ? "## [[walls]]"
-         : table == "stages[]"    ? "## [[stages]]"
+         : table.ends_with("[]")  ? fmt::format("## [[{}]]", table.substr(0, table.size() - 2))
                                   : fmt::format("## [{}]", table);
 }
 
@@ -1026,4 +1025,33 @@ TEST_CASE("scene: docs/scene-format.md lists every key, and its complete example
   CHECK(o.code == 0);
   CHECK(o.err.empty());
   CHECK(o.out.find("particles        6") != std::string::npos);
+}
+
+TEST_CASE("scene: a particle, a packing or a pair naming an unknown type is refused", "[scene]") {
+  const std::string typed = edit(
+      kBase, "\n[material]", "\n[[types]]\nname = \"sand\"\n\n[[types]]\nname = \"cement\"\nkn = 4e8\n\n[material]");
+  const std::string particle = edit(typed, "{id = 2, x = 0.01, y = 0.01, r = 0.005}",
+                                    "{id = 2, x = 0.01, y = 0.01, r = 0.005, type = \"clay\"}");
+  const std::string untyped = edit(kBase, "{id = 2, x = 0.01, y = 0.01, r = 0.005}",
+                                   "{id = 2, x = 0.01, y = 0.01, r = 0.005, type = \"sand\"}");
+  const std::string pair = typed + "\n[[type_pairs]]\na = \"sand\"\nb = \"grit\"\n";
+  const std::string twice = edit(typed, "name = \"cement\"", "name = \"sand\"  # again");
+  const std::string packed = edit(kPacked, "file = \"pack.csv\"", "file = \"pack.csv\"\ntype = \"clay\"");
+  const std::pair<std::string, std::string> pack{"pack.csv", "id,x,y,r\n1,0.0,0.01,0.005\n2,0.01,0.01,0.005\n"};
+  expect_refused({
+      {"type_unknown_particle",
+       particle,
+       {at(particle, "type = \"clay\"", "particles[1].type"), "no type named", "clay", "sand", "cement"}},
+      in_process(
+          {"type_without_types",
+           untyped,
+           {at(untyped, "type = \"sand\"", "particles[1].type"), "no type named", "the scene has no [[types]]"}}),
+      in_process({"type_unknown_pair", pair, {at(pair, "b = \"grit\"", "type_pairs[0].b"), "no type named", "grit"}}),
+      in_process({"type_twice", twice, {at(twice, "# again", "types[1].name"), "duplicate type name"}}),
+      in_process({"type_unknown_packing",
+                  packed,
+                  {at(packed, "type = \"clay\"", "packing.type"), "no type named"},
+                  {},
+                  {pack}}),
+  });
 }

@@ -4,7 +4,8 @@
 /// sections share while a scene is read, and the sections' tables of keys.
 ///
 /// The sections are read in this order, each from what the ones before it found: the model
-/// ([material], [damping], [bond]), the disks (particles, [packing] or [specimen]), the walls
+/// ([material], [damping], [bond]), the types ([[types]], [[type_pairs]]), the disks (particles, [packing] or
+/// [specimen]), the walls
 /// ([box], [[walls]]), the bonded pairs, [run] (the time step needs the stiffest spring and the
 /// lightest disk), [[stages]] (a stage's global damping needs the time step), [output],
 /// [checkpoint], [start], [parallel].
@@ -73,6 +74,7 @@ struct Loader {
   std::optional<Tab> bond;                     ///< [bond], if given
   std::vector<const toml::value*> pair_at;     ///< where each of bond.pairs is
   std::map<std::string, std::string> wall_at;  ///< wall name -> where it was defined
+  std::map<std::string, TypeId> type_of;       ///< [[types]] name -> its index
 
   /// Index of the particle with id `g` (a generated specimen's disk g is index g - 1).
   [[nodiscard]] std::optional<std::size_t> index_of(Gid g) const;
@@ -84,6 +86,11 @@ struct Loader {
 
 /// model.cpp: [material], [damping] and [bond] (its law and listed pairs).
 void read_model(Loader& l);
+/// types.cpp: [[types]] and [[type_pairs]] (after the model, whose defaults they take).
+void read_types(Loader& l);
+/// The type a particle's table `t` names with its key `type` (0 without one), refused with
+/// FILE:LINE: KEY if [[types]] has no such name.
+TypeId particle_type(const Tab& t, const Loader& l);
 /// particles.cpp: particles = [...] and [packing], or [specimen] (walls.cpp), then the
 /// particles' ids and overlaps.
 void read_particles(Loader& l);
@@ -122,6 +129,8 @@ const TableInfo& particles_info();
 const TableInfo& packing_info();
 const TableInfo& box_info();
 const TableInfo& walls_info();
+const TableInfo& types_info();
+const TableInfo& type_pairs_info();
 const TableInfo& specimen_info();
 const TableInfo& run_info();
 const TableInfo& output_info();

@@ -42,7 +42,10 @@ const Table<ParticleSpec, Loader>& particle_table() {
              if (t.has("motion") && t.get("motion")->as_string().str == "fixed")
                for (const char* v : {"vx", "vy", "omega"})
                  if (t.has(v)) t.fail(v, "a fixed particle cannot have a velocity; use motion = \"prescribed\"");
-           })});
+           }),
+       KP::custom("type", ValueKind::String, "", "the particle's type, a name of [[types]]",
+                  [](const Tab& t, ParticleSpec& p, Loader& l) { p.type = particle_type(t, l); })
+           .default_is("the first of [[types]]")});
   return t;
 }
 
@@ -64,7 +67,15 @@ void read_packing_file(const Tab& t, Scene& s, Loader& l) {
 const Table<Scene, Loader>& packing_table() {
   static const Table<Scene, Loader> t(
       "packing", {KS::custom("file", ValueKind::String, "", "CSV file of disks", read_packing_file)
-                      .required("expected file = \"particles.csv\" (relative to the scene's folder)")});
+                      .required("expected file = \"particles.csv\" (relative to the scene's folder)"),
+                  KS::custom("type", ValueKind::String, "", "the type of every disk of the file, a name of [[types]]",
+                             [](const Tab& t, Scene& s, Loader& l) {
+                               const TypeId type = particle_type(t, l);
+                               const auto* listed = l.top.array("particles");
+                               for (std::size_t k = listed ? listed->size() : 0; k < s.particles.size(); ++k)
+                                 s.particles[k].type = type;
+                             })
+                      .default_is("the first of [[types]]")});
   return t;
 }
 

@@ -31,20 +31,21 @@ using KS = Keys<Scene, Loader>;
 constexpr auto checkpointing = [](auto& s) -> auto& { return s.checkpoint; };
 constexpr auto parallel = [](auto& s) -> auto& { return s.parallel; };
 
-/// The critical time step from the lightest disk and the stiffest springs (the bonds' where
-/// bonds may form); refused at [run] when it is not a positive finite number.
+/// The critical time step from the lightest disk and the stiffest springs of any pair of types
+/// (the bonds' where bonds may form); refused at [run] when it is not a positive finite number.
 void find_critical_step(const Tab& t, Scene& s, RunContext& c) {
-  const auto& mat = s.model.material;
-  const auto& bond = s.model.bond;
+  // The stiffest springs over every pair of types, the lightest disk of any type.
+  const PairParams stiff = s.model.stiffest();
+  const auto& bond = stiff.bond;
   double rmin = s.specimen ? c.l.specimen_rmin : s.particles[0].r, mmin = 0;
   for (const auto& p : s.particles) rmin = std::min(rmin, p.r);
   for (const auto& p : s.particles) {
     if (p.motion != Motion::Free) continue;
-    const double m = mat.density * M_PI * p.r * p.r * mat.thickness;
+    const double m = s.model.disk_mass(p.type, p.r);
     if (mmin == 0 || m < mmin) mmin = m;
   }
-  if (mmin == 0) mmin = mat.density * M_PI * rmin * rmin * mat.thickness;
-  double kn_max = mat.kn, ks_max = mat.ks, kw_max = 0;
+  if (mmin == 0) mmin = s.model.min_density() * M_PI * rmin * rmin * s.model.material.thickness;
+  double kn_max = stiff.kn, ks_max = stiff.ks, kw_max = 0;
   if (s.bonds_possible) {
     kn_max = std::max({kn_max, bond.knc, bond.knt});
     ks_max = std::max(ks_max, bond.ks);
@@ -107,7 +108,11 @@ void read_duration(const Tab& t, Scene& s, RunContext& c) {
 void read_skin(const Tab& t, Scene& s, RunContext& c) {
   const auto& bond = s.model.bond;
   const auto& stages = c.l.stages;
-  const double gap_max = s.bonds_possible ? std::max(bond.Rt, stages.rt_max) / bond.knt : 0.0;
+  double knt = bond.knt;  // the softest tension spring of any pair of types
+  for (std::size_t a = 0; a < s.model.n_types(); ++a)
+    for (std::size_t b = a; b < s.model.n_types(); ++b)
+      knt = std::min(knt, s.model.pair(static_cast<TypeId>(a), static_cast<TypeId>(b)).bond.knt);
+  const double gap_max = s.bonds_possible ? std::max(bond.Rt, stages.rt_max) / knt : 0.0;
   s.model.skin = t.positive("skin", kSkinPerRmin * c.rmin);
   if (!t.has("skin") && 1.1 * gap_max > s.model.skin) {
     const bool in_stage = stages.rt_max > bond.Rt && stages.rt_at;
@@ -120,7 +125,7 @@ void read_skin(const Tab& t, Scene& s, RunContext& c) {
         "default skin, {} r_min = {:.6g} m, is shorter than 1.1 Rt/knt = {:.6g} m, so an intact bond could "
         "leave the list; lower Rt, raise bond.knt, or give run.skin >= {:.6g} m (every pair closer than the "
         "skin is tracked: a longer skin costs time and memory)",
-        where, key, gap_max * bond.knt, gap_max, kSkinPerRmin, s.model.skin, 1.1 * gap_max, 1.1 * gap_max));
+        where, key, gap_max * knt, gap_max, kSkinPerRmin, s.model.skin, 1.1 * gap_max, 1.1 * gap_max));
   }
   if (s.model.skin < gap_max)
     t.fail("skin", fmt::format("the skin {:.6g} m is shorter than the longest a bond can stretch, Rt/knt = {:.6g} m",

@@ -54,6 +54,7 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
   l.dir = std::filesystem::path(path).parent_path();
   l.stages = preview_stages(l.top);
   read_model(l);
+  read_types(l);
   read_particles(l);
   read_specimen(l);
   check_particles(l);

@@ -294,7 +294,13 @@ const Table<StageSpec, StageContext>& stage_table() {
        KG::number("friction", kNonNegative, "",
                   "friction coefficient of unbonded (and broken) contacts during the stage", &StageSpec::friction)
            .default_rule("`material.mu`",
-                         [](const StageSpec&, const StageContext& c) { return c.l.s.model.material.mu; }),
+                         [](const StageSpec&, const StageContext& c) { return c.l.s.model.material.mu; })
+           .then_check([](const Tab& t, StageSpec&, StageContext& c) {
+             if (c.l.s.model.types.several() && t.has("friction"))
+               t.fail("friction",
+                      "with several [[types]] each pair of types keeps its own mu ([[types]], [[type_pairs]]); a "
+                      "stage cannot set one friction for all");
+           }),
        KG::boolean("rotation", "false: no disk turns during the stage", &StageSpec::rotation),
        KG::word("damping_frame", "the velocity local damping opposes", {{"affine", true}, {"absolute", false}},
                 &StageSpec::affine_damping)
