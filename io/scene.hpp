@@ -171,8 +171,9 @@ struct Scene {
 
   std::vector<ParticleSpec> particles;
   std::vector<WallSpec> walls;
-  std::vector<PairKey> bond_pairs;  ///< bonds listed in the scene
-  bool bond_all_contacts = false;   ///< bond every contact of the initial state
+  std::vector<PairKey> bond_pairs;      ///< bonds listed in the scene
+  std::vector<std::string> type_names;  ///< the names of [[types]], by type index (empty: none given)
+  bool bond_all_contacts = false;       ///< bond every contact of the initial state
 
   std::int64_t output_every = 100;   ///< history.csv row interval, steps
   std::int64_t trace_every = 0;      ///< trace interval (defaults to output_every)

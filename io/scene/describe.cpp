@@ -49,6 +49,20 @@ std::string describe(const Scene& s) {
   if (s.bonds_possible)
     line(fmt::format("bonds to form    {} listed{}", s.bond_pairs.size(),
                      s.bond_all_contacts ? ", plus every initial contact" : ""));
+  if (m.types.several()) {
+    const auto& n = s.type_names;
+    std::vector<std::string> types, pairs;
+    for (std::size_t a = 0; a < n.size(); ++a) {
+      types.push_back(fmt::format("{} (density {:.6g} kg/m^3)", n[a], m.types.density[a]));
+      for (std::size_t b = a; b < n.size(); ++b) {
+        const PairParams q = m.types.pairs(a, b);
+        pairs.push_back(fmt::format("{}-{}: kn {:.4g}, ks {:.4g}, mu {:.4g}, knc {:.4g}, knt {:.4g}, ks_bond {:.4g}",
+                                    n[a], n[b], q.kn, q.ks, q.mu, q.bond.knc, q.bond.knt, q.bond.ks));
+      }
+    }
+    line(fmt::format("types            {}", fmt::join(types, ", ")));
+    line(fmt::format("type pairs       {} (N/m)", fmt::join(pairs, "; ")));
+  }
   line(fmt::format("damping          {}", damping_table().listing(s)));
   line(fmt::format("gravity          [{}, {}] m/s^2", m.gx, m.gy));
   line(fmt::format("critical dt      {:.6g} s ({})", s.critical.dt, s.critical.mode));

@@ -147,6 +147,7 @@ void read_types(Loader& l) {
     TypeSpec ts;
     type_table().read(t, ts, c);
     l.type_of[ts.name] = static_cast<TypeId>(k);
+    s.type_names.push_back(ts.name);
     BondParams b = s.model.bond;
     b.knc = ts.knc;
     b.knt = ts.knt;
