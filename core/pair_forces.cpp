@@ -7,6 +7,11 @@
 // -ffp-contract=off). Bonded rows that may fail this evaluation (|F_s| not certainly under the
 // envelope, or tension at R_t) are left to the one-row code, which evaluates the envelope and
 // records the failure and its event.
+//
+// The laws are chosen once per evaluation (Engine::OneType, Engine::TypePairs): with one type the
+// engine's frictional and bond laws, their constants hoisted out of the loop, at either width;
+// with several (ModelParams::types) a second instantiation of the one-row body that takes each
+// row's laws from the pair-of-types table by the two disks' types.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
