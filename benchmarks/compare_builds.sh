@@ -8,6 +8,8 @@
 #   --quick           the test scenes only (no default scene)
 #   --no-checkpoints  compare the outputs but not the checkpoints (for builds whose checkpoint
 #                     layout differs; their exact restart is tested by the suite)
+# A test scene the old build refuses for a key it does not know (a feature the new build adds) is
+# listed as "new only" and not compared.
 # Exit 0 when every output is the same; 1 with one line per file that differs.
 set -euo pipefail
 old=$1
@@ -34,13 +36,23 @@ scenes=("$root"/tests/scenes/*.toml "$root/scenes/bonded_block.toml")
 bad=0
 for scene in "${scenes[@]}"; do
   name=$(basename "${scene%.toml}")
+  ok_old=1
   for which in old new; do
     exe=$old
     [ "$which" = new ] && exe=$new
     # Snapshots at every stage end, so that they are compared too.
     "$exe" run "$scene" --out "$work/$which/$name" -q --set output.snapshot_stage_end=true \
-      > "$work/$which/$name.log" 2>&1 || echo "$name ($which): exit $? (see $work/$which/$name.log)" >&2
+      > "$work/$which/$name.log" 2>&1 || {
+      echo "$name ($which): exit $? (see $work/$which/$name.log)" >&2
+      [ "$which" = old ] && ok_old=0
+    }
   done
+  # A scene the old build refuses as a scene (exit 2: keys it does not know) is a feature of the
+  # new one, with nothing to compare it with.
+  if [ "$ok_old" = 0 ] && grep -q "unknown key" "$work/old/$name.log"; then
+    echo "new only: $name (the old build refuses it: $(head -1 "$work/old/$name.log"))"
+    continue
+  fi
   for f in "$work/old/$name"/*.csv; do
     g="$work/new/$name/$(basename "$f")"
     cmp -s "$f" "$g" || { echo "DIFFERS: $name/$(basename "$f")"; bad=1; }

@@ -1038,6 +1038,9 @@ TEST_CASE("scene: a particle, a packing or a pair naming an unknown type is refu
   const std::string twice = edit(typed, "name = \"cement\"", "name = \"sand\"  # again");
   const std::string packed = edit(kPacked, "file = \"pack.csv\"", "file = \"pack.csv\"\ntype = \"clay\"");
   const std::pair<std::string, std::string> pack{"pack.csv", "id,x,y,r\n1,0.0,0.01,0.005\n2,0.01,0.01,0.005\n"};
+  // With several types each pair keeps its own mu: a stage's one friction for all is refused.
+  const std::string friction = edit(typed, "[run]\nsteps = 10\ndt_factor = 0.2\n", "[run]\ndt_factor = 0.2\n") +
+                               "\n[[stages]]\nkind = \"run\"\nsteps = 5\nfriction = 0.0\n";
   expect_refused({
       {"type_unknown_particle",
        particle,
@@ -1047,6 +1050,9 @@ TEST_CASE("scene: a particle, a packing or a pair naming an unknown type is refu
            untyped,
            {at(untyped, "type = \"sand\"", "particles[1].type"), "no type named", "the scene has no [[types]]"}}),
       in_process({"type_unknown_pair", pair, {at(pair, "b = \"grit\"", "type_pairs[0].b"), "no type named", "grit"}}),
+      in_process({"type_stage_friction",
+                  friction,
+                  {at(friction, "friction = 0.0", "stages[0].friction"), "each pair of types keeps its own mu"}}),
       in_process({"type_twice", twice, {at(twice, "# again", "types[1].name"), "duplicate type name"}}),
       in_process({"type_unknown_packing",
                   packed,
