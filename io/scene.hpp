@@ -35,6 +35,7 @@ struct ParticleSpec {
   double x = 0, y = 0, r = 0;
   double vx = 0, vy = 0, w = 0;
   Motion motion = Motion::Free;
+  TypeId type = 0;  ///< index of its type in ModelParams::types (0: the first, [material])
 };
 
 struct WallSpec {
@@ -170,8 +171,9 @@ struct Scene {
 
   std::vector<ParticleSpec> particles;
   std::vector<WallSpec> walls;
-  std::vector<PairKey> bond_pairs;  ///< bonds listed in the scene
-  bool bond_all_contacts = false;   ///< bond every contact of the initial state
+  std::vector<PairKey> bond_pairs;      ///< bonds listed in the scene
+  std::vector<std::string> type_names;  ///< the names of [[types]], by type index (empty: none given)
+  bool bond_all_contacts = false;       ///< bond every contact of the initial state
 
   std::int64_t output_every = 100;   ///< history.csv row interval, steps
   std::int64_t trace_every = 0;      ///< trace interval (defaults to output_every)
