@@ -248,6 +248,10 @@ class Engine {
   /// The pair loop eight rows at a time (lane type V).
   template <class V, bool kBonds, bool kViscous>
   void pair_forces_lanes(const PairConsts& pc);
+  /// The pair loop one row at a time, laws of policy T (a function of its own for each, so that
+  /// the one-type loop is compiled as it is without the other).
+  template <bool kBonds, bool kViscous, class T>
+  void pair_forces_rows(const PairConsts& pc);
   /// The drift and first half kick, and the second half kick, over lane type V with damping D
   /// (core/integrator.hpp).
   template <class V, class D>

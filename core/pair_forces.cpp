@@ -213,6 +213,18 @@ void Engine::pair_forces_lanes(const PairConsts& pc) {
   }
 }
 
+template <bool kBonds, bool kViscous, class T>
+[[gnu::noinline]] void Engine::pair_forces_rows(const PairConsts& pc) {
+  auto& p = particles;
+  const std::size_t rows = contacts.size();
+  const double* r = p.r.data();
+  double *fx = p.fx.data(), *fy = p.fy.data(), *tq = p.tq.data();
+  // Added to both disks in row (key) order: each disk's sum runs over its partners in increasing
+  // global id, as its adjacency lists them (docs/determinism.md, point 3).
+  for (std::size_t k = 0; k < rows; ++k)
+    if (pair_row<kBonds, kViscous, T>(k, pc)) add_row_force(contacts, r, fx, fy, tq, k);
+}
+
 template <bool kBonds, bool kViscous>
 void Engine::pair_forces(double dt_shear, std::int64_t step) {
   auto& p = particles;
@@ -231,16 +243,10 @@ void Engine::pair_forces(double dt_shear, std::int64_t step) {
   with_lane_type(eight, lane_backend, [&](auto v) {
     using V = decltype(v);
     if constexpr (std::is_same_v<V, double>) {
-      const std::size_t rows = contacts.size();
-      const double* r = p.r.data();
-      double *fx = p.fx.data(), *fy = p.fy.data(), *tq = p.tq.data();
-      // Added to both disks in row (key) order: each disk's sum runs over its partners in
-      // increasing global id, as its adjacency lists them (docs/determinism.md, point 3).
-      auto loop = [&]<class T>(T) {
-        for (std::size_t k = 0; k < rows; ++k)
-          if (pair_row<kBonds, kViscous, T>(k, pc)) add_row_force(contacts, r, fx, fy, tq, k);
-      };
-      typed ? loop(TypePairs{}) : loop(OneType{});
+      if (typed)
+        pair_forces_rows<kBonds, kViscous, TypePairs>(pc);
+      else
+        pair_forces_rows<kBonds, kViscous, OneType>(pc);
     } else {
       pair_forces_lanes<V, kBonds, kViscous>(pc);
     }
