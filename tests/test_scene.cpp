@@ -1041,7 +1041,14 @@ TEST_CASE("scene: a particle, a packing or a pair naming an unknown type is refu
   // With several types each pair keeps its own mu: a stage's one friction for all is refused.
   const std::string friction = edit(typed, "[run]\nsteps = 10\ndt_factor = 0.2\n", "[run]\ndt_factor = 0.2\n") +
                                "\n[[stages]]\nkind = \"run\"\nsteps = 5\nfriction = 0.0\n";
+  // A radius whose mass is finite for the first type's density but not for its own type's.
+  const std::string heavy =
+      edit(edit(typed, "kn = 4e8\n", "kn = 4e8\ndensity = 1e300\n"), "{id = 2, x = 0.01, y = 0.01, r = 0.005}",
+           "{id = 2, x = 0.01, y = 0.01, r = 1e10, type = \"cement\"}");
   expect_refused({
+      in_process({"type_mass_own_density",
+                  heavy,
+                  {at(heavy, "r = 1e10", "particles[1].r"), "density 1e+300 kg/m^3", "positive and finite"}}),
       {"type_unknown_particle",
        particle,
        {at(particle, "type = \"clay\"", "particles[1].type"), "no type named", "clay", "sand", "cement"}},

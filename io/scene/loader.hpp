@@ -115,6 +115,12 @@ void read_particle_csv(const std::string& file, const MaterialParams& mat, std::
                        Origins& origin);
 /// Refuses a radius whose disk has no usable mass or moment of inertia: the reason, or nullopt.
 std::optional<std::string> mass_problem(const MaterialParams& mat, double r);
+/// The material of type t: [material] with the type's density (the one a mass check needs).
+inline MaterialParams material_of(const ModelParams& m, TypeId t) {
+  MaterialParams mat = m.material;
+  mat.density = m.density(t);
+  return mat;
+}
 
 /// The box of four walls around [x0, x1] x [y0, y1], named bottom, top, left and right.
 std::vector<WallSpec> box_walls(double x0, double y0, double x1, double y1, double kn);

@@ -27,11 +27,7 @@ const Table<ParticleSpec, Loader>& particle_table() {
       {KP::id("id", "global particle id", &ParticleSpec::id).required(kParticleNeeds),
        KP::number("x", kAnyNumber, "m", "centre", &ParticleSpec::x).required(kParticleNeeds),
        KP::number("y", kAnyNumber, "m", "centre", &ParticleSpec::y).required(kParticleNeeds),
-       KP::number("r", kPositive, "m", "radius", &ParticleSpec::r)
-           .required(kParticleNeeds)
-           .then_check([](const Tab& t, ParticleSpec& p, Loader& l) {
-             if (auto bad = mass_problem(l.s.model.material, p.r)) t.fail("r", *bad);
-           }),
+       KP::number("r", kPositive, "m", "radius", &ParticleSpec::r).required(kParticleNeeds),
        KP::number("vx", kAnyNumber, "m/s", "initial velocity", &ParticleSpec::vx),
        KP::number("vy", kAnyNumber, "m/s", "initial velocity", &ParticleSpec::vy),
        KP::number("omega", kAnyNumber, "rad/s", "initial spin", &ParticleSpec::w),
@@ -43,8 +39,12 @@ const Table<ParticleSpec, Loader>& particle_table() {
                for (const char* v : {"vx", "vy", "omega"})
                  if (t.has(v)) t.fail(v, "a fixed particle cannot have a velocity; use motion = \"prescribed\"");
            }),
+       // The mass check takes the density of the particle's own type.
        KP::custom("type", ValueKind::String, "", "the particle's type, a name of [[types]]",
-                  [](const Tab& t, ParticleSpec& p, Loader& l) { p.type = particle_type(t, l); })
+                  [](const Tab& t, ParticleSpec& p, Loader& l) {
+                    p.type = particle_type(t, l);
+                    if (auto bad = mass_problem(material_of(l.s.model, p.type), p.r)) t.fail("r", *bad);
+                  })
            .default_is("the first of [[types]]")});
   return t;
 }
@@ -72,8 +72,14 @@ const Table<Scene, Loader>& packing_table() {
                              [](const Tab& t, Scene& s, Loader& l) {
                                const TypeId type = particle_type(t, l);
                                const auto* listed = l.top.array("particles");
-                               for (std::size_t k = listed ? listed->size() : 0; k < s.particles.size(); ++k)
+                               // The file's rows were checked with the first type's density.
+                               const MaterialParams mat = material_of(s.model, type);
+                               for (std::size_t k = listed ? listed->size() : 0; k < s.particles.size(); ++k) {
                                  s.particles[k].type = type;
+                                 if (type == 0) continue;
+                                 if (auto bad = mass_problem(mat, s.particles[k].r))
+                                   t.fail("type", fmt::format("disk {}: {}", s.particles[k].id, *bad));
+                               }
                              })
                       .default_is("the first of [[types]]")});
   return t;
