@@ -89,9 +89,9 @@ if(BDEM_CORE_ONLY)
   return()
 endif()
 install(DIRECTORY scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/bdem/scenes)
-install(PROGRAMS tools/figures.py tools/bands.py tools/check_snapshots.py tools/compare_h5.py tools/make_lattice.py
+install(PROGRAMS tools/figures.py tools/bands.py tools/local_fields.py tools/check_snapshots.py tools/compare_h5.py tools/make_lattice.py
   tools/make_study_scenes.py tools/run_study.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/bdem/tools)
-# The modules figures.py and check_snapshots.py import from beside them.
+# The modules figures.py, local_fields.py and check_snapshots.py import from beside them.
 install(FILES tools/bdem_data.py tools/analysis.py DESTINATION ${CMAKE_INSTALL_DATADIR}/bdem/tools)
 install(DIRECTORY tools/plots DESTINATION ${CMAKE_INSTALL_DATADIR}/bdem/tools FILES_MATCHING PATTERN "*.py"
   PATTERN "__pycache__" EXCLUDE)

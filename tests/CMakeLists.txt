@@ -117,6 +117,12 @@ set_tests_properties(analysis_py PROPERTIES TIMEOUT 60)
 add_test(NAME bands_py COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_bands.py)
 set_tests_properties(bands_py PROPERTIES TIMEOUT 60)
 
+# tools/local_fields.py (local strain, void ratio, rotation and breakage fields, the shear band) on
+# synthetic fields with known answers, and its command line on tests/make_fake_snapshots.py's files.
+add_test(NAME local_fields_py COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_local_fields.py
+  ${CMAKE_CURRENT_BINARY_DIR}/tmp/local_fields)
+set_tests_properties(local_fields_py PROPERTIES TIMEOUT 120)
+
 # The progress line: on a terminal, not in files, not under mpirun unless --progress.
 add_test(NAME progress_line COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_progress.sh $<TARGET_FILE:bdem>
   ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_BINARY_DIR}/tmp/progress)
