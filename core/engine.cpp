@@ -131,11 +131,15 @@ void Engine::rebuild() {
     box_ref_[3] = walls[static_cast<std::size_t>(rebuild_box_.top)].py;
   }
   map_ = BoxMap{};
-  for (auto& w : walls) {
+  for (std::size_t wi = 0; wi < walls.size(); ++wi) {
+    auto& w = walls[wi];
     w.candidates.clear();
     for (std::size_t k = 0; k < n; ++k) {
       const double gap = wall_distance(w, p.x[k], p.y[k]) - p.r[k];
-      if (gap < model.skin) w.candidates.push_back(static_cast<Index>(k));
+      if (gap < model.skin)
+        w.candidates.push_back(static_cast<Index>(k));
+      else if (w.frictional())
+        p.release_wall_slot(k, wi);  // out of reach: its contact has opened
     }
     w.moved = 0.0;
   }
@@ -153,9 +157,10 @@ void Engine::start_forces() {
   }
 }
 
-void Engine::wall_forces() {
+void Engine::wall_forces(double dt_shear) {
   auto& p = particles;
-  for (auto& w : walls) {
+  for (std::size_t wi = 0; wi < walls.size(); ++wi) {
+    auto& w = walls[wi];
     w.force_x = ExactSum{};
     w.force_y = ExactSum{};
     w.dashpot = ExactSum{};
@@ -163,14 +168,32 @@ void Engine::wall_forces() {
     w.contacts = 0;
     double max_ov = -std::numeric_limits<double>::infinity();
     const WallLaw law(w, model.damping);
+    const bool frictional = w.frictional();
     for (const Index k : w.candidates) {
       const double ov = wall_overlap(w, p.x[k], p.y[k], p.r[k]);
       max_ov = std::max(max_ov, ov);
-      if (ov <= 0.0) continue;
+      if (ov <= 0.0) {
+        if (frictional) p.release_wall_slot(k, wi);
+        continue;
+      }
       const WallForce f = law(ov, wall_closing_rate(w, p.vx[k], p.vy[k]), p.m[k], p.inv_m[k]);
       if (f.damped) w.dashpot.add(f.c);
       w.contact_speed.add(p.vx[k] * w.nx + p.vy[k] * w.ny);
-      const double fx = f.f * w.nx, fy = f.f * w.ny;
+      double fx = f.f * w.nx, fy = f.f * w.ny;
+      if (frictional) {
+        double* us = p.take_wall_slot(k, wi);
+        if (!us)
+          throw InstabilityError("disk " + std::to_string(p.id[k]) + " touches frictional wall " + w.name +
+                                 " and two other frictional walls at once; a disk holds at most two frictional wall "
+                                 "contacts (is a corner narrower than the disk?)");
+        const double vs = wall_shear_rate(w, p.vx[k], p.vy[k], p.w[k], p.r[k]);
+        *us += vs * dt_shear;
+        const double fs = law.shear(f.f, *us, vs, p.m[k], p.inv_m[k]);
+        // The force on the disk is F_n n - F_s s, s = (-n_y, n_x) (core/laws/wall.hpp).
+        fx += fs * w.ny;
+        fy -= fs * w.nx;
+        p.tq[k] += fs * p.r[k];
+      }
       p.fx[k] += fx;
       p.fy[k] += fy;
       w.force_x.add(-fx);
@@ -198,7 +221,7 @@ void Engine::compute_forces(double dt_shear, std::int64_t step) {
   if (bonded) viscous ? pair_forces<true, true>(dt_shear, step) : pair_forces<true, false>(dt_shear, step);
 #endif
   if (!bonded) viscous ? pair_forces<false, true>(dt_shear, step) : pair_forces<false, false>(dt_shear, step);
-  wall_forces();
+  wall_forces(dt_shear);
   for (const auto& [key, mode] : broken_here_) bonds.mark_broken(key, mode);
   for (const auto& ev : events) ++counts.broken[static_cast<int>(ev.mode)];
 }

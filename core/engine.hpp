@@ -262,7 +262,7 @@ class Engine {
   /// to both disks of a row; a ghost's sums are partial and never read).
   void start_forces();
   /// Adds the walls' forces to the owned disks and sums each wall's reaction.
-  void wall_forces();
+  void wall_forces(double dt_shear);
 
   /// The box's map since the last rebuild, x -> s x + b per axis (identity without a box).
   struct BoxMap {

@@ -34,14 +34,23 @@ inline std::array<ExactSum, 4> love_weber_sums(const Engine& e) {
     s[2].add(c.fyj[k] * l.dx);
     s[3].add(c.fyj[k] * l.dy);
   }
-  for (const auto& w : e.walls) {
+  for (std::size_t wi = 0; wi < e.walls.size(); ++wi) {
+    const Wall& w = e.walls[wi];
     const WallLaw law(w, e.model.damping);
     for (const Index k : w.candidates) {
       const double dist = wall_distance(w, p.x[k], p.y[k]);
       const double ov = p.r[k] - dist;
       if (ov <= 0.0) continue;
       const double f = law.spring(ov);  // the dashpot vanishes at equilibrium
-      const double fx = f * w.nx, fy = f * w.ny, lx = dist * w.nx, ly = dist * w.ny;
+      double fx = f * w.nx, fy = f * w.ny;
+      const double lx = dist * w.nx, ly = dist * w.ny;
+      if (law.mu > 0.0) {
+        // The shear spring's force k_s u_s (at its limit after a slide), F_n n - F_s s on the disk.
+        const double* us = p.wall_slip(k, wi);
+        const double fs = us ? law.ks * *us : 0.0;
+        fx += fs * w.ny;
+        fy -= fs * w.nx;
+      }
       s[0].add(fx * lx);
       s[1].add(fx * ly);
       s[2].add(fy * lx);

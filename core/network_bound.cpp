@@ -66,10 +66,18 @@ NetworkBound Engine::network_bound() const {
       if (a == cand[w].size() || cand[w][a] != k) continue;
       const Wall& W = walls[w];
       if (!(wall_overlap(W, p.x[k], p.y[k], p.r[k]) > 0.0)) continue;
-      const double kw = WallLaw(W, model.damping).kn;
+      const WallLaw law(W, model.damping);
+      const double kw = law.kn;
       const double ax = std::fabs(W.nx), ay = std::fabs(W.ny);
       rx += kw * ax * (ax + ay) * p.inv_m[k];
       ry += kw * ay * (ax + ay) * p.inv_m[k];
+      if (law.mu > 0.0) {
+        // The shear spring along s = (-n_y, n_x), on the disk alone (the wall does not move).
+        const double ls = (ax + ay) * smk + p.r[k] * sik;
+        rx += law.ks * ay * smk * ls;
+        ry += law.ks * ax * smk * ls;
+        rt += law.ks * p.r[k] * sik * ls;
+      }
     }
     const double row = std::max({rx, ry, rt});
     if (row > best.omega2 || (row == best.omega2 && row > 0.0 && p.id[k] < best.disk)) best = {row, p.id[k]};

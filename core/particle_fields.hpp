@@ -51,6 +51,11 @@ struct ParticleColumns {
   std::vector<double> fx, fy, tq;
   // Position at the last neighbour rebuild (owned only), for the Verlet-skin criterion.
   std::vector<double> x_ref, y_ref;
+  // The shear springs of the disk's contacts with frictional walls (core/laws/wall.hpp): a disk
+  // touches at most two such walls at once, each in a slot of its own: the wall (WallSlot) and
+  // the spring's accumulated shear displacement u_s, m. Kept by the disk, they migrate with it.
+  std::vector<WallSlot> wall_a, wall_b;
+  std::vector<double> wall_us_a, wall_us_b;
 };
 
 /// The parts a field takes (bits of Field::roles). A field with none is derived: the store sets
@@ -100,6 +105,10 @@ inline constexpr std::tuple kParticleFields{
     Field{&ParticleColumns::tq,     kState |                       kCheckpoint | kOutput | kTrace,     "torque", 10, "torque"},
     Field{&ParticleColumns::x_ref,  0u},
     Field{&ParticleColumns::y_ref,  0u},
+    Field{&ParticleColumns::wall_a,    kState |                    kCheckpoint,                        "wall_a"},
+    Field{&ParticleColumns::wall_b,    kState |                    kCheckpoint,                        "wall_b"},
+    Field{&ParticleColumns::wall_us_a, kState |                    kCheckpoint,                        "wall_us_a", 11},
+    Field{&ParticleColumns::wall_us_b, kState |                    kCheckpoint,                        "wall_us_b", 12},
 };
 // clang-format on
 

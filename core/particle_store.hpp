@@ -65,6 +65,45 @@ class ParticleStore : public ParticleColumns {
 
   void reserve(std::size_t n);
 
+  /// Disk k's shear displacement (m) on wall `w` (an index of Engine::walls), nullptr if the
+  /// disk holds no contact with it.
+  [[nodiscard]] double* wall_slip(std::size_t k, std::size_t w) {
+    const auto s = static_cast<WallSlot>(w + 1);
+    return wall_a[k] == s ? &wall_us_a[k] : wall_b[k] == s ? &wall_us_b[k] : nullptr;
+  }
+  [[nodiscard]] const double* wall_slip(std::size_t k, std::size_t w) const {
+    return const_cast<ParticleStore*>(this)->wall_slip(k, w);
+  }
+  /// Disk k's shear displacement on wall w, in a free slot (at 0) if it held none; nullptr if
+  /// both slots hold other walls. \pre w < kMaxWalls
+  [[nodiscard]] double* take_wall_slot(std::size_t k, std::size_t w) {
+    if (double* s = wall_slip(k, w)) return s;
+    const auto s = static_cast<WallSlot>(w + 1);
+    if (wall_a[k] == 0) {
+      wall_a[k] = s;
+      wall_us_a[k] = 0.0;
+      return &wall_us_a[k];
+    }
+    if (wall_b[k] == 0) {
+      wall_b[k] = s;
+      wall_us_b[k] = 0.0;
+      return &wall_us_b[k];
+    }
+    return nullptr;
+  }
+  /// Frees disk k's slot of wall w (a contact that opened), if it holds one.
+  void release_wall_slot(std::size_t k, std::size_t w) {
+    const auto s = static_cast<WallSlot>(w + 1);
+    if (wall_a[k] == s) {
+      wall_a[k] = 0;
+      wall_us_a[k] = 0.0;
+    }
+    if (wall_b[k] == s) {
+      wall_b[k] = 0;
+      wall_us_b[k] = 0.0;
+    }
+  }
+
  private:
   void resize(std::size_t n);
   /// Appends a disk with the record's fields, the other fields 0, then the derived ones.

@@ -5,6 +5,7 @@
 /// Everything that lasts longer than one step is keyed by global particle ids, never by a
 /// local index or a storage order (docs/determinism.md, point 1).
 #include <compare>
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 
@@ -16,6 +17,12 @@ using Gid = std::uint64_t;
 /// Local index into a ParticleStore (owned particles first, ghosts after). Valid only until
 /// the next neighbour rebuild.
 using Index = std::uint32_t;
+
+/// A disk's wall slot (ParticleColumns::wall_a): 0 when free, else 1 + the index of the wall it
+/// holds the contact of (Engine::walls), so that a disk appended with zeros has none.
+using WallSlot = std::uint8_t;
+/// The most walls a scene can have: the largest index a WallSlot holds.
+inline constexpr std::size_t kMaxWalls = 254;
 
 /// Ordered pair of global ids, `lo < hi`: the identity of a contact or a bond.
 struct PairKey {

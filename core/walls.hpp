@@ -1,10 +1,12 @@
 #pragma once
 /// \file walls.hpp
-/// Rigid, frictionless straight walls (infinite lines).
+/// Rigid straight walls (infinite lines), frictionless or frictional.
 ///
 /// A wall is the line through `(px, py)` with unit normal `(nx, ny)` pointing into the space the
 /// particles occupy. A disk overlaps it by `r - (x - p)·n`; the wall pushes it with force
-/// `kn * overlap` (plus the normal dashpot, if any) along `n`.
+/// `kn * overlap` (plus the normal dashpot, if any) along `n`. A frictional wall (mu > 0) adds a
+/// shear spring ks with Coulomb's limit mu F_n along the wall (core/laws/wall.hpp), whose
+/// displacement each disk keeps in its wall slots (ParticleColumns::wall_a).
 #include <string>
 #include <vector>
 
@@ -19,6 +21,8 @@ struct Wall {
   double nx = 0, ny = 1;  ///< unit normal, into the particles
   double vx = 0, vy = 0;  ///< prescribed velocity, m/s
   double kn = 0;          ///< normal stiffness, N/m
+  double ks = 0;          ///< shear stiffness of a frictional wall, N/m
+  double mu = 0;          ///< friction coefficient; 0: frictionless (ks unused)
   double moved = 0;       ///< distance travelled since the last neighbour rebuild, m
 
   // Results of the last force evaluation: exact sums of the forces the particles exert on the
@@ -37,6 +41,9 @@ struct Wall {
   double min_gap = 0;
   /// Owned particles within reach at the last rebuild.
   std::vector<Index> candidates;
+
+  /// Whether the wall resists sliding along it.
+  [[nodiscard]] bool frictional() const { return mu > 0.0; }
 };
 
 /// A wall named `name` through (px, py) with unit normal (nx, ny) into the particles, moving at

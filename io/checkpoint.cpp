@@ -59,11 +59,11 @@ struct PairRow {
 };
 constexpr std::size_t kPairColumns = ContactStore::kHistoryWidth + 2;
 
-// Schema 3: the particle fields id, motion, type and the 11 columns of /particles/state; one
-// history value (schema 2 had no type). A field or history value added to the checkpoints changes the layout: raise
-// CheckpointInfo::kSchemaVersion (an older file is then refused), update this check and
-// docs/restart.md.
-static_assert(CheckpointInfo::kSchemaVersion == 3 && count_fields(kCheckpoint) == 14 && kStateColumns == 11 &&
+// Schema 4: the particle fields id, motion, type, wall_a, wall_b and the 13 columns of
+// /particles/state; one history value (schema 3 had no wall slots, schema 2 no type). A field or
+// history value added to the checkpoints changes the layout: raise CheckpointInfo::kSchemaVersion
+// (an older file is then refused), update this check and docs/restart.md.
+static_assert(CheckpointInfo::kSchemaVersion == 4 && count_fields(kCheckpoint) == 18 && kStateColumns == 13 &&
                   ContactStore::kHistoryWidth == 1,
               "the checkpoint layout changed: raise the schema version");
 

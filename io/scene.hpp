@@ -42,6 +42,8 @@ struct WallSpec {
   std::string name;
   double px = 0, py = 0, nx = 0, ny = 1, vx = 0, vy = 0, kn = 0;
   bool encloses = true;  ///< every particle centre must lie on the normal's side
+  double mu = 0;         ///< friction coefficient (0: frictionless)
+  double ks = 0;         ///< shear stiffness of a frictional wall, N/m
 };
 
 /// [parallel]: the domain decomposition's settings and the engine's lane width; they never
@@ -251,6 +253,8 @@ inline Wall to_wall(const WallSpec& w) {
   wall.vx = w.vx;
   wall.vy = w.vy;
   wall.kn = w.kn;
+  wall.mu = w.mu;
+  wall.ks = w.ks;
   return wall;
 }
 

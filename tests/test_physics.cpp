@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,7 @@
 
 using bdem::testing::Csv;
 using bdem::testing::num;
+using bdem::testing::read_text;
 using bdem::testing::run_scene;
 
 namespace {
@@ -306,7 +308,8 @@ TEST_CASE("bonded pair sheared at constant normal force: peak Rs (1 + Fn/Rt)^n, 
 }
 
 TEST_CASE("a disk sliding on a frictional floor ends up rolling at 2/3 of its initial speed", "[physics][friction]") {
-  // Walls are frictionless, so the floor is a fixed disk of radius 50 m. A solid disk launched
+  // The floor is a fixed disk of radius 50 m (the disk-disk law; a frictional wall is the next
+  // test's). A solid disk launched
   // at v0 without spin slides with deceleration mu g and angular acceleration 2 mu g / r until
   // v = -omega r (rolling to +x on a floor below means omega < 0), at t_s = v0 / (3 mu g),
   // leaving v = 2 v0 / 3 whatever mu.
@@ -339,6 +342,31 @@ TEST_CASE("a disk sliding on a frictional floor ends up rolling at 2/3 of its in
   CAPTURE(vx.back(), om.back() * r);
   CHECK(vx.back() == Approx(2.0 * v0 / 3.0).epsilon(0.01));
   CHECK(om.back() * r == Approx(-vx.back()).epsilon(0.01));
+}
+
+TEST_CASE("disks launched with spin along a frictional wall end rolling at (2 v0 - r omega0) / 3",
+          "[physics][friction]") {
+  // tests/scenes/rolling_disks.toml, also run on 2-4 ranks by the rank tests: six disks on a wall
+  // of friction 0.3, some with backspin (omega0 > 0), some with topspin. Sliding, each keeps its
+  // angular momentum about the contact point, I omega - m r v, until it rolls (omega r = -v):
+  // v_f = (2 v0 - r omega0) / 3, at t = |v0 + r omega0| / (3 mu g) (at most 0.14 s of the 0.3 s).
+  const std::string scene =
+      read_text(std::filesystem::path(BDEM_SOURCE_DIR) / "tests" / "scenes" / "rolling_disks.toml");
+  const auto run = run_scene("physics/rolling_disks", scene);
+  REQUIRE(run.exit_code == 0);
+  const Csv p = Csv::read(run.out_dir / "particles.csv");
+  const double r = 0.005;
+  const double v0[] = {0.2, 0.4, 0.6, 0.8, 1.0, 1.2}, w0[] = {0.0, 40.0, -40.0, 80.0, 0.0, -100.0};
+  for (int k = 0; k < 6; ++k) {
+    INFO("disk " << k + 1);
+    const Csv d = p.where("id", k + 1);
+    REQUIRE(d.rows() > 2);
+    REQUIRE(d["vx"][0] == v0[k]);
+    REQUIRE(d["omega"][0] == w0[k]);
+    const double vf = (2.0 * v0[k] - r * w0[k]) / 3.0;
+    CHECK(d["vx"].back() == Approx(vf).epsilon(1e-3));
+    CHECK(-d["omega"].back() * r == Approx(vf).epsilon(1e-3));
+  }
 }
 
 TEST_CASE("a disk that may not turn slides to rest at v0^2 / (2 mu g) on a frictional floor", "[physics][friction]") {

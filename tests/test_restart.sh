@@ -6,7 +6,8 @@
 # Usage: test_restart.sh BDEM MPIEXEC WORKDIR MODE
 #   ranks      reference on 1 rank with a checkpoint every 500 steps (and one without checkpoints,
 #              which must give the same outputs); then continue from a checkpoint in the biaxial
-#              stage with bonds breaking, for 1->1, 2->2, 1->2, 2->3 and 4->1 ranks
+#              stage with bonds breaking, for 1->1, 2->2, 1->2, 2->3 and 4->1 ranks; a bonded chain
+#              1->4 ranks; disks on frictional walls (tests/scenes/rough_walls.toml) 1->3 ranks
 #   signals    SIGTERM: a checkpoint and exit code 75, then --resume; kill -9 at random moments
 #              (checkpoints every 100 steps, so that some kills land in a write), resumed until done
 #   refusals   a truncated file, a flipped byte, another schema version, another scene, and a
@@ -102,6 +103,19 @@ ranks)
     cmp -s "chain/$f" "chain_end/$f" || fail "chain resumed at its end: $f differs"
   done
   echo "bonded chain: 1 -> 4 ranks (re-partitioned) and a resume at the end: outputs identical"
+  # Frictional walls: the disks' wall contacts (their slots and shear displacements) continue
+  # through a checkpoint taken while they roll and rest on the rough floor, 1 -> 3 ranks.
+  rough="$here/scenes/rough_walls.toml"
+  r_every=(--set checkpoint.every=5000 --set checkpoint.keep=1000)
+  "$bdem" run "$rough" -q --out rough "${r_every[@]}"
+  held=$("$py" -c "import h5py, sys; f = h5py.File(sys.argv[1], 'r'); print(int((f['particles/wall_a'][:] > 0).sum() + (f['particles/wall_b'][:] > 0).sum()))" "$(ck rough 15000)")
+  [ "$held" -gt 5 ] || fail "the rough_walls checkpoint at step 15000 holds $held wall contacts, expected more than 5"
+  cp -r rough rough3
+  "$mpiexec" -n 3 "$bdem" run "$rough" -q --restart "$(ck rough3 15000)" "${r_every[@]}"
+  for f in history.csv particles.csv; do
+    cmp -s "rough/$f" "rough3/$f" || fail "rough walls 1 -> 3 ranks: $f differs"
+  done
+  echo "rough walls: $held wall contacts through a checkpoint, 1 -> 3 ranks: outputs identical"
   ;;
 signals)
   run1 --out ref

@@ -34,6 +34,26 @@ DashpotOf<V> pair_dashpot(double two_beta_n, double two_beta_s, const V& inv_m_s
   return {two_beta_n * sq_meff, two_beta_s * sq_meff};
 }
 
+/// Coulomb's slider, the shear part of every frictional contact (between disks here, between a
+/// disk and a wall in core/laws/wall.hpp): the shear force of a spring k_s u_s with a dashpot
+/// force `visc_s` (N), never above `limit` = mu F_n (N, >= 0) in magnitude. The elastic force
+/// beyond the limit slides: F_s is the limit with the spring's sign and u_s is reset to F_s/k_s.
+/// \param us accumulated shear displacement including this step's increment, m
+template <class V>
+V coulomb_shear(const V& limit, double ks, V& us, const V& visc_s) {
+  using M = lane::MaskOf<V>;
+  const V fs_el = ks * us;
+  // Sliding: the elastic force exceeds the limit, and is set to it (with its sign).
+  const M slide = lane::abs(fs_el) > limit;
+  const V fs_slide = lane::copysign(limit, fs_el);
+  // Sticking: the elastic force plus the dashpot, itself clipped to the limit.
+  V fs = fs_el + visc_s;
+  fs = lane::select(lane::abs(fs) > limit, lane::copysign(limit, fs), fs);
+  fs = lane::select(slide, fs_slide, fs);
+  if (lane::any(slide)) us = lane::select(slide, fs_slide / ks, us);
+  return fs;
+}
+
 /// Unbonded frictional (Coulomb) contact. Exists only while u_n > 0.
 struct FrictionalLaw {
   double kn = 0.0;     ///< N/m
@@ -67,15 +87,7 @@ struct FrictionalLaw {
     V fn = kn * un + visc.fn;
     if (clip_normal) fn = lane::select(fn < 0.0, zero, fn);
     const V limit = mu * lane::select(fn > 0.0, fn, zero);
-    const V fs_el = ks * us;
-    // Sliding: the elastic force exceeds the limit, and is set to it (with its sign).
-    const M slide = lane::abs(fs_el) > limit;
-    const V fs_slide = lane::copysign(limit, fs_el);
-    // Sticking: the elastic force plus the dashpot, itself clipped to the limit.
-    V fs = fs_el + visc.fs;
-    fs = lane::select(lane::abs(fs) > limit, lane::copysign(limit, fs), fs);
-    fs = lane::select(slide, fs_slide, fs);
-    if (lane::any(slide)) us = lane::select(slide, fs_slide / ks, us);
+    const V fs = coulomb_shear(limit, ks, us, visc.fs);
     us = lane::select(open, zero, us);
     return {lane::select(open, zero, fn), lane::select(open, zero, fs)};
   }

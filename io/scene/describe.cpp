@@ -41,7 +41,8 @@ std::string describe(const Scene& s) {
   line(fmt::format("particles        {}", s.particle_count()));
   if (s.specimen) line(specimen_line(s));
   std::vector<std::string> names;
-  for (const auto& w : s.walls) names.push_back(w.name);
+  for (const auto& w : s.walls)
+    names.push_back(w.mu > 0 ? fmt::format("{} with friction {} and ks {:g} N/m", w.name, w.mu, w.ks) : w.name);
   line(fmt::format("walls            {}{}", s.walls.size(),
                    names.empty() ? "" : fmt::format(" ({})", fmt::join(names, ", "))));
   line(fmt::format("material         {}", material_table().listing(s)));

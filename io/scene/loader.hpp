@@ -123,7 +123,7 @@ inline MaterialParams material_of(const ModelParams& m, TypeId t) {
 }
 
 /// The box of four walls around [x0, x1] x [y0, y1], named bottom, top, left and right.
-std::vector<WallSpec> box_walls(double x0, double y0, double x1, double y1, double kn);
+std::vector<WallSpec> box_walls(double x0, double y0, double x1, double y1, double kn, double mu = 0, double ks = 0);
 
 // The tables whose keys `bdem check` lists (describe.cpp) and the docs test reads.
 const Table<Scene, Loader>& material_table();

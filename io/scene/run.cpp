@@ -50,12 +50,16 @@ void find_critical_step(const Tab& t, Scene& s, RunContext& c) {
     kn_max = std::max({kn_max, bond.knc, bond.knt});
     ks_max = std::max(ks_max, bond.ks);
   }
-  for (const auto& w : s.walls) kw_max = std::max(kw_max, w.kn);
+  double ksw_max = 0;
+  for (const auto& w : s.walls) {
+    kw_max = std::max(kw_max, w.kn);
+    if (w.mu > 0) ksw_max = std::max(ksw_max, w.ks);
+  }
   const auto& damp = s.model.damping;
-  s.critical = critical_step(mmin, kn_max, ks_max, kw_max, damp.normal_ratio, damp.shear_ratio);
+  s.critical = critical_step(mmin, kn_max, ks_max, kw_max, damp.normal_ratio, damp.shear_ratio, ksw_max);
   c.rmin = rmin;
   c.mmin = mmin;
-  c.k_max = std::max({kn_max, ks_max, kw_max});
+  c.k_max = std::max({kn_max, ks_max, kw_max, ksw_max});
   if (!(s.critical.dt > 0) || !std::isfinite(s.critical.dt))
     t.fail(t.value(), "dt",
            fmt::format("the critical time step {} s is not a positive finite number (lightest disk {} kg, "

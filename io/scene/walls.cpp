@@ -20,6 +20,8 @@ struct SpecimenKeys {
 struct BoxKeys {
   double xmin = 0, xmax = 0, ymin = 0, ymax = 0;  ///< m
   double kn = 0;                                  ///< N/m
+  double mu = 0;                                  ///< friction coefficient of the four walls
+  double ks = 0;                                  ///< their shear stiffness, N/m
 };
 
 /// [[walls]]: the entry being read, for the wall's default name and the messages.
@@ -35,8 +37,11 @@ using KW = Keys<WallSpec, WallContext>;
 // The parts of the scene that the keys below fill.
 constexpr auto spec = [](auto& k) -> auto& { return k.spec; };
 
-/// The default stiffness of a wall: the material's.
+/// The default stiffnesses of a wall: the material's.
 double material_kn(const Loader& l) { return l.s.model.material.kn; }
+double material_ks(const Loader& l) { return l.s.model.material.ks; }
+constexpr const char* kWallFriction = "friction coefficient of disk–wall contacts (0: frictionless)";
+constexpr const char* kWallKs = "shear stiffness of disk–wall contacts (with friction > 0)";
 
 const Table<SpecimenKeys, Loader>& specimen_table() {
   static const Table<SpecimenKeys, Loader> t(
@@ -102,7 +107,10 @@ const Table<BoxKeys, Loader>& box_table() {
                       t.fail("ymax", fmt::format("expected ymax > ymin = {}, got {}", b.ymin, b.ymax));
                   }),
               KB::number("kn", kPositive, "N/m", "normal stiffness of the four walls", &BoxKeys::kn)
-                  .default_rule("`material.kn`", [](const BoxKeys&, const Loader& l) { return material_kn(l); })});
+                  .default_rule("`material.kn`", [](const BoxKeys&, const Loader& l) { return material_kn(l); }),
+              KB::number("friction", closed(0, 1e3), "", kWallFriction, &BoxKeys::mu),
+              KB::number("ks", kPositive, "N/m", kWallKs, &BoxKeys::ks)
+                  .default_rule("`material.ks`", [](const BoxKeys&, const Loader& l) { return material_ks(l); })});
   return t;
 }
 
@@ -147,6 +155,9 @@ const Table<WallSpec, WallContext>& wall_table() {
        KW::vec2("velocity", "m/s", "constant velocity of the wall", [](auto& w) { return std::tie(w.vx, w.vy); }),
        KW::number("kn", kPositive, "N/m", "normal stiffness of disk–wall contacts", &WallSpec::kn)
            .default_rule("`material.kn`", [](const WallSpec&, const WallContext& c) { return material_kn(c.l); }),
+       KW::number("friction", closed(0, 1e3), "", kWallFriction, &WallSpec::mu),
+       KW::number("ks", kPositive, "N/m", kWallKs, &WallSpec::ks)
+           .default_rule("`material.ks`", [](const WallSpec&, const WallContext& c) { return material_ks(c.l); }),
        KW::boolean("encloses", "every disk centre must lie strictly on the normal's side of the wall",
                    &WallSpec::encloses)
            .then_check([](const Tab& t, WallSpec& w, WallContext& c) {
@@ -161,11 +172,11 @@ const TableInfo& specimen_info() { return specimen_table().info(); }
 const TableInfo& box_info() { return box_table().info(); }
 const TableInfo& walls_info() { return wall_table().info(); }
 
-std::vector<WallSpec> box_walls(double x0, double y0, double x1, double y1, double kn) {
-  return {{"bottom", x0, y0, 0, 1, 0, 0, kn, true},
-          {"top", x0, y1, 0, -1, 0, 0, kn, true},
-          {"left", x0, y0, 1, 0, 0, 0, kn, true},
-          {"right", x1, y0, -1, 0, 0, 0, kn, true}};
+std::vector<WallSpec> box_walls(double x0, double y0, double x1, double y1, double kn, double mu, double ks) {
+  return {{"bottom", x0, y0, 0, 1, 0, 0, kn, true, mu, ks},
+          {"top", x0, y1, 0, -1, 0, 0, kn, true, mu, ks},
+          {"left", x0, y0, 1, 0, 0, 0, kn, true, mu, ks},
+          {"right", x1, y0, -1, 0, 0, 0, kn, true, mu, ks}};
 }
 
 void read_specimen(Loader& l) {
@@ -200,7 +211,7 @@ void read_walls(Loader& l) {
         t->fail(side, fmt::format("particle {} ({}) has its centre at ({}, {}), outside the box [{}, {}] x [{}, {}]",
                                   p.id, l.origin[k].at, p.x, p.y, b.xmin, b.xmax, b.ymin, b.ymax));
     }
-    for (auto& w : box_walls(b.xmin, b.ymin, b.xmax, b.ymax, b.kn)) {
+    for (auto& w : box_walls(b.xmin, b.ymin, b.xmax, b.ymax, b.kn, b.mu, b.ks)) {
       l.wall_at[w.name] = t->at() + " ([box])";
       s.walls.push_back(std::move(w));
     }
@@ -215,6 +226,7 @@ void read_walls(Loader& l) {
       l.wall_at[w.name] = t.at();
       s.walls.push_back(w);
       ++k;
+      if (s.walls.size() > kMaxWalls) t.fail(t.value(), "name", fmt::format("a scene has at most {} walls", kMaxWalls));
     }
   }
 }
