@@ -3,7 +3,7 @@
 inertial numbers, local dampings and damping frames, several seeds each (benchmarks/RESULTS.md,
 "Strengths that do not depend on the numerics").
 
-Usage: benchmarks/run_quasistatic.py [--bdem BIN] [--work DIR] [--jobs N] [--seeds 1,2,4]
+Usage: benchmarks/run_quasistatic.py [--bdem BIN] [--work DIR] [--jobs N] [--seeds 1,2,5]
                                      [--count N] [--only NAME,...] [--rt 0,20] [--table]
        benchmarks/run_quasistatic.py --programme I [--seeds ...] [--table] ...
        benchmarks/run_quasistatic.py [--programme I] --table --figure PNG
@@ -49,7 +49,7 @@ SETTINGS = {
     "I=1e-4": ({"inertial": "1e-4"}, None),
     "I=3e-5": ({}, None),
     "I=1.5e-5": ({"inertial": "1.5e-5"}, "first"),
-    "alpha=0.3": ({"local_damping": "0.3"}, "first"),
+    "alpha=0.3": ({"local_damping": "0.3"}, None),
     "alpha=0.3@1e-4": ({"local_damping": "0.3", "inertial": "1e-4"}, "first"),
     "alpha=0.1@1e-4": ({"local_damping": "0.1", "inertial": "1e-4"}, "first"),
     "frame=absolute": ({"damping_frame": '"absolute"'}, "first"),
@@ -363,7 +363,7 @@ def main():
     ap.add_argument("--bdem", default=os.path.join(ROOT, "build", "release", "drivers", "bdem"))
     ap.add_argument("--work", default="/tmp/bdem-quasistatic")
     ap.add_argument("--jobs", type=int, default=2)
-    ap.add_argument("--seeds", default="1,2,4")
+    ap.add_argument("--seeds", default="1,2,5")
     ap.add_argument("--count", type=int, default=5000)
     ap.add_argument("--only", default="", help="comma-separated settings to run (default: all)")
     ap.add_argument("--rt", default="0,20", help="comma-separated R_t (kN/m) to run: 0, 20 or both")

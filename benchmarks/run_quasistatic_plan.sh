@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The order in which benchmarks/RESULTS.md's "Strengths against the numerics" runs are made: the
-# first specimen's rates, then its damping, the other specimens at the chosen rate, the study's
-# programme at that rate, the other specimens' rates, and the rest.
+# first specimen's rates and damping, the other specimens at the chosen rate, their faster rates,
+# half the chosen rate, the damping on every specimen, the rest, and the study's programme at the
+# chosen rate.
 #
 # Usage: benchmarks/run_quasistatic_plan.sh [options]
 #   --build DIR    build folder (default build/release); runs its drivers/bdem
@@ -24,7 +25,11 @@ bench_parse --bdem=bdem --jobs=jobs -- "$@"
 q() { /usr/bin/python3 "$root/benchmarks/run_quasistatic.py" --bdem "$bdem" --work "$work" --jobs "$jobs" "$@"; }
 q --seeds 1 --rt 0,20 --only I=1e-3,I=3e-4,I=1e-4,I=3e-5
 q --seeds 1 --rt 0,20 --only alpha=0.3
-q --seeds 1,2,4 --rt 0,20 --only I=3e-5
-q --seeds 1,2,4 --programme 3e-5
-q --seeds 1,2,4 --rt 0,20 --only I=1e-3,I=3e-4,I=1e-4
-q --seeds 1 --rt 0,20 --only frame=absolute,I=1.5e-5,alpha=0.3@1e-4,alpha=0.1@1e-4
+# The third specimen's preparation first: seeds 3 and 4 jam in generation at the study scenes'
+# preparation friction (docs/results.md), so the ensemble is seeds 1, 2 and 5.
+q --seeds 5,2 --rt 0,20 --only I=3e-5
+q --seeds 1,2,5 --rt 0,20 --only I=1e-4,I=3e-4,I=1e-3
+q --seeds 1 --rt 0,20 --only I=1.5e-5
+q --seeds 1,2,5 --rt 0,20 --only alpha=0.3
+q --seeds 1 --rt 0,20 --only frame=absolute,alpha=0.3@1e-4,alpha=0.1@1e-4
+q --seeds 1,2,5 --programme 3e-5
