@@ -90,6 +90,12 @@ foreach(mode ranks signals refusals snapshots batch start)
   set_tests_properties(restart_${mode} PROPERTIES ENVIRONMENT "${BDEM_MPI_ENV}" TIMEOUT 600 PROCESSORS 2)
 endforeach()
 
+# tools/run_study.sh on a miniature programme: the scenes of a preparation share one run of it
+# ([start]) and give the outputs they give from their beginnings; resumed as begun.
+add_test(NAME run_study COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_run_study.sh $<TARGET_FILE:bdem>
+  ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_BINARY_DIR}/tmp/run_study)
+set_tests_properties(run_study PROPERTIES ENVIRONMENT "${BDEM_MPI_ENV}" TIMEOUT 300 PROCESSORS 2)
+
 # The Python side of snapshots (tools/check_snapshots.py, tools/figures.py) on synthetic files.
 add_test(NAME snapshots_py COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_snapshots_py.sh ${CMAKE_CURRENT_BINARY_DIR}/tmp/snapshots_py)
 set_tests_properties(snapshots_py PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
