@@ -29,7 +29,26 @@ void ContactStore::set_hist(std::size_t h, const HistoryRow& r) {
   fxj[h] = std::bit_cast<double>(r.key.lo);
   fyj[h] = std::bit_cast<double>(r.key.hi);
   fs[h] = std::bit_cast<double>(static_cast<std::uint64_t>(r.flags));
-  for (std::size_t v = 0; v < kHistoryWidth; ++v) hist_values(v)[h] = r.value[v];
+  for (std::size_t v = 0; v < width_; ++v) hist_values(v)[h] = r.value[v];
+}
+
+void ContactStore::set_history_width(std::size_t n) {
+  if (n < 1 || n > kHistoryWidth) throw std::invalid_argument("ContactStore: no such history width");
+  if (n == width_) return;
+  if (n_hist_ != 0) throw std::logic_error("ContactStore::set_history_width between to_history and rebuild");
+  for (std::size_t v = n; v < kHistoryWidth; ++v) {
+    history[v].clear();
+    history[v].shrink_to_fit();
+    spare_[v - 1].clear();
+    spare_[v - 1].shrink_to_fit();
+  }
+  for (std::size_t v = width_; v < n; ++v) history[v].assign(i.size(), 0.0);
+  width_ = n;
+  // The rolling moments of the rows, with the rolling history.
+  if (width_ > kRoll)
+    mr.assign(i.size(), 0.0);
+  else
+    mr.clear();
 }
 
 void ContactStore::move_hist(std::size_t from, std::size_t to) {
@@ -38,14 +57,14 @@ void ContactStore::move_hist(std::size_t from, std::size_t to) {
 
 bool ContactStore::has_history(std::size_t k) const {
   if (flags[k] != 0) return true;
-  for (const auto& v : history)
-    if (v[k] != 0.0 || std::signbit(v[k])) return true;
+  for (std::size_t v = 0; v < width_; ++v)
+    if (history[v][k] != 0.0 || std::signbit(history[v][k])) return true;
   return false;
 }
 
 ContactStore::HistoryRow ContactStore::history_row(const ParticleStore& p, std::size_t k) const {
   HistoryRow r{key(p, k), {}, flags[k]};
-  for (std::size_t v = 0; v < kHistoryWidth; ++v) r.value[v] = history[v][k];
+  for (std::size_t v = 0; v < width_; ++v) r.value[v] = history[v][k];
   return r;
 }
 
@@ -104,7 +123,7 @@ void ContactStore::rebuild(const ParticleStore& p, double skin, std::vector<Pair
   // The new rows come in key order: merge-join with the history as they come. The columns keep
   // their storage from build to build.
   for (auto* v : {&i, &j}) room(*v, last_rows_);
-  for (auto& v : history) room(v, last_rows_);
+  for (std::size_t v = 0; v < width_; ++v) room(history[v], last_rows_);
   room(flags, last_rows_);
   std::size_t o = 0;
   const std::size_t n_old = n_hist_;
@@ -116,7 +135,7 @@ void ContactStore::rebuild(const ParticleStore& p, double skin, std::vector<Pair
     const bool kept = o < n_old && hist_key(o) == k;
     i.push_back(a);
     j.push_back(b);
-    for (std::size_t v = 0; v < kHistoryWidth; ++v) history[v].push_back(kept ? hist_values(v)[o] : 0.0);
+    for (std::size_t v = 0; v < width_; ++v) history[v].push_back(kept ? hist_values(v)[o] : 0.0);
     flags.push_back(kept ? hist_flags(o) : 0);
     if (kept) ++o;
   });
@@ -135,12 +154,18 @@ void ContactStore::rebuild(const ParticleStore& p, double skin, std::vector<Pair
   };
   trim(i);
   trim(j);
-  for (auto& v : history) trim(v);
+  for (std::size_t v = 0; v < width_; ++v) trim(history[v]);
   trim(flags);
   last_rows_ = n;
   for (auto* v : {&fn, &fs, &fxj, &fyj}) {
     room(*v, n);
     v->assign(n, 0.0);
+  }
+  if (width_ > kRoll) {
+    room(mr, n);
+    mr.assign(n, 0.0);
+  } else {
+    mr.clear();
   }
 
   // Adjacency by counting sort. Rows are in key order, so appending in row order yields, for

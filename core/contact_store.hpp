@@ -40,8 +40,16 @@ class ContactStore {
   /// relative rotation) names it here, before kHistoryWidth, and reads history[its name].
   enum HistoryValue : std::size_t {
     kShear,         ///< u_s, accumulated shear displacement, m (grows with v_s, core/geometry.hpp)
+    kRoll,          ///< theta_r, the rolling spring's relative rotation, rad (core/laws/rolling.hpp)
     kHistoryWidth,  ///< number of history values
   };
+
+  /// The history values the run's laws keep: the first `n` of HistoryValue (kShear always,
+  /// kRoll with rolling resistance). The others' columns stay empty, and the rebuild, the
+  /// migration and the checkpoint carry zeros for them, so that a law a scene does not use costs
+  /// it nothing. Changing it keeps the live values' rows and starts a new value at 0.
+  void set_history_width(std::size_t n);
+  [[nodiscard]] std::size_t history_width() const { return width_; }
 
   // Keyed state, carried across rebuilds.
   std::array<std::vector<double>, kHistoryWidth> history;  ///< by HistoryValue
@@ -52,6 +60,9 @@ class ContactStore {
   std::vector<double> fn;        ///< normal force, N, > 0 compression
   std::vector<double> fs;        ///< shear force, N
   std::vector<double> fxj, fyj;  ///< force on particle j (on i: the opposite), N
+  /// Rolling moment on particle j (on i: the opposite), N m, counter-clockwise; empty without
+  /// rolling resistance.
+  std::vector<double> mr;
 
   /// CSR adjacency of owned particles: entries adj[adj_start[p] .. adj_start[p+1]) are
   /// (row << 1) | side, side 1 when p is the row's j (hi), in increasing partner global id.
@@ -114,9 +125,10 @@ class ContactStore {
   template <class F>
   void for_each_hist_column(F&& f) {
     for (auto* v : {&fxj, &fyj, &fs, &fn}) f(*v);
-    for (auto& v : spare_) f(v);
+    for (std::size_t v = 1; v < width_; ++v) f(spare_[v - 1]);
   }
   std::array<std::vector<double>, kHistoryWidth - 1> spare_;  // values beyond the first
+  std::size_t width_ = 1;                                     // live history values
   std::size_t n_hist_ = 0;
   std::size_t last_rows_ = 0;  // rows of the last neighbour list, to reserve for the next one
 };

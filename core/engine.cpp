@@ -41,6 +41,9 @@ void Engine::configure(const ModelParams& m) {
   model = m;
   friction_ = FrictionalLaw{m.material.kn, m.material.ks, m.material.mu};
   bond_law_ = BondLaw{m.bond, friction_};
+  rolling_ = RollingLaw{m.material.mu_roll, m.material.beta_roll, m.material.ks};
+  // The rolling spring's relative rotation is kept only where rolling resistance acts.
+  contacts.set_history_width(m.material.rolling() ? ContactStore::kRoll + 1 : ContactStore::kShear + 1);
   n_types_ = m.n_types();
   pair_laws_.clear();
   if (m.types.several()) {
@@ -53,7 +56,7 @@ void Engine::configure(const ModelParams& m) {
       b.Rt = m.bond.Rt;
       b.Rs = m.bond.Rs;
       b.n = m.bond.n;
-      pair_laws_.push_back({f, BondLaw{b, f}});
+      pair_laws_.push_back({f, BondLaw{b, f}, RollingLaw{m.material.mu_roll, m.material.beta_roll, q.ks}});
     }
   }
 }

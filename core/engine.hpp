@@ -20,6 +20,7 @@
 #include "core/lanes.hpp"
 #include "core/laws/cement_bond.hpp"
 #include "core/laws/frictional.hpp"
+#include "core/laws/rolling.hpp"
 #include "core/params.hpp"
 #include "core/particle_store.hpp"
 #include "core/walls.hpp"
@@ -229,28 +230,38 @@ class Engine {
   /// disks' types, one row at a time.
   struct OneType {};
   struct TypePairs {};
+  /// Whether the pair loop evaluates rolling resistance (RollingLaw), chosen once per evaluation:
+  /// without it the loop never touches the rolling history or moments.
+  struct NoRolling {
+    static constexpr bool on = false;
+  };
+  struct Rolling {
+    static constexpr bool on = true;
+  };
   template <bool kBonds, bool kViscous>
   void pair_forces(double dt_shear, std::int64_t step);
+  template <bool kBonds, bool kViscous, class R>
+  void pair_forces_with(double dt_shear, std::int64_t step);
   /// Evaluates rows k.. (lanes `valid`) over lane type V: stores u_s, F_n, F_s and the force on
   /// j of each, or zeros for a row that carries no force (apart and unbonded), and calls
   /// hard(RowLanes, bond law) for the bonded rows that may fail, which it leaves to the exact law. Sums
   /// nothing onto the disks. \return the rows that carry force
-  template <class V, bool kBonds, bool kViscous, class T, class Hard>
+  template <class V, bool kBonds, bool kViscous, class T, class R, class Hard>
   lane::MaskOf<V> pair_lanes(std::size_t k, lane::MaskOf<V> valid, const PairConsts& pc, Hard&& hard);
   /// The exact bond law `law` of row k, a bond that may fail: stores its columns, records a failure.
   void bond_row_exact(std::size_t k, const RowLanes<double>& r, const PairConsts& pc, const BondLaw& law);
   /// Row k at one lane, laws of policy T; false for a row that carries no force.
-  template <bool kBonds, bool kViscous, class T>
+  template <bool kBonds, bool kViscous, class T, class R>
   bool pair_row(std::size_t k, const PairConsts& pc);
   /// pair_row out of line, for the eight-row loop's rare rows (a bond that may fail).
-  template <bool kBonds, bool kViscous>
+  template <bool kBonds, bool kViscous, class R>
   void pair_row_outline(std::size_t k, const PairConsts& pc);
   /// The pair loop eight rows at a time (lane type V).
-  template <class V, bool kBonds, bool kViscous>
+  template <class V, bool kBonds, bool kViscous, class R>
   void pair_forces_lanes(const PairConsts& pc);
   /// The pair loop one row at a time, laws of policy T (a function of its own for each, so that
   /// the one-type loop is compiled as it is without the other).
-  template <bool kBonds, bool kViscous, class T>
+  template <bool kBonds, bool kViscous, class T, class R>
   void pair_forces_rows(const PairConsts& pc);
   /// The drift and first half kick, and the second half kick, over lane type V with damping D
   /// (core/integrator.hpp).
@@ -278,10 +289,12 @@ class Engine {
   BoxMap map_{};                      ///< the map of the last kick_drift
   FrictionalLaw friction_{};
   BondLaw bond_law_{};
+  RollingLaw rolling_{};
   /// The laws of one pair of types, for a run of several types.
   struct PairLaws {
     FrictionalLaw friction;
     BondLaw bond;
+    RollingLaw rolling;
   };
   /// Per pair of types, [n a + b] (empty with one type: friction_ and bond_law_ serve every pair).
   std::vector<PairLaws> pair_laws_;

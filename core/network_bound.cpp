@@ -59,6 +59,11 @@ NetworkBound Engine::network_bound() const {
       rx += kn * ax * smk * ln + ks * ay * smk * ls;
       ry += kn * ay * smk * ln + ks * ax * smk * ls;
       rt += ks * p.r[k] * sik * ls;
+      // The rolling spring, b = (0, 0, -1 | 0, 0, 1): on the spins alone.
+      if (!bonded && model.material.rolling() && model.rotation) {
+        const double rr = p.r[k] * p.r[o] / rs;
+        rt += model.material.beta_roll * ks * rr * rr * sik * (sik + sio);
+      }
     }
     for (std::size_t w = 0; w < walls.size(); ++w) {
       auto& a = at[w];

@@ -45,7 +45,7 @@ struct Engine::RowLanes {
   DashpotOf<V> dash;
 };
 
-template <class V, bool kBonds, bool kViscous, class T, class Hard>
+template <class V, bool kBonds, bool kViscous, class T, class R, class Hard>
 [[gnu::always_inline]] inline lane::MaskOf<V> Engine::pair_lanes(std::size_t k, lane::MaskOf<V> valid,
                                                                  const PairConsts& pc, Hard&& hard_rows) {
   using L = lane::Lanes<V>;
@@ -71,17 +71,23 @@ template <class V, bool kBonds, bool kViscous, class T, class Hard>
     L::store(c.fs.data() + k, off, zero);
     L::store(c.fxj.data() + k, off, zero);
     L::store(c.fyj.data() + k, off, zero);
+    if constexpr (R::on) {
+      L::store(c.history[ContactStore::kRoll].data() + k, off, zero);
+      L::store(c.mr.data() + k, off, zero);
+    }
   }
   if (lane::none(act)) return act;
   // The row's laws: with one type the engine's own, constants of the loop; with several, the
   // pair of types' (one row at a time).
   const FrictionalLaw* fl = &friction_;
   const BondLaw* bl = &bond_law_;
+  const RollingLaw* rl = &rolling_;
   if constexpr (std::is_same_v<T, TypePairs>) {
     static_assert(std::is_same_v<V, double>, "several types take the one-row loop");
     const PairLaws& q = pair_laws_[n_types_ * p.type[i] + p.type[j]];
     fl = &q.friction;
     bl = &q.bond;
+    rl = &q.rolling;
   }
   const FrictionalLaw& friction = *fl;
   const BondLaw& bond_law = *bl;
@@ -110,6 +116,21 @@ template <class V, bool kBonds, bool kViscous, class T, class Hard>
     f.fs = lane::select(fric, ff.fs, f.fs);
     u = lane::select(fric, uf, u);
   }
+  // Rolling resistance of the unbonded rows: a couple on the two disks (core/laws/rolling.hpp);
+  // zero on a bonded row, and reset with the contact when it opens (F_n = 0 there).
+  V moment = zero;
+  if constexpr (R::on) {
+    double* const roll = c.history[ContactStore::kRoll].data();
+    V theta = zero;
+    if (lane::any(fric)) {
+      theta = L::load(roll + k, fric) + (wj - wi) * pc.dt_shear;
+      const V m = (*rl)(f.fn, theta, ri * rj / rsum);
+      const lane::MaskOf<V> closed = fric & (fr.un > 0.0);
+      moment = lane::select(closed, m, zero);
+      theta = lane::select(closed, theta, zero);
+    }
+    L::store(roll + k, act, theta);
+  }
   M hard = false;
   if constexpr (kBonds) {
     const M bd = act & bonded;
@@ -128,6 +149,7 @@ template <class V, bool kBonds, bool kViscous, class T, class Hard>
   L::store(c.fs.data() + k, done, f.fs);
   L::store(c.fxj.data() + k, done, fj.x);
   L::store(c.fyj.data() + k, done, fj.y);
+  if constexpr (R::on) L::store(c.mr.data() + k, act, moment);
   if (lane::any(hard)) hard_rows(RowLanes<V>{hard, i, j, xi, yi, ri, fr, kin, us, dash}, bond_law);
   return act;
 }
@@ -156,23 +178,28 @@ template <class V, bool kBonds, bool kViscous, class T, class Hard>
   c.fs[k] = res.force.fs;
   c.fxj[k] = fj.x;
   c.fyj[k] = fj.y;
+  if (!c.mr.empty()) {
+    c.mr[k] = 0.0;
+    c.history[ContactStore::kRoll][k] = 0.0;
+  }
 }
 
 // Inlined into the one-row loop: no call per row.
-template <bool kBonds, bool kViscous, class T>
+template <bool kBonds, bool kViscous, class T, class R>
 [[gnu::always_inline]] inline bool Engine::pair_row(std::size_t k, const PairConsts& pc) {
-  return pair_lanes<double, kBonds, kViscous, T>(
+  return pair_lanes<double, kBonds, kViscous, T, R>(
       k, true, pc, [&](const RowLanes<double>& r, const BondLaw& law) { bond_row_exact(k, r, pc, law); });
 }
 
-template <bool kBonds, bool kViscous>
+template <bool kBonds, bool kViscous, class R>
 [[gnu::noinline]] void Engine::pair_row_outline(std::size_t k, const PairConsts& pc) {
-  pair_row<kBonds, kViscous, OneType>(k, pc);
+  pair_row<kBonds, kViscous, OneType, R>(k, pc);
 }
 
 namespace {
 /// Adds row k's force to its two disks (the force on j, its opposite on i, and each disk's
-/// torque F_s r about its centre).
+/// torque F_s r about its centre), and with rolling resistance (R) its couple, -M on i, M on j.
+template <class R>
 inline void add_row_force(const ContactStore& c, const double* __restrict r, double* __restrict fx,
                           double* __restrict fy, double* __restrict tq, std::size_t k) {
   const Index i = c.i[k], j = c.j[k];
@@ -183,13 +210,17 @@ inline void add_row_force(const ContactStore& c, const double* __restrict r, dou
   fx[j] += fxj;
   fy[j] += fyj;
   tq[j] += fs * r[j];
+  if constexpr (R::on) {
+    tq[i] -= c.mr[k];
+    tq[j] += c.mr[k];
+  }
 }
 }  // namespace
 
 // Eight rows at a time; the bonded rows that may fail go to pair_row, one at a time. The
 // forces are added to the disks afterwards, block by block, in row order as the one-row loop
 // adds them.
-template <class V, bool kBonds, bool kViscous>
+template <class V, bool kBonds, bool kViscous, class R>
 void Engine::pair_forces_lanes(const PairConsts& pc) {
   using L = lane::Lanes<V>;
   auto& p = particles;
@@ -203,17 +234,17 @@ void Engine::pair_forces_lanes(const PairConsts& pc) {
     std::size_t na = 0;
     for (std::size_t b0 = 0; b0 < nb; b0 += L::width) {
       const std::size_t k = k0 + b0;
-      const auto act =
-          pair_lanes<V, kBonds, kViscous, OneType>(k, L::first(nb - b0), pc, [&](const RowLanes<V>& h, const BondLaw&) {
-            lane::for_each_lane(h.hard, [&](std::size_t l) { pair_row_outline<kBonds, kViscous>(k + l, pc); });
+      const auto act = pair_lanes<V, kBonds, kViscous, OneType, R>(
+          k, L::first(nb - b0), pc, [&](const RowLanes<V>& h, const BondLaw&) {
+            lane::for_each_lane(h.hard, [&](std::size_t l) { pair_row_outline<kBonds, kViscous, R>(k + l, pc); });
           });
       na += L::append(active + na, act, static_cast<std::uint32_t>(k));
     }
-    for (std::size_t a = 0; a < na; ++a) add_row_force(contacts, r, fx, fy, tq, active[a]);
+    for (std::size_t a = 0; a < na; ++a) add_row_force<R>(contacts, r, fx, fy, tq, active[a]);
   }
 }
 
-template <bool kBonds, bool kViscous, class T>
+template <bool kBonds, bool kViscous, class T, class R>
 [[gnu::noinline]] void Engine::pair_forces_rows(const PairConsts& pc) {
   auto& p = particles;
   const std::size_t rows = contacts.size();
@@ -222,11 +253,19 @@ template <bool kBonds, bool kViscous, class T>
   // Added to both disks in row (key) order: each disk's sum runs over its partners in increasing
   // global id, as its adjacency lists them (docs/determinism.md, point 3).
   for (std::size_t k = 0; k < rows; ++k)
-    if (pair_row<kBonds, kViscous, T>(k, pc)) add_row_force(contacts, r, fx, fy, tq, k);
+    if (pair_row<kBonds, kViscous, T, R>(k, pc)) add_row_force<R>(contacts, r, fx, fy, tq, k);
 }
 
 template <bool kBonds, bool kViscous>
 void Engine::pair_forces(double dt_shear, std::int64_t step) {
+  if (model.material.rolling())
+    pair_forces_with<kBonds, kViscous, Rolling>(dt_shear, step);
+  else
+    pair_forces_with<kBonds, kViscous, NoRolling>(dt_shear, step);
+}
+
+template <bool kBonds, bool kViscous, class R>
+void Engine::pair_forces_with(double dt_shear, std::int64_t step) {
   auto& p = particles;
   const PairConsts pc{dt_shear,
                       step,
@@ -244,11 +283,11 @@ void Engine::pair_forces(double dt_shear, std::int64_t step) {
     using V = decltype(v);
     if constexpr (std::is_same_v<V, double>) {
       if (typed)
-        pair_forces_rows<kBonds, kViscous, TypePairs>(pc);
+        pair_forces_rows<kBonds, kViscous, TypePairs, R>(pc);
       else
-        pair_forces_rows<kBonds, kViscous, OneType>(pc);
+        pair_forces_rows<kBonds, kViscous, OneType, R>(pc);
     } else {
-      pair_forces_lanes<V, kBonds, kViscous>(pc);
+      pair_forces_lanes<V, kBonds, kViscous, R>(pc);
     }
   });
 }

@@ -18,6 +18,12 @@ struct MaterialParams {
   double kn = 2.1e8;        ///< N/m, normal stiffness of an unbonded contact (compression)
   double ks = 6.0e7;        ///< N/m, tangential stiffness of an unbonded contact
   double mu = 0.2;          ///< inter-particle friction coefficient (unbonded and broken bonds)
+  /// Rolling resistance of unbonded contacts (core/laws/rolling.hpp): the rolling friction
+  /// coefficient mu_r (the limit moment over R_r F_n; 0: none) and the rolling stiffness's factor
+  /// beta_r (k_r = beta_r k_s R_r^2), the same for every pair of types.
+  double mu_roll = 0.0;
+  double beta_roll = 1.0;
+  [[nodiscard]] bool rolling() const { return mu_roll > 0.0; }
 };
 
 /// Cement bond law (docs/physics.md §3). Strengths are forces for the whole thickness.

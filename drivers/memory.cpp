@@ -25,10 +25,11 @@ constexpr double kMiB = 1024.0 * 1024.0;
 // core/bond_store.hpp), per disk, pair-table row and bond.
 /// ParticleStore: its columns (core/particle_fields.hpp).
 constexpr double kDiskBytes = field_bytes(0);
-/// A pair-table row: its history values, flags, two local indices, fn, fs and the force on j, and
-/// its two entries of the adjacency.
-constexpr double kRowBytes = ContactStore::kHistoryWidth * sizeof(double) + sizeof(std::uint8_t) + 2 * sizeof(Index) +
-                             4 * sizeof(double) + 2 * sizeof(std::uint32_t);
+/// A pair-table row: its shear history, flags, two local indices, fn, fs and the force on j, and
+/// its two entries of the adjacency; with rolling resistance also its rolling history and moment.
+constexpr double kRowBytes =
+    sizeof(double) + sizeof(std::uint8_t) + 2 * sizeof(Index) + 4 * sizeof(double) + 2 * sizeof(std::uint32_t);
+constexpr double kRollingRowBytes = 2 * sizeof(double);
 /// A bond of the registry: its key and its state.
 constexpr double kBondBytes = sizeof(PairKey) + sizeof(BreakMode);
 /// A checkpoint's row of the pair history on its way to global order: its history, fn and fs.
@@ -60,8 +61,9 @@ double rows_per_disk(const Scene& s, double d_mean, double r_min, double n) {
 }
 
 /// The engine of one rank holding `n` owned disks and `ghosts` ghost copies.
-double engine_bytes(double n, double ghosts, double rows, bool bonds) {
-  return kDiskBytes * (n + ghosts) + kRowBytes * rows * (n + ghosts) + (bonds ? kBondBytes * kBondsPerDisk * n : 0.0);
+double engine_bytes(double n, double ghosts, double rows, bool bonds, bool rolling) {
+  const double row = kRowBytes + (rolling ? kRollingRowBytes : 0.0);
+  return kDiskBytes * (n + ghosts) + row * rows * (n + ghosts) + (bonds ? kBondBytes * kBondsPerDisk * n : 0.0);
 }
 
 /// A checkpoint's buffers on one rank holding `n` disks: its particle records and pair history
@@ -111,7 +113,7 @@ MemoryEstimate estimate_memory(const Scene& s, int ranks) {
     phases.push_back({"the set-up", setup});
   } else if (s.specimen->method == SpecimenMethod::Undercompaction) {
     // Every rank generates the whole specimen with an engine of its own.
-    phases.push_back({"the generation", engine_bytes(N, 0, rows, false) + (spec + 8.0) * N});
+    phases.push_back({"the generation", engine_bytes(N, 0, rows, false, false) + (spec + 8.0) * N});
     phases.push_back({"the set-up", setup});
   } else {
     // Every rank places every disk (radii, order, centres and the list), then grows its own.
@@ -121,7 +123,10 @@ MemoryEstimate estimate_memory(const Scene& s, int ranks) {
   // On several ranks disks migrate between them at a re-partition, their records in send and
   // receive buffers.
   const double migration = e.ranks > 1 ? static_cast<double>(sizeof(ParticleRecord)) * n : 0.0;
-  double run = engine_bytes(n, ghosts, rows, s.bonds_possible) + checkpoint_bytes(n, s.bonds_possible) + migration;
+  bool rolling = s.model.material.rolling();
+  for (const auto& g : s.stages) rolling = rolling || g.rolling_friction > 0;
+  double run =
+      engine_bytes(n, ghosts, rows, s.bonds_possible, rolling) + checkpoint_bytes(n, s.bonds_possible) + migration;
   if (s.specimen && s.specimen->method == SpecimenMethod::Expansion) run += 8.0 * N;                // the full radii
   if (s.snapshot_every > 0 || s.snapshot_stage_end || !s.snapshot_strains.empty()) run += 8.0 * N;  // every id
   phases.push_back({"the run", run});

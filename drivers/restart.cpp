@@ -341,6 +341,7 @@ void Simulation::restore(const Checkpoint& ck) {
 
 void Simulation::archive_model(StateArchive& a, ModelParams& m) {
   a.field("model.friction", m.material.mu);
+  a.field("model.rolling_friction", m.material.mu_roll);
   a.field("model.local_damping", m.damping.local_alpha);
   a.field("model.Rt", m.bond.Rt);
   a.field("model.Rs", m.bond.Rs);

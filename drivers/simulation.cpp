@@ -647,10 +647,12 @@ void Simulation::run_stage(std::size_t index, const StageSpec& g, bool resume) {
   progress_.set_task(fmt::format("stage {}/{} {}", index + 1, scene_.stages.size(), g.name),
                      biaxial ? biaxial->axial_strain : 0.0);
   if (engine_.model.damping.local_alpha != g.local_damping || engine_.model.damping.global_rate != g.global_damping ||
-      engine_.model.material.mu != g.friction || engine_.model.rotation != g.rotation) {
+      engine_.model.material.mu != g.friction || engine_.model.material.mu_roll != g.rolling_friction ||
+      engine_.model.rotation != g.rotation) {
     engine_.model.damping.local_alpha = g.local_damping;
     engine_.model.damping.global_rate = g.global_damping;
     engine_.model.material.mu = g.friction;
+    engine_.model.material.mu_roll = g.rolling_friction;
     engine_.model.rotation = g.rotation;
     engine_.configure(engine_.model);
   }

@@ -59,12 +59,13 @@ struct PairRow {
 };
 constexpr std::size_t kPairColumns = ContactStore::kHistoryWidth + 2;
 
-// Schema 4: the particle fields id, motion, type, wall_a, wall_b and the 13 columns of
-// /particles/state; one history value (schema 3 had no wall slots, schema 2 no type). A field or
-// history value added to the checkpoints changes the layout: raise CheckpointInfo::kSchemaVersion
-// (an older file is then refused), update this check and docs/restart.md.
-static_assert(CheckpointInfo::kSchemaVersion == 4 && count_fields(kCheckpoint) == 18 && kStateColumns == 13 &&
-                  ContactStore::kHistoryWidth == 1,
+// Schema 5: the particle fields id, motion, type, wall_a, wall_b and the 13 columns of
+// /particles/state; two history values, u_s and theta_r (schema 4 had one, schema 3 no wall
+// slots, schema 2 no type). A field or history value added to the checkpoints changes the layout:
+// raise CheckpointInfo::kSchemaVersion (an older file is then refused), update this check and
+// docs/restart.md.
+static_assert(CheckpointInfo::kSchemaVersion == 5 && count_fields(kCheckpoint) == 18 && kStateColumns == 13 &&
+                  ContactStore::kHistoryWidth == 2,
               "the checkpoint layout changed: raise the schema version");
 
 /// Makes the file's bytes durable before the rename publishes it.

@@ -36,7 +36,7 @@ struct DriverState {
 
 /// What a checkpoint says about itself (root attributes and table sizes).
 struct CheckpointInfo {
-  static constexpr std::int64_t kSchemaVersion = 4;
+  static constexpr std::int64_t kSchemaVersion = 5;
   std::int64_t schema_version = kSchemaVersion;
   std::string bdem_version;
   std::int64_t step = 0;

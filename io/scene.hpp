@@ -124,6 +124,7 @@ struct StageSpec {
   double local_damping = 0.7;        ///< Cundall alpha during the stage (quasi-static stages)
   double global_damping = 0.0;       ///< global damping c during the stage, 1/s ([damping] global unless set)
   double friction = 0.2;             ///< mu of unbonded contacts during the stage (material.mu unless set)
+  double rolling_friction = 0.0;     ///< mu_r of unbonded contacts during the stage (material's unless set)
   bool rotation = true;              ///< false: disks do not turn during the stage (spins held at 0)
   /// Local damping measures velocities from the box's homogeneous deformation (true; default for
   /// biaxial stages) or from rest (false).

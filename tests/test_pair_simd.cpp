@@ -52,6 +52,7 @@ struct Setup {
   bool frame = false;                            ///< damping relative to an affine field
   bool rotation = true;
   bool prescribed = false;  ///< every 37th disk moves at a prescribed velocity
+  double rolling = 0.0;     ///< rolling friction coefficient (0: no rolling resistance)
 };
 
 /// The loops an engine runs.
@@ -69,6 +70,8 @@ bdem::Engine make_engine(const Setup& s, Loops loops) {
   mp.material.kn = kn;
   mp.material.ks = 0.4 * kn;
   mp.material.mu = 0.3;
+  mp.material.mu_roll = s.rolling;
+  mp.material.beta_roll = 0.5;
   mp.bond.knc = kn;
   mp.bond.knt = 0.5 * kn;
   mp.bond.ks = 0.3 * kn;
@@ -114,10 +117,10 @@ bool same_state(const bdem::Engine& a, const bdem::Engine& b) {
   bool same = ca.size() == cb.size() && ca.flags == cb.flags &&
               std::equal(ca.history.begin(), ca.history.end(), cb.history.begin(), same_bits) &&
               same_bits(ca.fn, cb.fn) && same_bits(ca.fs, cb.fs) && same_bits(ca.fxj, cb.fxj) &&
-              same_bits(ca.fyj, cb.fyj) && same_bits(pa.fx, pb.fx) && same_bits(pa.fy, pb.fy) &&
-              same_bits(pa.tq, pb.tq) && same_bits(pa.x, pb.x) && same_bits(pa.y, pb.y) && same_bits(pa.vx, pb.vx) &&
-              same_bits(pa.vy, pb.vy) && same_bits(pa.w, pb.w) && same_bits(pa.theta, pb.theta) &&
-              a.events.size() == b.events.size();
+              same_bits(ca.mr, cb.mr) && same_bits(ca.fyj, cb.fyj) && same_bits(pa.fx, pb.fx) &&
+              same_bits(pa.fy, pb.fy) && same_bits(pa.tq, pb.tq) && same_bits(pa.x, pb.x) && same_bits(pa.y, pb.y) &&
+              same_bits(pa.vx, pb.vx) && same_bits(pa.vy, pb.vy) && same_bits(pa.w, pb.w) &&
+              same_bits(pa.theta, pb.theta) && a.events.size() == b.events.size();
   for (std::size_t k = 0; same && k < a.events.size(); ++k) {
     const auto &x = a.events[k], &y = b.events[k];
     same = x.key == y.key && x.mode == y.mode && x.step == y.step && std::memcmp(&x.fn, &y.fn, sizeof(double)) == 0 &&
@@ -131,6 +134,7 @@ bool same_state(const bdem::Engine& a, const bdem::Engine& b) {
 struct Coverage {
   std::int64_t apart = 0, friction_stick = 0, friction_slide = 0, bonded_tension = 0, bonded_compression = 0;
   std::int64_t broken[4] = {0, 0, 0, 0};
+  std::int64_t rolling_elastic = 0, rolling_at_limit = 0;  ///< rows with a rolling moment
 };
 
 void count(const bdem::Engine& e, Coverage& cov) {
@@ -144,6 +148,12 @@ void count(const bdem::Engine& e, Coverage& cov) {
       ++cov.apart;
     } else {
       (std::fabs(c.fs[k]) == mu * c.fn[k] ? cov.friction_slide : cov.friction_stick) += 1;
+    }
+    if (!c.mr.empty() && c.mr[k] != 0.0) {
+      const auto& p = e.particles;
+      const double rr = p.r[c.i[k]] * p.r[c.j[k]] / (p.r[c.i[k]] + p.r[c.j[k]]);
+      (std::fabs(c.mr[k]) == e.model.material.mu_roll * (rr * c.fn[k]) ? cov.rolling_at_limit : cov.rolling_elastic) +=
+          1;
     }
   }
   for (const auto& ev : e.events) ++cov.broken[static_cast<int>(ev.mode)];
@@ -181,6 +191,8 @@ TEST_CASE("the eight-lane loops give the one-at-a-time loops' bits in every colu
       {false, -9.81, 5, 0.0, 0.0, 0.2, 50.0, true, true, true},
       {true, 0.0, 7, 0.3, 0.2, 0.0, 100.0, false, false, false},
       {true, 0.0, 9, 0.0, 0.0, 0.0, 0.0, false, true, false},
+      // Rolling resistance, with dashpots and gravity.
+      {true, -9.81, 11, 0.1, 0.1, 0.2, 0.0, false, true, false, 0.05},
   };
   std::vector<Loops> eight{Loops::Portable};
   if (bdem::Engine::simd_available()) {
@@ -204,6 +216,10 @@ TEST_CASE("the eight-lane loops give the one-at-a-time loops' bits in every colu
       CHECK(cov.bonded_compression > 1000);
       CHECK(cov.broken[1] + cov.broken[2] > 0);  // in tension and on the tensile part of the envelope
       CHECK(cov.broken[3] > 0);                  // in compression and shear
+      if (s.rolling > 0) {
+        CHECK(cov.rolling_elastic > 1000);
+        CHECK(cov.rolling_at_limit > 100);
+      }
     }
 }
 

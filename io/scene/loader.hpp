@@ -55,6 +55,7 @@ struct StagePreview {
   double rt_max = 0;                   ///< N, the largest Rt a stage gives (0: none)
   const toml::value* rt_at = nullptr;  ///< where that Rt is
   std::size_t rt_stage = 0;            ///< and in which stage
+  bool rolls = false;                  ///< a stage gives a positive rolling_friction
 };
 
 /// The state of one reading of a scene, shared by its sections.

@@ -86,7 +86,12 @@ const Table<Scene, Loader>& material_table() {
            .list("{:.4g}"),
        K::number("mu", kNonNegative, "", "friction coefficient of unbonded and broken contacts",
                  member_of(material, &MaterialParams::mu))
-           .list()});
+           .list(),
+       K::number("rolling_friction", kNonNegative, "",
+                 "rolling friction coefficient of unbonded contacts: the limit moment over R_r F_n (0: none)",
+                 member_of(material, &MaterialParams::mu_roll)),
+       K::number("rolling_stiffness", kPositive, "", "rolling stiffness k_r over k_s R_r^2",
+                 member_of(material, &MaterialParams::beta_roll))});
   return t;
 }
 

@@ -56,7 +56,10 @@ void find_critical_step(const Tab& t, Scene& s, RunContext& c) {
     if (w.mu > 0) ksw_max = std::max(ksw_max, w.ks);
   }
   const auto& damp = s.model.damping;
-  s.critical = critical_step(mmin, kn_max, ks_max, kw_max, damp.normal_ratio, damp.shear_ratio, ksw_max);
+  // Rolling resistance in any stage counts (a stage may turn it on).
+  const bool rolling = s.model.material.rolling() || c.l.stages.rolls;
+  s.critical = critical_step(mmin, kn_max, ks_max, kw_max, damp.normal_ratio, damp.shear_ratio, ksw_max,
+                             rolling ? s.model.material.beta_roll : 0.0);
   c.rmin = rmin;
   c.mmin = mmin;
   c.k_max = std::max({kn_max, ks_max, kw_max, ksw_max});

@@ -301,6 +301,11 @@ const Table<StageSpec, StageContext>& stage_table() {
                       "with several [[types]] each pair of types keeps its own mu ([[types]], [[type_pairs]]); a "
                       "stage cannot set one friction for all");
            }),
+       KG::number("rolling_friction", kNonNegative, "",
+                  "rolling friction coefficient of unbonded contacts during the stage (0: none)",
+                  &StageSpec::rolling_friction)
+           .default_rule("`material.rolling_friction`",
+                         [](const StageSpec&, const StageContext& c) { return c.l.s.model.material.mu_roll; }),
        KG::boolean("rotation", "false: no disk turns during the stage", &StageSpec::rotation),
        KG::word("damping_frame", "the velocity local damping opposes", {{"affine", true}, {"absolute", false}},
                 &StageSpec::affine_damping)
@@ -409,7 +414,13 @@ StagePreview preview_stages(const Tab& top) {
     return e.is_table() && e.as_table().count("kind") && e.as_table().at("kind").is_string() &&
            e.as_table().at("kind").as_string().str == kind;
   };
-  for (const auto& e : stages->as_array()) p.forms_bonds = p.forms_bonds || has_kind(e, Bond::name);
+  for (const auto& e : stages->as_array()) {
+    p.forms_bonds = p.forms_bonds || has_kind(e, Bond::name);
+    const toml::value* mr =
+        e.is_table() && e.as_table().count("rolling_friction") ? &e.as_table().at("rolling_friction") : nullptr;
+    p.rolls =
+        p.rolls || (mr && ((mr->is_floating() && mr->as_floating() > 0) || (mr->is_integer() && mr->as_integer() > 0)));
+  }
   if (!p.forms_bonds) return p;
   std::size_t index = 0;
   for (const auto& e : stages->as_array()) {

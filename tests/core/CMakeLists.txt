@@ -18,7 +18,8 @@ add_executable(bdem_core_tests
   ../test_pair_simd.cpp
   ../test_network_dt.cpp
   ../test_types.cpp
-  ../test_wall_friction.cpp)
+  ../test_wall_friction.cpp
+  ../test_rolling.cpp)
 target_link_libraries(bdem_core_tests PRIVATE bdem_core Catch2::Catch2 Eigen3::Eigen)
 # Eigen's AVX-512 reductions trip a false -Wmaybe-uninitialized inside GCC 12's own intrinsics
 # header when compiled for a CPU that has them (BDEM_NATIVE).
