@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <stdexcept>
 #include <type_traits>
 
 #include "core/engine.hpp"
@@ -258,6 +259,8 @@ template <bool kBonds, bool kViscous, class T, class R>
 
 template <bool kBonds, bool kViscous>
 void Engine::pair_forces(double dt_shear, std::int64_t step) {
+  if (model.material.rolling() != (contacts.history_width() > ContactStore::kRoll))
+    throw std::logic_error("Engine: the pair table's history width does not match the rolling law (configure it)");
   if (model.material.rolling())
     pair_forces_with<kBonds, kViscous, Rolling>(dt_shear, step);
   else

@@ -6,9 +6,10 @@
 ///  - normal mode of two free disks: omega^2 = 2k/m, dt_c = sqrt(2m/k);
 ///  - a disk on a wall of stiffness k_w: dt_c = 2 sqrt(m/k_w);
 ///  - shear with rotation of two free disks: omega^2 = 6 k_s/m, dt_c = 2/sqrt(6 k_s/m);
-///  - the rolling spring k_r = beta_r k_s R_r^2 of two free disks (I = m r^2/2 each, R_r = r/2
-///    for equal disks): omega^2 = 2 k_r (2/(m r^2)) = beta_r k_s/m, dt_c = 2/sqrt(beta_r k_s/m),
-///    the lightest disk's bound for any pair of radii (R_r <= r_min);
+///  - the rolling spring k_r = beta_r k_s R_r^2 (R_r = r_i r_j/(r_i + r_j)) on the spins of two
+///    disks: omega^2 = k_r (1/I_i + 1/I_j) = 2 beta_r k_s (r_j^2/m_i + r_i^2/m_j)/(r_i + r_j)^2,
+///    beta_r k_s/m for two equal disks and at most 2 beta_r k_s/m_min (the lightest disk against
+///    a much larger or fixed one): dt_c = 2/sqrt(2 beta_r k_s/m_min);
 ///  - shear with rotation of a disk on a frictional wall of shear stiffness k_sw (the contact
 ///    point moves at v - omega r, so 1/m_eff = 1/m + r^2/I = 3/m): dt_c = 2/sqrt(3 k_sw/m).
 /// The estimate is the minimum over the modes present; a run uses a safety factor below it.
@@ -52,7 +53,7 @@ inline CriticalStep critical_step(double m_min, double kn_max, double ks_max, do
   if (ks_max > 0) c.consider(fs * 2.0 / std::sqrt(6.0 * ks_max / m_min), "shear-rotation, two free disks");
   if (kw_max > 0) c.consider(fn * 2.0 * std::sqrt(m_min / kw_max), "normal, disk on a wall");
   if (ksw_max > 0) c.consider(fs * 2.0 / std::sqrt(3.0 * ksw_max / m_min), "shear-rotation, disk on a frictional wall");
-  if (beta_roll > 0 && ks_max > 0) c.consider(2.0 / std::sqrt(beta_roll * ks_max / m_min), "rolling, two free disks");
+  if (beta_roll > 0 && ks_max > 0) c.consider(2.0 / std::sqrt(2.0 * beta_roll * ks_max / m_min), "rolling spring");
   return c;
 }
 

@@ -252,6 +252,15 @@ Checkpoint Simulation::start_from(const StartSpec& start, const RunOptions& opt)
           "{}: from = {} is a run of another preparation: '{}' differs from {} (in the scene up to the end of stage "
           "'{}', which the two runs must share)",
           where, start.from, d, scene_.path, after.name));
+    // The same scene up to the stage may still run at another time step: dt follows from every
+    // stage (a bond stage's stiffnesses, a stage's rolling resistance).
+    double dt_from = 0;
+    saved.field("model.dt", dt_from);
+    if (dt_from != scene_.model.dt)
+      throw CheckpointError(fmt::format(
+          "{}: from = {} ran at dt = {} s and {} at {} s (the critical step counts every stage of a scene: a bond "
+          "stage's stiffnesses, a stage's rolling resistance); give both the same run.dt",
+          where, start.from, dt_from, scene_.path, scene_.model.dt));
     // Its outputs up to the checkpoint, as this run would have written them.
     on_root([&] {
       const fs::path src(start.from), dst(opt.out_dir);
@@ -340,6 +349,7 @@ void Simulation::restore(const Checkpoint& ck) {
 }
 
 void Simulation::archive_model(StateArchive& a, ModelParams& m) {
+  a.field("model.dt", m.dt);
   a.field("model.friction", m.material.mu);
   a.field("model.rolling_friction", m.material.mu_roll);
   a.field("model.local_damping", m.damping.local_alpha);

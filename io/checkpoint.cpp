@@ -416,7 +416,10 @@ void restore_pairs(const Checkpoint& c, Engine& e) {
     if (mine(r.key)) rows.push_back(r);
   // The table the domain rebuild made holds the same pairs without history: start from the
   // checkpoint's rows alone (import_history keeps rows already present).
+  // The table keeps the history width the engine's laws set (Engine::configure).
+  const std::size_t width = e.contacts.history_width();
   e.contacts = ContactStore{};
+  e.contacts.set_history_width(width);
   e.contacts.import_history(std::move(rows));
   std::vector<PairKey> keys;
   std::vector<BreakMode> states;

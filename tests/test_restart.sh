@@ -116,6 +116,22 @@ ranks)
     cmp -s "rough/$f" "rough3/$f" || fail "rough walls 1 -> 3 ranks: $f differs"
   done
   echo "rough walls: $held wall contacts through a checkpoint, 1 -> 3 ranks: outputs identical"
+  # Rolling resistance: the rolling springs' rotations through a checkpoint taken in the stage
+  # that has it (tests/scenes/rolling_heap.toml), 1 -> 2 ranks, and from the next stage, which
+  # has none, 2 -> 1.
+  heap="$here/scenes/rolling_heap.toml"
+  "$bdem" run "$heap" -q --out heap "${r_every[@]}"
+  rolled=$("$py" -c "import h5py, sys; f = h5py.File(sys.argv[1], 'r'); print(int((f['contacts/state'][:, 1] != 0).sum()))" "$(ck heap 15000)")
+  [ "$rolled" -gt 5 ] || fail "the rolling_heap checkpoint at step 15000 holds $rolled rolling rotations, expected more than 5"
+  cp -r heap heap2
+  "$mpiexec" -n 2 "$bdem" run "$heap" -q --restart "$(ck heap2 15000)" "${r_every[@]}"
+  "$mpiexec" -n 2 "$bdem" run "$heap" -q --out heap2b "${r_every[@]}"
+  "$bdem" run "$heap" -q --restart "$(ck heap2b 25000)" "${r_every[@]}"
+  for f in history.csv particles.csv final.csv stages.csv; do
+    cmp -s "heap/$f" "heap2/$f" || fail "rolling heap 1 -> 2 ranks: $f differs"
+    cmp -s "heap/$f" "heap2b/$f" || fail "rolling heap 2 -> 1 ranks: $f differs"
+  done
+  echo "rolling heap: $rolled rolling rotations through a checkpoint, 1 -> 2 and 2 -> 1 ranks: outputs identical"
   ;;
 signals)
   run1 --out ref

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "core/engine.hpp"
+#include "core/timestep.hpp"
 #include "support.hpp"
 
 using bdem::testing::kPi;
@@ -151,4 +152,27 @@ TEST_CASE("without rolling resistance the pair table keeps no rolling history an
   e.step_serial(11);
   CHECK(e.contacts.history[bdem::ContactStore::kRoll][0] == Approx(-1e-6).epsilon(1e-9));
   CHECK(e.contacts.mr[0] > 0.0);
+}
+
+TEST_CASE("the network bound and the critical step count the rolling spring", "[physics][rolling]") {
+  // Two equal free disks in contact turning against each other (omega_1 = -omega_2): the shear
+  // spring does not stretch, so the mode is the rolling spring's alone, omega^2 = k_r (2/I) =
+  // beta_r k_s / m. With beta_r = 40 it is the network's highest.
+  const double beta_r = 40.0;
+  bdem::Engine e;
+  bdem::ModelParams mp = params(0.1, beta_r);
+  mp.dt = 1e-7;
+  e.configure(mp);
+  e.particles.add_owned(1, 0.0, 0.0, kR, mass(), bdem::Motion::Free);
+  e.particles.add_owned(2, 2.0 * kR - 1e-6, 0.0, kR, mass(), bdem::Motion::Free);
+  e.rebuild();
+  e.compute_forces(0.0, 0);
+  const double w2 = beta_r * kKs / mass();
+  CHECK(e.network_bound().omega2 >= w2);
+  CHECK(e.network_bound().omega2 < 4.0 * w2);
+  // The critical step of the rolling mode, for this pair and for a disk on a fixed one (twice the
+  // frequency squared), stays below the mode's 2 / omega.
+  const bdem::CriticalStep c = bdem::critical_step(mass(), kKn, kKs, 0.0, 0.0, 0.0, 0.0, beta_r);
+  CHECK(c.dt <= 2.0 / std::sqrt(w2));
+  CHECK(c.dt <= 2.0 / std::sqrt(2.0 * w2) * (1 + 1e-12));
 }

@@ -692,6 +692,40 @@ TEST_CASE("scene: walls must enclose the particles", "[scene]") {
   });
 }
 
+TEST_CASE("scene: a wall's ks needs its friction, rolling_stiffness needs rolling resistance", "[scene]") {
+  const std::string wall_ks = edit(kBase, "normal = [0.0, 1.0]", "normal = [0.0, 1.0]\nks = 1e7");
+  const std::string box_ks =
+      edit(kBase, "[run]", "[box]\nxmin = -1.0\nxmax = 1.0\nymin = -0.5\nymax = 1.0\nks = 1e7\n\n[run]");
+  const std::string stiff = edit(kBase, "thickness = 1.0", "thickness = 1.0\nrolling_stiffness = 2.0");
+  const std::string many = [] {
+    std::string w;
+    for (int k = 0; k < 255; ++k)
+      w += fmt::format("[[walls]]\nname = \"w{}\"\npoint = [-1.0, {}]\nnormal = [0.0, 1.0]\n\n", k, -1.0 - k);
+    return edit(kBase, "[run]", w + "[run]");
+  }();
+  expect_refused({
+      in_process({"wall_ks_without_friction", wall_ks, {at(wall_ks, "ks = 1e7", "walls[0].ks"), "give friction > 0"}}),
+      in_process({"box_ks_without_friction", box_ks, {at(box_ks, "ks = 1e7", "box.ks"), "give friction > 0"}}),
+      in_process({"rolling_stiffness_without_rolling",
+                  stiff,
+                  {at(stiff, "rolling_stiffness", "material.rolling_stiffness"), "rolling_friction > 0"}}),
+      in_process({"too_many_walls", many, {"walls[254].name", "at most 254 walls"}}),
+  });
+  // With friction, and with rolling resistance in a stage only, both are taken.
+  const std::string rough = edit(wall_ks, "ks = 1e7", "friction = 0.4\nks = 1e7");
+  const std::string staged =
+      edit(stiff, "[run]\nsteps = 10\ndt_factor = 0.2\n",
+           "[run]\ndt_factor = 0.2\n\n[[stages]]\nkind = \"run\"\nsteps = 10\nrolling_friction = 0.1\n");
+  int n = 0;
+  for (const auto* text : {&rough, &staged}) {
+    const fs::path dir = fresh_dir(fmt::format("rough_or_rolling_{}", n++));
+    spit(dir / "scene.toml", *text);
+    const Outcome o = run_bdem(dir, {"check", "scene.toml"});
+    INFO(o.err);
+    CHECK(o.code == 0);
+  }
+}
+
 TEST_CASE("scene: bonds need existing particles and a strength", "[scene]") {
   const std::string missing = edit(kBase, "pairs = [[1, 2]]", "pairs = [[1, 7]]");
   const std::string self = edit(kBase, "pairs = [[1, 2]]", "pairs = [[1, 2],\n         [2, 2]]");

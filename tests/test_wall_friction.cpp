@@ -10,6 +10,7 @@
 #include "core/engine.hpp"
 #include "core/errors.hpp"
 #include "core/measures.hpp"
+#include "core/timestep.hpp"
 #include "support.hpp"
 
 using bdem::testing::kPi;
@@ -242,4 +243,16 @@ TEST_CASE("a frictionless wall neither holds a slot nor turns a disk", "[physics
   // It slides at g sin(theta), as on a smooth slope.
   const double th = 20.0 * kPi / 180.0, t = 2000 * e.model.dt;
   CHECK(2.0 * down_slope(e, th) / (t * t) == Approx(kG * std::sin(th)).epsilon(5e-3));
+}
+
+TEST_CASE("the network bound and the critical step count a frictional wall's shear spring", "[physics][wall]") {
+  // A disk on a rough floor: its stiffest mode is the shear spring on translation and spin,
+  // omega^2 = k_s (1/m + r^2/I) = 3 k_s/m, above the normal one (k_n/m) here.
+  bdem::Engine e = incline(0.0, 0.3, true);
+  const double w2 = 3.0 * kKs / mass();
+  REQUIRE(w2 > kKn / mass());
+  CHECK(e.network_bound().omega2 >= w2);
+  CHECK(e.network_bound().omega2 < 4.0 * w2);
+  const bdem::CriticalStep c = bdem::critical_step(mass(), 0.0, 0.0, kKn, 0.0, 0.0, kKs);
+  CHECK(c.dt == Approx(2.0 / std::sqrt(w2)));
 }

@@ -91,7 +91,13 @@ const Table<Scene, Loader>& material_table() {
                  "rolling friction coefficient of unbonded contacts: the limit moment over R_r F_n (0: none)",
                  member_of(material, &MaterialParams::mu_roll)),
        K::number("rolling_stiffness", kPositive, "", "rolling stiffness k_r over k_s R_r^2",
-                 member_of(material, &MaterialParams::beta_roll))});
+                 member_of(material, &MaterialParams::beta_roll))
+           .then_check([](const Tab& t, Scene& s, Loader& l) {
+             if (t.has("rolling_stiffness") && !s.model.material.rolling() && !l.stages.rolls)
+               t.fail("rolling_stiffness",
+                      "rolling_stiffness applies with rolling resistance: give rolling_friction > 0 here or in a "
+                      "stage, or remove it");
+           })});
   return t;
 }
 

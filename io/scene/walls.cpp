@@ -42,6 +42,7 @@ double material_kn(const Loader& l) { return l.s.model.material.kn; }
 double material_ks(const Loader& l) { return l.s.model.material.ks; }
 constexpr const char* kWallFriction = "friction coefficient of disk–wall contacts (0: frictionless)";
 constexpr const char* kWallKs = "shear stiffness of disk–wall contacts (with friction > 0)";
+constexpr const char* kKsFrictionless = "ks applies to a frictional wall: give friction > 0 or remove ks";
 
 const Table<SpecimenKeys, Loader>& specimen_table() {
   static const Table<SpecimenKeys, Loader> t(
@@ -110,7 +111,10 @@ const Table<BoxKeys, Loader>& box_table() {
                   .default_rule("`material.kn`", [](const BoxKeys&, const Loader& l) { return material_kn(l); }),
               KB::number("friction", closed(0, 1e3), "", kWallFriction, &BoxKeys::mu),
               KB::number("ks", kPositive, "N/m", kWallKs, &BoxKeys::ks)
-                  .default_rule("`material.ks`", [](const BoxKeys&, const Loader& l) { return material_ks(l); })});
+                  .default_rule("`material.ks`", [](const BoxKeys&, const Loader& l) { return material_ks(l); })
+                  .then_check([](const Tab& t, BoxKeys& b, Loader&) {
+                    if (t.has("ks") && !(b.mu > 0)) t.fail("ks", kKsFrictionless);
+                  })});
   return t;
 }
 
@@ -157,7 +161,10 @@ const Table<WallSpec, WallContext>& wall_table() {
            .default_rule("`material.kn`", [](const WallSpec&, const WallContext& c) { return material_kn(c.l); }),
        KW::number("friction", closed(0, 1e3), "", kWallFriction, &WallSpec::mu),
        KW::number("ks", kPositive, "N/m", kWallKs, &WallSpec::ks)
-           .default_rule("`material.ks`", [](const WallSpec&, const WallContext& c) { return material_ks(c.l); }),
+           .default_rule("`material.ks`", [](const WallSpec&, const WallContext& c) { return material_ks(c.l); })
+           .then_check([](const Tab& t, WallSpec& w, WallContext&) {
+             if (t.has("ks") && !(w.mu > 0)) t.fail("ks", kKsFrictionless);
+           }),
        KW::boolean("encloses", "every disk centre must lie strictly on the normal's side of the wall",
                    &WallSpec::encloses)
            .then_check([](const Tab& t, WallSpec& w, WallContext& c) {
