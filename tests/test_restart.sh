@@ -452,6 +452,13 @@ start)
   start_scene prep_nock > nock.toml
   refused no_checkpoint "holds no checkpoint written at the end of stage 'consolidate'" run nock.toml --out o2
   refused same_folder "is the folder \[start\] continues from" run from1.toml --out prep1 --overwrite
+  # The same scene up to the stage, but bonds stiffer than the contacts: the whole scene's
+  # critical step counts them (a bond stage follows), its preparation's does not.
+  awk '/^\[run\]/ { print "[bond]\nknc = 8.4e8\n" } { print }' prep.toml > stiff_prep.toml
+  "$bdem" run stiff_prep.toml --out stiff_prep -q
+  awk '/^\[run\]/ { print "[bond]\nknc = 8.4e8\n" } { print }' "$scene" > stiff.toml
+  printf '\n[start]\nfrom = "stiff_prep"\nafter = "consolidate"\n' >> stiff.toml
+  refused other_dt "ran at dt = " run stiff.toml --out o3
   [ -f prep1/checkpoints/"$(basename "$(ls prep1/checkpoints | tail -1)")" ] || fail "the refusal touched prep1"
   ;;
 *)

@@ -80,8 +80,8 @@ out="$(cd "$out" && pwd)"  # absolute: [start] reads a relative from as relative
 # The plan: which scenes share a preparation, and its scene OUT/prep_<group>.toml (written only
 # when its text changes). One line a preparation, "prep GROUP STAGE SCENE...", then one a scene,
 # "run NAME PATH GROUP STAGE" (GROUP and STAGE "-" for a run from the beginning).
-plan="$("$py" - "$scenes" "$out" "$from_start" <<'EOF'
-import json, os, re, sys, tomllib
+plan="$("$py" - "$scenes" "$out" "$from_start" "$bdem" <<'EOF'
+import json, os, re, subprocess, sys, tomllib
 
 scenes, out, from_start = sys.argv[1], sys.argv[2], sys.argv[3] == "1"
 docs, texts = {}, {}
@@ -99,6 +99,13 @@ for f in sorted(os.listdir(scenes)):
         sys.exit(f"run_study.sh: {scenes}/{f}: not TOML ({e})")
 if not docs:
     sys.exit(f"run_study.sh: {scenes}: no *.toml scene")
+
+
+def dt_of(path):
+    """The time step `bdem check` gives the scene at path (its "dt" line), or None."""
+    r = subprocess.run([sys.argv[4], "check", path], capture_output=True, text=True)
+    m = re.search(r"(?m)^dt\s+(\S+) s", r.stdout)
+    return m.group(1) if r.returncode == 0 and m else None
 
 
 def canon(v):  # 1 and 1.0 differ, as they do for bdem
@@ -209,6 +216,17 @@ for lab, stage, members, n in plan:
     if old != text:
         with open(path, "w", encoding="utf-8") as fh:
             fh.write(text)
+    # The time step counts every stage of a scene (a bond stage's stiffnesses, a stage's rolling
+    # resistance), so a scene may run at another dt than its cut preparation: bdem refuses to
+    # start it from there, and it runs from its beginning.
+    prep_dt = dt_of(path)
+    alone = [m for m in members if dt_of(os.path.join(scenes, m + ".toml")) != prep_dt]
+    for m in alone:
+        print(f"run_study.sh: {m}.toml runs at another time step than its preparation prep_{lab} "
+              f"(a later stage changes the critical step): it runs from its beginning", file=sys.stderr)
+    members = [m for m in members if m not in alone]
+    if not members:
+        continue
     lines.append("\t".join(["prep", lab, stage] + members))
     for m in members:
         grouped[m] = (lab, stage)
