@@ -692,7 +692,9 @@ TEST_CASE("scene: walls must enclose the particles", "[scene]") {
   });
 }
 
-TEST_CASE("scene: a wall's ks needs its friction, rolling_stiffness needs rolling resistance", "[scene]") {
+TEST_CASE(
+    "scene: a wall's ks needs its friction, rolling_stiffness needs rolling resistance; a specimen's rough platens",
+    "[scene]") {
   const std::string wall_ks = edit(kBase, "normal = [0.0, 1.0]", "normal = [0.0, 1.0]\nks = 1e7");
   const std::string box_ks =
       edit(kBase, "[run]", "[box]\nxmin = -1.0\nxmax = 1.0\nymin = -0.5\nymax = 1.0\nks = 1e7\n\n[run]");
@@ -716,6 +718,22 @@ TEST_CASE("scene: a wall's ks needs its friction, rolling_stiffness needs rollin
   const std::string staged =
       edit(stiff, "[run]\nsteps = 10\ndt_factor = 0.2\n",
            "[run]\ndt_factor = 0.2\n\n[[stages]]\nkind = \"run\"\nsteps = 10\nrolling_friction = 0.1\n");
+  // A generated specimen's box: rough platens, smooth sides; its wall_ks only with a friction.
+  const std::string spec = "[specimen]\ncount = 50\nvoid_ratio = 0.3\nplaten_friction = 0.4\n\n[run]\nsteps = 10\n";
+  const std::string spec_ks = "[specimen]\ncount = 50\nvoid_ratio = 0.3\nwall_ks = 1e7\n\n[run]\nsteps = 10\n";
+  expect_refused({in_process({"specimen_wall_ks_without_friction",
+                              spec_ks,
+                              {at(spec_ks, "wall_ks", "specimen.wall_ks"), "platen_friction or side_friction"}})});
+  {
+    const fs::path dir = fresh_dir("specimen_platen_friction");
+    spit(dir / "scene.toml", spec);
+    const Outcome o = run_bdem(dir, {"check", "scene.toml"});
+    INFO(o.err);
+    CHECK(o.code == 0);
+    CHECK(
+        o.out.find("bottom with friction 0.4 and ks 6e+07 N/m, top with friction 0.4 and ks 6e+07 N/m, left, right") !=
+        std::string::npos);
+  }
   int n = 0;
   for (const auto* text : {&rough, &staged}) {
     const fs::path dir = fresh_dir(fmt::format("rough_or_rolling_{}", n++));

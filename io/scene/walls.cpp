@@ -13,7 +13,8 @@ namespace {
 /// [specimen]: the generation's parameters, and the stiffness of the box it makes.
 struct SpecimenKeys {
   SpecimenSpec spec;
-  double kn = 0;  ///< N/m
+  double kn = 0;                              ///< N/m
+  double platen_mu = 0, side_mu = 0, ks = 0;  ///< the box's wall friction in the stages, N/m
 };
 
 /// [box]: the rectangle and the stiffness of its four walls.
@@ -88,7 +89,21 @@ const Table<SpecimenKeys, Loader>& specimen_table() {
        KS::boolean("rotation", "false: disks do not turn during the generation",
                    member_of(spec, &SpecimenSpec::rotation)),
        KS::number("kn", kPositive, "N/m", "stiffness of the box walls", &SpecimenKeys::kn)
-           .default_rule("`material.kn`", [](const SpecimenKeys&, const Loader& l) { return material_kn(l); })});
+           .default_rule("`material.kn`", [](const SpecimenKeys&, const Loader& l) { return material_kn(l); }),
+       KS::number("platen_friction", closed(0, 1e3), "",
+                  "friction coefficient of the box's bottom and top walls in the stages (0: frictionless)",
+                  &SpecimenKeys::platen_mu),
+       KS::number("side_friction", closed(0, 1e3), "",
+                  "friction coefficient of the box's left and right walls in the stages (0: frictionless)",
+                  &SpecimenKeys::side_mu),
+       KS::number("wall_ks", kPositive, "N/m", "shear stiffness of the box's frictional walls", &SpecimenKeys::ks)
+           .default_rule("`material.ks`", [](const SpecimenKeys&, const Loader& l) { return material_ks(l); })
+           .then_check([](const Tab& t, SpecimenKeys& k, Loader&) {
+             if (t.has("wall_ks") && !(k.platen_mu > 0) && !(k.side_mu > 0))
+               t.fail("wall_ks",
+                      "wall_ks applies to frictional walls: give platen_friction or side_friction > 0, or "
+                      "remove wall_ks");
+           })});
   return t;
 }
 
@@ -199,6 +214,12 @@ void read_specimen(Loader& l) {
   specimen_box(k.spec, w, h, l.specimen_rmin);
   l.s.count_at = fmt::format("{}: {}", t->at(*t->get("count")), t->key("count"));
   l.s.walls = box_walls(0, 0, w, h, k.kn);
+  // The generation's box is frictionless (drivers/specimen.cpp); the stages' walls take the
+  // friction given here.
+  for (auto& wall : l.s.walls) {
+    wall.mu = wall.ny != 0 ? k.platen_mu : k.side_mu;
+    wall.ks = wall.mu > 0 ? k.ks : 0;
+  }
   l.s.specimen = k.spec;
 }
 
