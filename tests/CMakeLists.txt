@@ -64,7 +64,7 @@ endforeach()
 # Rank-count independence through the command line: every output byte-identical to one rank,
 # with re-partitioning on (default), off, and forced at every rebuild.
 foreach(scene bonded_chain bonded2000 ucm_biaxial corners expansion_biaxial two_types rough_walls rolling_disks
-    rolling_heap)
+    rolling_heap rolling_resistance)
   set(work ${CMAKE_CURRENT_BINARY_DIR}/tmp/ranks_${scene})
   set(cmd ${CMAKE_CURRENT_SOURCE_DIR}/compare_ranks.sh $<TARGET_FILE:bdem> ${MPIEXEC_EXECUTABLE}
       ${CMAKE_CURRENT_SOURCE_DIR}/scenes/${scene}.toml ${work})

@@ -369,37 +369,32 @@ TEST_CASE("disks launched with spin along a frictional wall end rolling at (2 v0
   }
 }
 
-TEST_CASE("a stage's rolling resistance brakes a rolling disk to a stop at 3 v0^2 r / (4 mu_r g R_r)",
+TEST_CASE("a stage's rolling resistance brakes rolling disks to a stop at 3 v0^2 r / (4 mu_r g R_r)",
           "[physics][rolling]") {
-  // Through the scene keys: no rolling resistance in [material], rolling_friction = mu_r in the
-  // stage. A disk rolling on a fixed disk of radius 500 m (a floor, R_r = r R / (r + R)) is braked
-  // by the limit moment mu_r R_r m g at (2/3) mu_r g R_r / r (its kinetic energy (3/4) m v^2 goes
-  // into the moment's work) and stops after 3 v0^2 r / (4 mu_r g R_r).
-  const double R = 500.0, r = 0.01, kn = 1e6, ks = 1e6, mu = 0.5, mu_r = 0.1, g = 9.81, v0 = 0.3;
-  const double m = disk_mass(r);
-  const double delta = m * g / kn;
-  const double rr = r * R / (r + R), a = 2.0 / 3.0 * mu_r * g * rr / r;
-  const double t_stop = v0 / a, x_stop = 0.5 * v0 * v0 / a, dt = 2e-5;
-  const auto steps = static_cast<std::int64_t>(1.3 * t_stop / dt);
-  const std::string scene = fmt::format(
-      "particles = [\n"
-      "  {{id = 1, x = 0.0, y = {}, r = {}, motion = \"fixed\"}},\n"
-      "  {{id = 2, x = 0.0, y = {}, r = {}, vx = {}, omega = {}}},\n"
-      "]\n{}"
-      "[damping]\nnormal = 0.3\nshear = 0.3\n"
-      "[run]\ndt = {}\ngravity = [0.0, {}]\n"
-      "[output]\nevery = 100\ntrace_every = 20\ntrace_particles = [2]\n"
-      "[[stages]]\nkind = \"run\"\nsteps = {}\nrolling_friction = {}\n",
-      num(-R), num(R), num(r - delta), num(r), num(v0), num(-v0 / r), material(kn, ks, mu), num(dt), num(-g), steps,
-      num(mu_r));
+  // tests/scenes/rolling_resistance.toml, also run on 2-4 ranks by the rank tests: no rolling
+  // resistance in [material], rolling_friction = 0.1 in the stage. Disks rolling on a fixed disk
+  // of radius 500 m (a floor, R_r = r R / (r + R)) are braked by the limit moment mu_r R_r m g at
+  // (2/3) mu_r g R_r / r (the kinetic energy (3/4) m v^2 goes into the moment's work) and stop
+  // after 3 v0^2 r / (4 mu_r g R_r). The floor's curvature adds or takes (2/3) g x / R: at most
+  // 0.25 % of the braking where the disks roll (within 0.12 m of its top).
+  const std::string scene =
+      read_text(std::filesystem::path(BDEM_SOURCE_DIR) / "tests" / "scenes" / "rolling_resistance.toml");
   const auto run = run_scene("physics/rolling_resistance", scene);
   INFO(run.err);
   REQUIRE(run.exit_code == 0);
   const Csv p = Csv::read(run.out_dir / "particles.csv");
-  const auto &x = p["x"], &vx = p["vx"];
-  CAPTURE(x.back(), vx.back());
-  CHECK(std::fabs(vx.back()) < 1e-3 * v0);
-  CHECK(*std::max_element(x.begin(), x.end()) == Approx(x_stop).epsilon(5e-3));
+  const double R = 500.0, r = 0.01, mu_r = 0.1, g = 9.81;
+  const double rr = r * R / (r + R), a = 2.0 / 3.0 * mu_r * g * rr / r;
+  const double v0[] = {0.1, 0.2, 0.3};
+  for (int k = 0; k < 3; ++k) {
+    INFO("disk " << k + 2);
+    const Csv d = p.where("id", k + 2);
+    REQUIRE(d.rows() > 10);
+    REQUIRE(d["vx"][0] == v0[k]);
+    const auto& x = d["x"];
+    CHECK(std::fabs(d["vx"].back()) < 1e-3 * v0[k]);
+    CHECK(*std::max_element(x.begin(), x.end()) - x[0] == Approx(0.5 * v0[k] * v0[k] / a).epsilon(5e-3));
+  }
 }
 
 TEST_CASE("a disk that may not turn slides to rest at v0^2 / (2 mu g) on a frictional floor", "[physics][friction]") {
