@@ -115,6 +115,13 @@ void Simulation::report_specimen(double seconds) {
   for (std::size_t b = 0; b < n; ++b)
     f.row(fmt::format("{},{},{},{}", b + 1, g.height * static_cast<double>(b) / static_cast<double>(n),
                       g.height * static_cast<double>(b + 1) / static_cast<double>(n), g.layer_void_ratio[b]));
+  // Even quiet: the specimen is not the one the scene's friction alone makes.
+  if (g.last_layer_friction >= 0)
+    fmt::print(stderr,
+               "bdem: note: specimen: at the generation's friction {} the packing jams before its target void ratio; "
+               "its last layer was compacted at friction {:.4g} instead (docs/scene-format.md, \"Preparing loose "
+               "specimens\")\n",
+               generation_model(scene_.model, *scene_.specimen).material.mu, g.last_layer_friction);
   if (quiet_) return;
   const bool expansion = scene_.specimen->method == SpecimenMethod::Expansion;
   fmt::print("bdem: specimen of {} disks by {}: e = {:.4f} ({} {:.4f}), C = {:.3f}, {} steps, {:.1f} s\n",

@@ -128,6 +128,13 @@ GeneratedSpecimen place_expansion(const SpecimenSpec& spec) {
   return g;
 }
 
+namespace {
+/// The top wall's stress (Pa) above which a packing compacted to its target height has jammed.
+constexpr double kJamStress = 5e6;
+/// How many times the last layer is compacted again, each at a friction lower by a fifth.
+constexpr int kJamRetries = 5;
+}  // namespace
+
 GeneratedSpecimen generate_ucm(const SpecimenSpec& spec, const ModelParams& model_in, double wall_kn,
                                const std::function<void(const std::string& where)>& poll) {
   GeneratedSpecimen g;
@@ -136,7 +143,7 @@ GeneratedSpecimen generate_ucm(const SpecimenSpec& spec, const ModelParams& mode
   const std::size_t n = r.size();
   const int layers = spec.layers;
 
-  const ModelParams model = generation_model(model_in, spec);
+  ModelParams model = generation_model(model_in, spec);
   Engine e;
   e.configure(model);
   auto wall = [&](const char* name, double px, double py, double nx, double ny) {
@@ -146,7 +153,6 @@ GeneratedSpecimen generate_ucm(const SpecimenSpec& spec, const ModelParams& mode
   wall("top", 0, g.height, 0, -1);
   wall("left", 0, 0, 1, 0);
   wall("right", g.width, 0, -1, 0);
-  Wall& top = e.walls[1];
 
   std::vector<double> x(n, 0.0), y(n, 0.0);
   std::size_t placed = 0;
@@ -165,8 +171,8 @@ GeneratedSpecimen generate_ucm(const SpecimenSpec& spec, const ModelParams& mode
       e.particles.add_owned(static_cast<Gid>(k + 1), x[k], y[k], r[k], model.disk_mass(0, r[k]), Motion::Free);
     }
     placed = last;
-    top.py = floor + band;
-    top.vx = top.vy = 0;
+    e.walls[1].py = floor + band;
+    e.walls[1].vx = e.walls[1].vy = 0;
     e.rebuild();
     e.compute_forces(0.0, g.steps);
     // Compact the new layer (and, through it, the ones below) to h_i.
@@ -174,18 +180,41 @@ GeneratedSpecimen generate_ucm(const SpecimenSpec& spec, const ModelParams& mode
     auto poll_stop = [&] {
       if (poll && g.steps % 1000 == 0) poll(fmt::format("layer {} of {}, generation step {}", i, layers, g.steps));
     };
-    while (top.py > target) {
-      top.vy = -std::min(spec.compaction_speed, (top.py - target) / dt);
-      e.step_serial(++g.steps);
-      poll_stop();
-    }
-    top.vy = 0;
-    top.py = target;
-    // Relax at rest until the packing is in equilibrium.
-    for (int s = 1; s <= 200000; ++s) {
-      e.step_serial(++g.steps);
-      poll_stop();
-      if (s % 500 == 0 && unbalanced(e) < 0.01) break;
+    // The last layer brings the packing to the target void ratio. Where the generation's friction
+    // holds it too open to get there (it jams: the top wall meets a rigid skeleton), the layer is
+    // compacted again from where it began at a friction lower by a fifth, until it fits; a
+    // packing that does not jam never takes this path.
+    const bool last_layer = i == layers;
+    const Engine before = last_layer ? e : Engine{};
+    for (int attempt = 0;; ++attempt) {
+      Wall& top = e.walls[1];
+      while (top.py > target) {
+        top.vy = -std::min(spec.compaction_speed, (top.py - target) / dt);
+        e.step_serial(++g.steps);
+        poll_stop();
+      }
+      top.vy = 0;
+      top.py = target;
+      // Relax at rest until the packing is in equilibrium.
+      for (int s = 1; s <= 200000; ++s) {
+        e.step_serial(++g.steps);
+        poll_stop();
+        if (s % 500 == 0 && unbalanced(e) < 0.01) break;
+      }
+      // A jammed packing pushes the wall to stresses far above any consolidation stress.
+      const double sigma_top = e.walls[1].force_y.value() / (g.width * model.material.thickness);
+      if (!last_layer || std::fabs(sigma_top) <= kJamStress) break;
+      if (attempt == kJamRetries)
+        throw SceneError(fmt::format(
+            "specimen: the target void ratio {} is too dense for these {} disks: the packing jams even at a "
+            "last-layer friction of {:.3g} (top-wall stress {:.3g} Pa at the target height); choose a lower "
+            "specimen.friction or a larger void_ratio (a packing of fewer disks jams looser: "
+            "docs/scene-format.md, \"Preparing loose specimens\")",
+            spec.void_ratio, n, model.material.mu, std::fabs(sigma_top)));
+      model.material.mu *= 0.8;
+      g.last_layer_friction = model.material.mu;
+      e = before;
+      e.configure(model);
     }
     floor = target;
     // Read back positions of every disk (the engine keeps them in insertion order).
@@ -193,15 +222,6 @@ GeneratedSpecimen generate_ucm(const SpecimenSpec& spec, const ModelParams& mode
       x[k] = e.particles.x[k];
       y[k] = e.particles.y[k];
     }
-    // A jammed packing pushes the wall to stresses far above any consolidation stress.
-    const double sigma_top = e.walls[1].force_y.value() / (g.width * model.material.thickness);
-    if (i == layers && std::fabs(sigma_top) > 5e6)
-      throw SceneError(
-          fmt::format("specimen: the target void ratio {} is too dense for these {} disks at the generation's "
-                      "friction {}: the packing jams first (top-wall stress {:.3g} Pa at the target height); "
-                      "choose a lower specimen.friction or a larger void_ratio (a packing of fewer disks jams "
-                      "looser: docs/scene-format.md, \"Preparing loose specimens\")",
-                      spec.void_ratio, n, model.material.mu, std::fabs(sigma_top)));
   }
   // The final state, at rest.
   const auto& p = e.particles;

@@ -23,6 +23,9 @@ struct GeneratedSpecimen {
   double coordination = 0;               ///< 2 N_c / N at the end
   std::int64_t steps = 0;                ///< steps the generation took
   double start_scale = 1.0;              ///< expansion: the disks are placed at this fraction of r
+  /// Undercompaction: the friction the last layer was compacted at when the generation's jammed
+  /// (generate_ucm), or -1 (it did not).
+  double last_layer_friction = -1.0;
 };
 
 /// The model of a generation: the run's material and time step, the generation's friction and

@@ -5,6 +5,7 @@
 
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -103,14 +104,48 @@ TEST_CASE("a time step the contact network cannot take is reported before the fi
 }
 
 TEST_CASE("a specimen refused after its generation leaves no output folder behind", "[outputs]") {
-  // 500 disks at the generation friction of 0.35 jam before e = 0.28 (exit code 2).
+  // 500 disks cannot reach e = 0.12 (denser than any random packing of the grading), whatever the
+  // last layer's friction (exit code 2).
   const auto scene = std::string(BDEM_SOURCE_DIR) + "/scenes/default.toml";
   const auto dir = fresh_dir("outputs/jammed");
   const Run r = run_bdem(dir, {"run", scene, "--out", "fresh", "--quiet", "--set", "specimen.count=500", "--set",
-                               "specimen.friction=0.35"});
+                               "specimen.void_ratio=0.12"});
   INFO(r.err);
   CHECK(r.exit_code == 2);
-  CHECK(r.err.find("the packing jams first") != std::string::npos);
+  CHECK(r.err.find("the packing jams even at a last-layer friction of") != std::string::npos);
   CHECK(r.err.find("choose a lower specimen.friction") != std::string::npos);
   CHECK(!std::filesystem::exists(dir / "fresh"));
+}
+
+TEST_CASE(
+    "the study's preparation reaches its void ratio at every count and seed, its last layer at a lower "
+    "friction where the generation's jams",
+    "[outputs]") {
+  // The study scenes' generation (e = 0.28, friction 0.35) jams for most of these: each then
+  // compacts its last layer again at a friction lower by a fifth until it fits, and says so.
+  std::string study =
+      read_text(std::filesystem::path(BDEM_SOURCE_DIR) / "scenes" / "study" / "biax_e28_rt20_s100.toml");
+  study = study.substr(0, study.find("[[stages]]")) + "[[stages]]\nkind = \"run\"\nsteps = 1\n";
+  std::vector<std::pair<std::string, std::string>> scenes;
+  for (const int count : {500, 1000})
+    for (const int seed : {1, 2, 3}) {
+      std::string s = study;
+      s.replace(s.find("count = 5000"), 12, fmt::format("count = {}", count));
+      s.replace(s.find("seed = 1\n"), 8, fmt::format("seed = {}", seed));
+      scenes.push_back({fmt::format("outputs/unjammed_{}_{}", count, seed), s});
+    }
+  const auto runs = bdem::testing::run_scenes(scenes);
+  int jammed = 0;
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    const Run& r = runs[k];
+    INFO(scenes[k].first << ": " << r.err);
+    REQUIRE(r.exit_code == 0);
+    jammed += r.err.find("its last layer was compacted at friction") != std::string::npos ? 1 : 0;
+    // The box's void ratio from its layers' (equal heights): n / sum 1/(1 + e_i) - 1.
+    const Csv sp = Csv::read(r.out_dir / "specimen.csv");
+    double inv = 0;
+    for (const double e : sp["e"]) inv += 1.0 / (1.0 + e);
+    CHECK(static_cast<double>(sp.rows()) / inv - 1.0 == Approx(0.28).margin(0.002));
+  }
+  CHECK(jammed >= 3);  // the generation's friction alone would have refused these
 }
