@@ -112,8 +112,9 @@ MemoryEstimate estimate_memory(const Scene& s, int ranks) {
     phases.push_back({"reading the scene", (2.0 * spec + 48.0) * N});
     phases.push_back({"the set-up", setup});
   } else if (s.specimen->method == SpecimenMethod::Undercompaction) {
-    // Every rank generates the whole specimen with an engine of its own.
-    phases.push_back({"the generation", engine_bytes(N, 0, rows, false, false) + (spec + 8.0) * N});
+    // Every rank generates the whole specimen with an engine of its own, and keeps a copy of it
+    // while the last layer is compacted (drivers/specimen.cpp: a jammed layer starts again).
+    phases.push_back({"the generation", 2.0 * engine_bytes(N, 0, rows, false, false) + (spec + 8.0) * N});
     phases.push_back({"the set-up", setup});
   } else {
     // Every rank places every disk (radii, order, centres and the list), then grows its own.
