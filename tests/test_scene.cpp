@@ -734,6 +734,13 @@ TEST_CASE(
         o.out.find("bottom with friction 0.4 and ks 6e+07 N/m, top with friction 0.4 and ks 6e+07 N/m, left, right") !=
         std::string::npos);
   }
+  {  // bdem check names the rolling resistance of [material]
+    const fs::path dir = fresh_dir("rolling_listed");
+    const Outcome o =
+        run_bdem(dir, {"check", (fs::path(BDEM_SOURCE_DIR) / "tests" / "scenes" / "rolling_heap.toml").string()});
+    CHECK(o.code == 0);
+    CHECK(o.out.find("mu 0.3, rolling resistance mu_r 0.15 with k_r = 0.5 k_s R_r^2") != std::string::npos);
+  }
   int n = 0;
   for (const auto* text : {&rough, &staged}) {
     const fs::path dir = fresh_dir(fmt::format("rough_or_rolling_{}", n++));

@@ -45,7 +45,10 @@ std::string describe(const Scene& s) {
     names.push_back(w.mu > 0 ? fmt::format("{} with friction {} and ks {:g} N/m", w.name, w.mu, w.ks) : w.name);
   line(fmt::format("walls            {}{}", s.walls.size(),
                    names.empty() ? "" : fmt::format(" ({})", fmt::join(names, ", "))));
-  line(fmt::format("material         {}", material_table().listing(s)));
+  line(fmt::format("material         {}{}", material_table().listing(s),
+                   m.material.rolling() ? fmt::format(", rolling resistance mu_r {} with k_r = {} k_s R_r^2",
+                                                      m.material.mu_roll, m.material.beta_roll)
+                                        : std::string()));
   line(fmt::format("bond             {}", s.bonds_possible ? bond_table().listing(s) : "none"));
   if (s.bonds_possible)
     line(fmt::format("bonds to form    {} listed{}", s.bond_pairs.size(),
