@@ -1,6 +1,7 @@
 #include "drivers/simulation.hpp"
 
 #include <fmt/format.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <array>
@@ -867,6 +868,16 @@ void Simulation::run(const RunOptions& opt) {
   finish_outputs();
   std::int64_t totals[2] = {static_cast<std::int64_t>(engine_.particles.n_owned()), engine_.counts.bonds_formed};
   comm_.sum(totals, 2);
+  // The CPU time of every rank's process, user and system, summed: what the run cost in core
+  // seconds, which a host shared with other work does not inflate as it does the wall time.
+  double cpu = 0.0;
+  if (rusage u{}; getrusage(RUSAGE_SELF, &u) == 0)
+    cpu = static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+          1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+  ExactSum cpu_sum;
+  cpu_sum.add(cpu);
+  comm_.sum(&cpu_sum, 1);
+  cpu = cpu_sum.value();
   const double secs = std::chrono::duration<double>(t_end - t0).count();
   const double loop_secs = std::chrono::duration<double>(t_end - t_loop).count();
   if (comm_.root()) {
@@ -881,6 +892,7 @@ void Simulation::run(const RunOptions& opt) {
     j["particles"] = totals[0];
     j["steps"] = step_;
     j["wall_seconds"] = secs;
+    j["cpu_seconds"] = cpu;
     j["step_loop_seconds"] = loop_secs;
     j["particle_steps_per_second"] = rate;
     j["dt"] = scene_.model.dt;

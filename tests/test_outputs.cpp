@@ -48,6 +48,8 @@ TEST_CASE("summary.json is valid JSON for a scene whose name has quotes, a backs
   CHECK(j["particles"] == 2);
   // Nothing touched: the contact network bounded no step.
   CHECK(j["dt_bound_min"].is_null());
+  // The processes' CPU time, reported (its size depends on the host: not asserted).
+  CHECK(j["cpu_seconds"].get<double>() > 0.0);
 }
 
 TEST_CASE(
