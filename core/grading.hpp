@@ -113,6 +113,46 @@ inline double disk_area_between(double yc, double r, double a, double b) {
   return below(b) - below(a);
 }
 
+/// Area of the disk (xc, yc, r) inside the rectangle [x0, x1] x [y0, y1], m^2: exact circle
+/// segments where the disk lies between x0 and x1, else the chords of 64 equal slices in x, each
+/// exact (the quadrature of tools/bands.py's disk_in_box, within 1e-4 of the disk's area).
+inline double disk_area_in_box(double xc, double yc, double r, double x0, double x1, double y0, double y1) {
+  if (xc + r <= x0 || xc - r >= x1 || yc + r <= y0 || yc - r >= y1) return 0.0;
+  if (xc - r >= x0 && xc + r <= x1) return disk_area_between(yc, r, y0, y1);
+  const double lo = std::max(xc - r, x0), hi = std::min(xc + r, x1);
+  constexpr int n = 64;
+  const double h = (hi - lo) / n;
+  double s = 0.0;
+  for (int k = 0; k < n; ++k) {
+    const double u = lo + (k + 0.5) * h - xc;
+    const double c = std::sqrt(std::max(0.0, r * r - u * u));
+    s += std::max(0.0, std::min(yc + c, y1) - std::max(yc - c, y0)) * h;
+  }
+  return s;
+}
+
+/// The interior of a specimen's box of width x height: the box shrunk by `trim` on every side
+/// (two largest diameters: the disks along a flat wall pack worse than inside), cut into `bands`
+/// bands of equal height. Calls add(b, area) with the disk's area inside interior band b.
+template <class Add>
+void for_each_interior_band_area(double xc, double yc, double r, double width, double height, double trim, int bands,
+                                 Add&& add) {
+  const double h = (height - 2.0 * trim) / bands;
+  for (int b = 0; b < bands; ++b) {
+    const double lo = trim + h * b, hi = trim + h * (b + 1);
+    if (yc + r > lo && yc - r < hi) add(b, disk_area_in_box(xc, yc, r, trim, width - trim, lo, hi));
+  }
+}
+
+/// The void ratio of each interior band (for_each_interior_band_area's) from its solid area.
+inline std::vector<double> interior_void_ratios(double width, double height, double trim,
+                                                const std::vector<double>& solid) {
+  const double h = (height - 2.0 * trim) / static_cast<double>(solid.size());
+  std::vector<double> e;
+  for (const double v : solid) e.push_back(((width - 2.0 * trim) * h - v) / v);
+  return e;
+}
+
 /// Calls add(b, area) with the area of the disk (centre height yc, radius r) inside band b, for
 /// each of `bands` horizontal bands of equal height over [0, height] that the disk reaches.
 template <class Add>

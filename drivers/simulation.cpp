@@ -111,11 +111,15 @@ void Simulation::report_specimen(double seconds) {
   if (!comm_.root()) return;
   progress_.restart("run");  // the generation's progress line gives way to the specimen's
   const auto& g = specimen_;
-  CsvFile f((std::filesystem::path(out_dir_) / "specimen.csv").string(), {"layer", "y_bottom", "y_top", "e"});
+  CsvFile f((std::filesystem::path(out_dir_) / "specimen.csv").string(),
+            {"layer", "y_bottom", "y_top", "e", "y_bottom_interior", "y_top_interior", "e_interior"});
   const auto n = g.layer_void_ratio.size();
+  const double hi = (g.height - 2.0 * g.interior_trim) / static_cast<double>(n);
   for (std::size_t b = 0; b < n; ++b)
-    f.row(fmt::format("{},{},{},{}", b + 1, g.height * static_cast<double>(b) / static_cast<double>(n),
-                      g.height * static_cast<double>(b + 1) / static_cast<double>(n), g.layer_void_ratio[b]));
+    f.row(fmt::format("{},{},{},{},{},{},{}", b + 1, g.height * static_cast<double>(b) / static_cast<double>(n),
+                      g.height * static_cast<double>(b + 1) / static_cast<double>(n), g.layer_void_ratio[b],
+                      g.interior_trim + hi * static_cast<double>(b), g.interior_trim + hi * static_cast<double>(b + 1),
+                      g.interior_void_ratio[b]));
   // Even quiet: the specimen is not the one the scene's friction alone makes.
   if (g.last_layer_friction >= 0)
     fmt::print(stderr,
@@ -209,6 +213,16 @@ void Simulation::grow_specimen(const std::vector<double>& full_radius) {
   std::vector<double> solid_v;
   for (const auto& v : solid) solid_v.push_back(v.value());
   specimen_.void_ratio = band_void_ratios(specimen_.width, specimen_.height, solid_v, specimen_.layer_void_ratio);
+  specimen_.interior_trim = 2.0 * spec.d_max;
+  std::vector<ExactSum> inner(static_cast<std::size_t>(bands));
+  for (std::size_t k = 0; k < p.n_owned(); ++k)
+    for_each_interior_band_area(p.x[k], p.y[k], p.r[k], specimen_.width, specimen_.height, specimen_.interior_trim,
+                                bands, [&](int b, double area) { inner[static_cast<std::size_t>(b)].add(area); });
+  comm_.sum(inner.data(), bands);
+  std::vector<double> inner_v;
+  for (const auto& v : inner) inner_v.push_back(v.value());
+  specimen_.interior_void_ratio =
+      interior_void_ratios(specimen_.width, specimen_.height, specimen_.interior_trim, inner_v);
   specimen_.coordination = 2.0 * static_cast<double>(gather_stats(false).contacts) / static_cast<double>(spec.count);
   if (boundary_) boundary_->measure();
   const double sigma = boundary_ ? 0.5 * (boundary_->sxx() + boundary_->syy()) : 0.0;

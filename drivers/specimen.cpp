@@ -243,6 +243,12 @@ GeneratedSpecimen generate_ucm(const SpecimenSpec& spec, const ModelParams& mode
     for_each_band_area(p.y[k], p.r[k], g.height, layers,
                        [&](int b, double area) { solid[static_cast<std::size_t>(b)] += area; });
   g.void_ratio = band_void_ratios(g.width, g.height, solid, g.layer_void_ratio);
+  g.interior_trim = 2.0 * spec.d_max;
+  std::vector<double> inner(static_cast<std::size_t>(layers), 0.0);
+  for (std::size_t k = 0; k < n; ++k)
+    for_each_interior_band_area(p.x[k], p.y[k], p.r[k], g.width, g.height, g.interior_trim, layers,
+                                [&](int b, double area) { inner[static_cast<std::size_t>(b)] += area; });
+  g.interior_void_ratio = interior_void_ratios(g.width, g.height, g.interior_trim, inner);
   return g;
 }
 

@@ -19,10 +19,14 @@ struct GeneratedSpecimen {
   std::vector<ParticleSpec> particles;   ///< at rest, ids 1..N
   double width = 0, height = 0;          ///< box, m
   std::vector<double> layer_void_ratio;  ///< e of each of the n horizontal bands of equal height
-  double void_ratio = 0;                 ///< e of the whole box
-  double coordination = 0;               ///< 2 N_c / N at the end
-  std::int64_t steps = 0;                ///< steps the generation took
-  double start_scale = 1.0;              ///< expansion: the disks are placed at this fraction of r
+  /// e of each of the n bands of the interior, the box shrunk by `interior_trim` on every side
+  /// (for_each_interior_band_area, core/grading.hpp)
+  std::vector<double> interior_void_ratio;
+  double interior_trim = 0;  ///< m: two of the grading's largest diameters
+  double void_ratio = 0;     ///< e of the whole box
+  double coordination = 0;   ///< 2 N_c / N at the end
+  std::int64_t steps = 0;    ///< steps the generation took
+  double start_scale = 1.0;  ///< expansion: the disks are placed at this fraction of r
   /// Undercompaction: the friction the last layer was compacted at when the generation's jammed
   /// (generate_ucm), or -1 (it did not).
   double last_layer_friction = -1.0;

@@ -455,6 +455,27 @@ TEST_CASE("undercompaction reaches its target void ratio, by the walls and by th
     CHECK(std::fabs(s["e"][b] - 0.30) < 0.1);  // a loose bound: 200 disks a layer
   }
   CHECK(std::fabs(box / solid_bands - 1.0 - 0.30) <= 0.005);
+  // The interior bands (the box shrunk by two largest diameters on every side) against a brute
+  // force count: the points of a 0.05 mm grid that fall in a disk, band by band.
+  const double trim = s["y_bottom_interior"][0];
+  CHECK(trim == Approx(2.0 * 0.009));  // two of the default grading's largest diameters
+  CHECK(s["y_top_interior"][2] == Approx(height - trim));
+  const double step = 5e-5;
+  for (std::size_t b = 0; b < 3; ++b) {
+    const double y0 = s["y_bottom_interior"][b], y1 = s["y_top_interior"][b], x0 = trim, x1 = w - trim;
+    std::int64_t inside = 0;
+    for (std::size_t k = 0; k < fin.rows(); ++k) {
+      const double xc = fin["x"][k], yc = fin["y"][k], rr = fin["r"][k];
+      const auto first = [&](double lo, double c) { return std::ceil((std::max(lo, c - rr) - lo) / step - 0.5); };
+      for (double i = first(x0, xc); x0 + (i + 0.5) * step < std::min(x1, xc + rr); ++i)
+        for (double j = first(y0, yc); y0 + (j + 0.5) * step < std::min(y1, yc + rr); ++j) {
+          const double dx = x0 + (i + 0.5) * step - xc, dy = y0 + (j + 0.5) * step - yc;
+          inside += dx * dx + dy * dy < rr * rr ? 1 : 0;
+        }
+    }
+    const double solid_b = static_cast<double>(inside) * step * step;
+    CHECK(s["e_interior"][b] == Approx((x1 - x0) * (y1 - y0) / solid_b - 1.0).margin(0.003));
+  }
 }
 
 TEST_CASE(

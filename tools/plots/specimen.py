@@ -20,6 +20,13 @@ def draw(figs):
         mean = analysis.layer_mean(s["e"], s["y_bottom"], s["y_top"])
         figs.rep.out(f"[{run.tag}] layer void ratios (bottom to top): {vals}; "
                      f"height-weighted mean {mean:.4f}, spread {np.ptp(s['e']):.4f}")
+        if run.has("specimen", "y_bottom_interior", "y_top_interior", "e_interior"):
+            # The layers' interior, away from the walls (the box shrunk by two largest diameters).
+            yi = 0.5 * (s["y_bottom_interior"] + s["y_top_interior"]) * 1e3
+            ax.plot(s["e_interior"], yi, "s--", color=figs.colors[run.tag], mfc="none",
+                    label=f"{run.label}, away from the walls")
+            vals = ", ".join(f"{v:.4f}" for v in s["e_interior"])
+            figs.rep.out(f"[{run.tag}] away from the walls: {vals}; spread {np.ptp(s['e_interior']):.4f}")
     ax.set_xlabel("planar void ratio e of the layer (–)")
     ax.set_ylabel("layer mid-height y (mm)")
     ax.set_title("Specimen: void ratio by layer")
