@@ -144,12 +144,18 @@ void for_each_interior_band_area(double xc, double yc, double r, double width, d
   }
 }
 
-/// The void ratio of each interior band (for_each_interior_band_area's) from its solid area.
+/// Whether a box of width x height has an interior at `trim` from its sides.
+inline bool has_interior(double width, double height, double trim) { return width > 2.0 * trim && height > 2.0 * trim; }
+
+/// The void ratio of each interior band (for_each_interior_band_area's) from its solid area: NaN
+/// for a band that holds no disk, every band NaN for a box without an interior (has_interior).
 inline std::vector<double> interior_void_ratios(double width, double height, double trim,
                                                 const std::vector<double>& solid) {
   const double h = (height - 2.0 * trim) / static_cast<double>(solid.size());
   std::vector<double> e;
-  for (const double v : solid) e.push_back(((width - 2.0 * trim) * h - v) / v);
+  for (const double v : solid)
+    e.push_back(has_interior(width, height, trim) && v > 0 ? ((width - 2.0 * trim) * h - v) / v
+                                                           : std::numeric_limits<double>::quiet_NaN());
   return e;
 }
 

@@ -114,12 +114,17 @@ void Simulation::report_specimen(double seconds) {
   CsvFile f((std::filesystem::path(out_dir_) / "specimen.csv").string(),
             {"layer", "y_bottom", "y_top", "e", "y_bottom_interior", "y_top_interior", "e_interior"});
   const auto n = g.layer_void_ratio.size();
+  // A box too small for an interior (at most four largest diameters across) leaves its columns
+  // empty, and so does an interior band without a disk.
   const double hi = (g.height - 2.0 * g.interior_trim) / static_cast<double>(n);
+  const bool inner = has_interior(g.width, g.height, g.interior_trim);
+  const auto field = [](bool given, double v) { return given && std::isfinite(v) ? fmt::format("{}", v) : ""; };
   for (std::size_t b = 0; b < n; ++b)
     f.row(fmt::format("{},{},{},{},{},{},{}", b + 1, g.height * static_cast<double>(b) / static_cast<double>(n),
                       g.height * static_cast<double>(b + 1) / static_cast<double>(n), g.layer_void_ratio[b],
-                      g.interior_trim + hi * static_cast<double>(b), g.interior_trim + hi * static_cast<double>(b + 1),
-                      g.interior_void_ratio[b]));
+                      field(inner, g.interior_trim + hi * static_cast<double>(b)),
+                      field(inner, g.interior_trim + hi * static_cast<double>(b + 1)),
+                      field(inner, g.interior_void_ratio[b])));
   // Even quiet: the specimen is not the one the scene's friction alone makes.
   if (g.last_layer_friction >= 0)
     fmt::print(stderr,

@@ -478,6 +478,21 @@ TEST_CASE("undercompaction reaches its target void ratio, by the walls and by th
   }
 }
 
+TEST_CASE("a specimen box too small for an interior leaves specimen.csv's interior columns empty", "[stages]") {
+  // Six disks of the default grading: the box is narrower than four largest diameters.
+  const auto r =
+      run_scene("stages/ucm_tiny", "[specimen]\ncount = 6\nvoid_ratio = 0.4\nlayers = 2\n\n[run]\nsteps = 1\n");
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const auto s = Csv::read(r.out_dir / "specimen.csv");
+  REQUIRE(s.rows() == 2);
+  for (std::size_t b = 0; b < 2; ++b) {
+    CHECK(std::isfinite(s["e"][b]));
+    CHECK(std::isnan(s["e_interior"][b]));
+    CHECK(std::isnan(s["y_bottom_interior"][b]));
+  }
+}
+
 TEST_CASE(
     "a bonded specimen yields in isotropic compression later than the unbonded one, the later the stronger its bonds",
     "[stages]") {

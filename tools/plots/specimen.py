@@ -20,7 +20,9 @@ def draw(figs):
         mean = analysis.layer_mean(s["e"], s["y_bottom"], s["y_top"])
         figs.rep.out(f"[{run.tag}] layer void ratios (bottom to top): {vals}; "
                      f"height-weighted mean {mean:.4f}, spread {np.ptp(s['e']):.4f}")
-        if run.has("specimen", "y_bottom_interior", "y_top_interior", "e_interior"):
+        # Empty fields (a box without an interior, a band without a disk) read as text: skipped.
+        if run.has("specimen", "y_bottom_interior", "y_top_interior", "e_interior") and all(
+                isinstance(s[c], np.ndarray) for c in ("y_bottom_interior", "y_top_interior", "e_interior")):
             # The layers' interior, away from the walls (the box shrunk by two largest diameters).
             yi = 0.5 * (s["y_bottom_interior"] + s["y_top_interior"]) * 1e3
             ax.plot(s["e_interior"], yi, "s--", color=figs.colors[run.tag], mfc="none",
